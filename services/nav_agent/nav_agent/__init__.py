@@ -1,0 +1,1 @@
+"""HRO navigation agent, embedded ObjectNav simulator and evaluation harness."""

@@ -1,0 +1,1 @@
+"""HRO room reasoner: LM-scored room distributions and target affinities."""
