@@ -1,0 +1,63 @@
+"""One finished episode, as written to ``episodes.jsonl``."""
+
+from __future__ import annotations
+
+from dataclasses import MISSING, asdict, dataclass, fields
+from typing import Any, Literal
+
+Failure = Literal["success", "timeout", "wrong_stop", "collision_stuck"]
+FAILURES: tuple[Failure, ...] = ("success", "timeout", "wrong_stop", "collision_stuck")
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    scene: str
+    episode_id: str
+    target: str
+    success: bool
+    spl: float
+    dts: float  # geodesic distance to success (m) when the episode ended; 0 on success
+    steps: int
+    path_length: float  # metres actually travelled
+    start_geodesic: float  # metres, the SPL reference distance
+    reasoner_calls: int
+    degraded: bool  # the reasoner was unreachable for at least one decision
+    failure: Failure
+    collisions: int = 0
+    policy: str = ""
+    wall_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.failure not in FAILURES:
+            raise ValueError(f"failure must be one of {FAILURES}, got {self.failure!r}")
+        if (self.failure == "success") != self.success:
+            raise ValueError("failure is 'success' exactly when success is true")
+        if not 0.0 <= self.spl <= 1.0:
+            raise ValueError(f"spl must lie in [0, 1], got {self.spl}")
+
+    @property
+    def key(self) -> tuple[str, str]:
+        return (self.scene, str(self.episode_id))
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, raw: dict[str, Any]) -> EpisodeRecord:
+        names = {f.name for f in fields(cls)}
+        required = [f.name for f in fields(cls) if f.default is MISSING]
+        missing = [name for name in required if name not in raw]
+        if missing:
+            raise ValueError(f"episode record lacks field(s): {', '.join(missing)}")
+        return cls(**{k: v for k, v in raw.items() if k in names})
+
+
+def classify_failure(*, success: bool, called_stop: bool, stuck: bool) -> Failure:
+    """success > wrong_stop (stopped in the wrong place) > collision_stuck > timeout."""
+    if success:
+        return "success"
+    if called_stop:
+        return "wrong_stop"
+    if stuck:
+        return "collision_stuck"
+    return "timeout"
