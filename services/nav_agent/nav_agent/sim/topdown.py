@@ -1,0 +1,116 @@
+"""Top-down pictures of a scene (PNG) with the agent's path and optional overlays, and a
+per-episode GIF of first-person frames beside the top-down map."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from .palette import category_colors_u8
+from .scene import Scene
+
+TOPDOWN_PIXELS_PER_CELL = 2  # 5 cm cells -> 2.5 cm per pixel
+NAVIGABLE_RGB = (235, 235, 235)
+FLOOR_RGB = (190, 190, 190)
+OUTSIDE_RGB = (60, 60, 60)
+GOAL_REGION_RGB = (120, 200, 120)
+PATH_RGB = (220, 30, 30)
+FRONTIER_RGB = (30, 90, 230)
+CHOSEN_GOAL_RGB = (250, 160, 0)
+GIF_FRAME_SECONDS = 0.1
+
+
+def render_topdown(
+    scene: Scene,
+    path: Sequence[tuple[float, float]] | None = None,
+    goal: int | None = None,
+    frontiers: Iterable[tuple[float, float]] | None = None,
+    chosen_goal: tuple[float, float] | None = None,
+    agent: tuple[float, float, float] | None = None,
+    scale: int = TOPDOWN_PIXELS_PER_CELL,
+) -> np.ndarray:
+    """RGB uint8 image: image x = world x, image y = world z (rows = z).
+
+    path: world (x, z) points; goal: goal index whose success region is tinted; frontiers:
+    world (x, z) points drawn as blue dots; chosen_goal: world (x, z) of the selected target;
+    agent: (x, z, heading) drawn as a triangle-less dot with a heading tick.
+    """
+    geo = scene.geometry
+    img = np.empty((*geo.navigable.shape, 3), dtype=np.uint8)
+    img[:] = OUTSIDE_RGB
+    img[geo.floor] = FLOOR_RGB
+    img[geo.navigable] = NAVIGABLE_RGB
+    if goal is not None:
+        region = scene.distance_field(goal).goal_region
+        img[region & geo.navigable] = GOAL_REGION_RGB
+    labels = geo.labels
+    colors = category_colors_u8()
+    has = labels > 0
+    img[has] = colors[labels[has]]
+    img = np.transpose(img, (1, 0, 2))  # rows = z, columns = x
+    pil = Image.fromarray(np.ascontiguousarray(img)).resize(
+        (img.shape[1] * scale, img.shape[0] * scale), Image.NEAREST
+    )
+    draw = ImageDraw.Draw(pil)
+    frame = geo.frame
+
+    def px(x: float, z: float) -> tuple[float, float]:
+        return ((x - frame.x0) / frame.res * scale, (z - frame.z0) / frame.res * scale)
+
+    if frontiers is not None:
+        for x, z in frontiers:
+            u, v = px(x, z)
+            draw.ellipse([u - 2, v - 2, u + 2, v + 2], fill=FRONTIER_RGB)
+    if path is not None and len(path) > 0:
+        pts = [px(x, z) for x, z in path]
+        if len(pts) > 1:
+            draw.line(pts, fill=PATH_RGB, width=max(1, scale))
+        u, v = pts[0]
+        draw.rectangle([u - 3, v - 3, u + 3, v + 3], outline=PATH_RGB)
+    if chosen_goal is not None:
+        u, v = px(*chosen_goal)
+        draw.ellipse([u - 5, v - 5, u + 5, v + 5], outline=CHOSEN_GOAL_RGB, width=2)
+    if agent is not None:
+        x, z, heading = agent
+        u, v = px(x, z)
+        tip = px(x - 0.4 * np.sin(heading), z - 0.4 * np.cos(heading))
+        draw.ellipse([u - 4, v - 4, u + 4, v + 4], fill=PATH_RGB)
+        draw.line([(u, v), tip], fill=PATH_RGB, width=2)
+    return np.asarray(pil)
+
+
+def save_topdown(out: str | Path, scene: Scene, **overlays) -> Path:
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(render_topdown(scene, **overlays)).save(out)
+    return out
+
+
+class EpisodeRecorder:
+    """Collects first-person frames beside the top-down map; ``save_gif`` writes the episode."""
+
+    def __init__(self, scene: Scene, goal: int | None = None, map_height: int = 240) -> None:
+        self.scene = scene
+        self.goal = goal
+        self.map_height = map_height
+        self.frames: list[np.ndarray] = []
+
+    def add(self, rgb: np.ndarray, path: Sequence[tuple[float, float]], pose: tuple) -> None:
+        top = render_topdown(self.scene, path=path, goal=self.goal, agent=pose, scale=1)
+        h = rgb.shape[0]
+        width = max(1, round(top.shape[1] * h / top.shape[0]))
+        top = np.asarray(Image.fromarray(top).resize((width, h), Image.NEAREST))
+        self.frames.append(np.concatenate([rgb, top], axis=1))
+
+    def save_gif(self, out: str | Path) -> Path:
+        import imageio.v2 as imageio
+
+        if not self.frames:
+            raise ValueError("no frames recorded")
+        out = Path(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        imageio.mimsave(out, self.frames, duration=GIF_FRAME_SECONDS, loop=0)
+        return out
