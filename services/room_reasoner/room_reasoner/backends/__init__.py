@@ -1,0 +1,66 @@
+"""Scoring backends and the factory that builds one from Settings."""
+
+from __future__ import annotations
+
+import logging
+
+from room_reasoner.backends.base import ScoringBackend
+from room_reasoner.backends.hf import HFBackend, in_local_hf_cache
+from room_reasoner.backends.openai import OpenAIBackend
+from room_reasoner.backends.packaged import PackagedBackend
+from room_reasoner.config import REFERENCE_MODEL, Settings
+from room_reasoner.errors import BackendConfigError
+
+log = logging.getLogger(__name__)
+
+__all__ = ["HFBackend", "OpenAIBackend", "PackagedBackend", "ScoringBackend", "build_backend"]
+
+
+def build_backend(settings: Settings) -> ScoringBackend:
+    """Backend for the settings (not loaded yet; call .load()).
+
+    auto: GPT-2 when it is in the local HF cache (never downloads), else the packaged SmolLM2.
+    hf: settings.model (default gpt2), from the local cache or downloaded.
+    """
+    threads = settings.resolved_torch_threads()
+    batch = settings.max_batch_sentences
+    if settings.backend == "auto":
+        model = settings.model or REFERENCE_MODEL
+        if in_local_hf_cache(model):
+            log.info("backend auto: %s found in the local Hugging Face cache", model)
+            return HFBackend(
+                model,
+                device=settings.device,
+                max_batch=batch,
+                local_files_only=True,
+                torch_threads=threads,
+            )
+        log.info("backend auto: %s not in the local cache; using the packaged model", model)
+        return PackagedBackend(
+            settings.cache_dir, device=settings.device, max_batch=batch, torch_threads=threads
+        )
+    if settings.backend == "packaged":
+        return PackagedBackend(
+            settings.cache_dir, device=settings.device, max_batch=batch, torch_threads=threads
+        )
+    if settings.backend == "hf":
+        model = settings.model or REFERENCE_MODEL
+        return HFBackend(
+            model,
+            device=settings.device,
+            max_batch=batch,
+            local_files_only=not settings.allow_download or in_local_hf_cache(model),
+            torch_threads=threads,
+        )
+    if settings.backend == "openai":
+        if not settings.model:
+            raise BackendConfigError("backend openai needs --model (the served model name)")
+        return OpenAIBackend(
+            settings.openai_base_url,
+            settings.model,
+            api_key=settings.openai_api_key,
+            timeout_s=settings.openai_timeout_s,
+            retries=settings.openai_retries,
+            retry_after_s=settings.retry_after_s,
+        )
+    raise BackendConfigError(f"unknown backend {settings.backend!r}")

@@ -1,0 +1,37 @@
+"""The interface every scoring backend implements."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from typing import Any
+
+from room_reasoner.prompts import Prompt
+from room_reasoner.scoring import PromptScore
+
+
+class ScoringBackend(ABC):
+    """Turns prompts into next-token log-likelihood sums (see scoring.PromptScore).
+
+    `load()` does the heavy work (weights, connections) and may be called from a background
+    thread; `score()` is only called after `load()` returned, from one thread at a time.
+    """
+
+    name: str = "base"  # "hf", "packaged" or "openai"
+
+    @property
+    @abstractmethod
+    def model_id(self) -> str: ...
+
+    @abstractmethod
+    def load(self) -> None: ...
+
+    @abstractmethod
+    def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]: ...
+
+    def info(self) -> dict[str, Any]:
+        """Extra facts for /info: revision, dtype, device, source."""
+        return {}
+
+    def close(self) -> None:  # noqa: B027 - optional hook
+        """Release resources (connections)."""

@@ -1,0 +1,113 @@
+"""Hugging Face causal LM backend: any model id or local folder (gpt2 is the reference)."""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from room_reasoner.backends.base import ScoringBackend
+from room_reasoner.config import DEFAULT_MAX_BATCH_SENTENCES
+from room_reasoner.errors import BackendConfigError
+from room_reasoner.prompts import Prompt
+from room_reasoner.scoring import PromptScore, score_prompts
+
+log = logging.getLogger(__name__)
+
+
+def in_local_hf_cache(model_id: str) -> bool:
+    """True when the hub model's config is already in the local Hugging Face cache."""
+    if Path(model_id).is_dir():
+        return True
+    try:
+        from huggingface_hub import try_to_load_from_cache
+
+        found = try_to_load_from_cache(model_id, "config.json")
+    except Exception:  # invalid repo id and the like
+        return False
+    return isinstance(found, str)
+
+
+def set_torch_threads(threads: int) -> None:
+    if torch.get_num_threads() != threads:
+        torch.set_num_threads(threads)
+
+
+class HFBackend(ScoringBackend):
+    """Scores prompts with a transformers causal LM in fp32 on CPU (or a given device)."""
+
+    name = "hf"
+
+    def __init__(
+        self,
+        model_id: str = "gpt2",
+        *,
+        model: Any = None,
+        tokenizer: Any = None,
+        device: str = "cpu",
+        max_batch: int = DEFAULT_MAX_BATCH_SENTENCES,
+        local_files_only: bool = False,
+        torch_threads: int | None = None,
+        revision: str | None = None,
+    ) -> None:
+        self._model_id = model_id
+        self.model = model
+        self.tokenizer = tokenizer
+        self.device = device
+        self.max_batch = max_batch
+        self.local_files_only = local_files_only
+        self.torch_threads = torch_threads
+        self.revision = revision
+        self._lock = threading.Lock()
+
+    @property
+    def model_id(self) -> str:
+        return self._model_id
+
+    def load(self) -> None:
+        if self.torch_threads:
+            set_torch_threads(self.torch_threads)
+        with self._lock:
+            if self.model is None or self.tokenizer is None:
+                self._load_pretrained()
+            self.model.eval()
+            if self.revision is None:
+                self.revision = getattr(self.model.config, "_commit_hash", None)
+
+    def _load_pretrained(self) -> None:
+        from transformers import AutoModelForCausalLM, AutoTokenizer
+
+        log.info("loading HF model %s (local_files_only=%s)", self._model_id, self.local_files_only)
+        try:
+            self.tokenizer = AutoTokenizer.from_pretrained(
+                self._model_id, local_files_only=self.local_files_only
+            )
+            self.model = AutoModelForCausalLM.from_pretrained(
+                self._model_id, local_files_only=self.local_files_only, dtype=torch.float32
+            ).to(self.device)
+        except Exception as exc:
+            raise BackendConfigError(
+                f"cannot load Hugging Face model {self._model_id!r}: {exc}. Give a local folder, "
+                "a model id that is in the local cache or downloadable, or use --backend packaged."
+            ) from exc
+        if not getattr(self.tokenizer, "is_fast", False):
+            raise BackendConfigError(
+                f"model {self._model_id!r} has no fast tokenizer (needed for token offsets)"
+            )
+
+    def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
+        if self.model is None:
+            raise RuntimeError("HFBackend.score called before load()")
+        return score_prompts(self.model, self.tokenizer, prompts, self.max_batch, self.device)
+
+    def info(self) -> dict[str, Any]:
+        dtype = str(next(self.model.parameters()).dtype) if self.model is not None else None
+        return {
+            "revision": self.revision,
+            "dtype": dtype.replace("torch.", "") if dtype else None,
+            "device": self.device,
+        }

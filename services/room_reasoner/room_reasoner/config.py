@@ -1,0 +1,129 @@
+"""Typed service settings, read from HRO_* environment variables or given directly."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Literal, get_args
+
+BackendName = Literal["auto", "hf", "packaged", "openai"]
+ScoringMode = Literal["sentence_mean", "room_loglik", "room_mean", "calibrated"]
+
+BACKENDS: tuple[str, ...] = get_args(BackendName)
+SCORING_MODES: tuple[str, ...] = get_args(ScoringMode)
+
+# Default scoring mode, chosen by bench/eval_scoring_modes.py (table in README.md).
+DEFAULT_SCORING: ScoringMode = "calibrated"
+# The reference model of the paper; used by backend "auto" when it is in the local HF cache.
+REFERENCE_MODEL = "gpt2"
+# Seven room types of the paper (candidate set R).
+DEFAULT_ROOMS: tuple[str, ...] = (
+    "living room",
+    "bedroom",
+    "bathroom",
+    "kitchen",
+    "dining room",
+    "office",
+    "hallway",
+)
+# Six ObjectNav goal categories in benchmark order (docs/ARCHITECTURE.md contract 1).
+DEFAULT_GOALS: tuple[str, ...] = ("chair", "sofa", "potted plant", "bed", "toilet", "tv")
+
+# Number of per-frontier distributions kept in the LRU cache.
+DEFAULT_CACHE_SIZE = 4096
+# Most sentences scored in one forward pass (bounds memory: 256 x ~40 tokens is small).
+DEFAULT_MAX_BATCH_SENTENCES = 256
+# How long the micro-batcher waits for more requests after the first one (milliseconds).
+DEFAULT_BATCH_WINDOW_MS = 2.0
+# Most scoring jobs waiting for the model; beyond it requests get 429 + Retry-After.
+DEFAULT_MAX_QUEUE = 64
+# Torch intra-op threads; 0 = min(4, CPU count) (small models gain nothing from more).
+DEFAULT_TORCH_THREADS = 0
+MAX_DEFAULT_TORCH_THREADS = 4
+# Remote (openai) backend: per-request timeout (s) and retries after a failed request.
+DEFAULT_OPENAI_TIMEOUT_S = 10.0
+DEFAULT_OPENAI_RETRIES = 2
+# Seconds a client is told to wait (Retry-After) when the model is loading or the queue is full.
+DEFAULT_RETRY_AFTER_S = 2
+
+
+def default_cache_dir() -> Path:
+    """Where converted model copies live: $HRO_CACHE_DIR or ~/.cache/hro."""
+    env = os.environ.get("HRO_CACHE_DIR")
+    return Path(env).expanduser() if env else Path.home() / ".cache" / "hro"
+
+
+class SettingsError(ValueError):
+    """A setting has an invalid value; the message names the setting."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    backend: BackendName = "auto"
+    # hf: model id or local folder (default gpt2); openai: served model name; packaged: unused.
+    model: str | None = None
+    scoring: ScoringMode = DEFAULT_SCORING
+    device: str = "cpu"
+    torch_threads: int = DEFAULT_TORCH_THREADS
+    cache_size: int = DEFAULT_CACHE_SIZE
+    max_batch_sentences: int = DEFAULT_MAX_BATCH_SENTENCES
+    batch_window_ms: float = DEFAULT_BATCH_WINDOW_MS
+    max_queue: int = DEFAULT_MAX_QUEUE
+    retry_after_s: int = DEFAULT_RETRY_AFTER_S
+    cache_dir: Path = field(default_factory=default_cache_dir)
+    openai_base_url: str = "http://127.0.0.1:8001"
+    openai_api_key: str | None = None
+    openai_timeout_s: float = DEFAULT_OPENAI_TIMEOUT_S
+    openai_retries: int = DEFAULT_OPENAI_RETRIES
+    # Allow downloading a hub model (only when the user names one with backend "hf").
+    allow_download: bool = True
+
+    def __post_init__(self) -> None:
+        if self.backend not in BACKENDS:
+            raise SettingsError(f"backend must be one of {list(BACKENDS)}, got {self.backend!r}")
+        if self.scoring not in SCORING_MODES:
+            raise SettingsError(
+                f"scoring must be one of {list(SCORING_MODES)}, got {self.scoring!r}"
+            )
+        for name in ("cache_size", "max_batch_sentences", "max_queue"):
+            if getattr(self, name) < 1:
+                raise SettingsError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.torch_threads < 0:
+            raise SettingsError(f"torch_threads must be >= 0, got {self.torch_threads}")
+        if self.batch_window_ms < 0 or self.openai_timeout_s <= 0 or self.openai_retries < 0:
+            raise SettingsError("batch_window_ms, openai_timeout_s, openai_retries out of range")
+
+    def with_overrides(self, **kwargs: object) -> Settings:
+        """Copy with the given non-None fields replaced."""
+        return replace(self, **{k: v for k, v in kwargs.items() if v is not None})
+
+    def resolved_torch_threads(self) -> int:
+        if self.torch_threads:
+            return self.torch_threads
+        return max(1, min(MAX_DEFAULT_TORCH_THREADS, os.cpu_count() or 1))
+
+    @classmethod
+    def from_env(cls, environ: dict[str, str] | None = None) -> Settings:
+        """Read HRO_<FIELD> variables (e.g. HRO_BACKEND, HRO_SCORING, HRO_OPENAI_BASE_URL)."""
+        env = os.environ if environ is None else environ
+        kwargs: dict[str, object] = {}
+        for f in fields(cls):
+            raw = env.get(f"HRO_{f.name.upper()}")
+            if raw is None:
+                continue
+            default = getattr(cls(), f.name)
+            try:
+                if isinstance(default, bool):
+                    kwargs[f.name] = raw.strip().lower() in ("1", "true", "yes", "on")
+                elif isinstance(default, int):
+                    kwargs[f.name] = int(raw)
+                elif isinstance(default, float):
+                    kwargs[f.name] = float(raw)
+                elif isinstance(default, Path):
+                    kwargs[f.name] = Path(raw).expanduser()
+                else:
+                    kwargs[f.name] = raw
+            except ValueError as exc:
+                raise SettingsError(f"HRO_{f.name.upper()}={raw!r}: {exc}") from exc
+        return cls(**kwargs)  # type: ignore[arg-type]

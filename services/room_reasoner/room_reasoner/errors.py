@@ -1,0 +1,89 @@
+"""Typed errors and the one JSON error envelope used for every 4xx/5xx response.
+
+Envelope: {"error": {"status": 422, "code": "validation_error", "message": "...",
+"details": [...]}}; 429/503 responses also carry a Retry-After header.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class ReasonerError(Exception):
+    """An error with an HTTP status and a message a person can act on."""
+
+    status: int = 500
+    code: str = "internal_error"
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        status: int | None = None,
+        code: str | None = None,
+        retry_after_s: int | None = None,
+        details: list[Any] | None = None,
+    ) -> None:
+        super().__init__(message)
+        self.message = message
+        if status is not None:
+            self.status = status
+        if code is not None:
+            self.code = code
+        self.retry_after_s = retry_after_s
+        self.details = details or []
+
+    def envelope(self) -> dict[str, Any]:
+        body: dict[str, Any] = {"status": self.status, "code": self.code, "message": self.message}
+        if self.details:
+            body["details"] = self.details
+        return {"error": body}
+
+    def headers(self) -> dict[str, str]:
+        return {"Retry-After": str(self.retry_after_s)} if self.retry_after_s is not None else {}
+
+
+class RequestValidationFailed(ReasonerError):
+    status = 422
+    code = "validation_error"
+
+
+class QueueFull(ReasonerError):
+    status = 429
+    code = "queue_full"
+
+
+class NotReady(ReasonerError):
+    status = 503
+    code = "not_ready"
+
+
+class BackendUnavailable(ReasonerError):
+    """The scoring engine cannot be reached or timed out (503 + Retry-After)."""
+
+    status = 503
+    code = "backend_unavailable"
+
+
+class BackendConfigError(RuntimeError):
+    """The configured backend cannot work (raised at start-up with a clear message)."""
+
+
+def envelope(status: int, code: str, message: str, details: list[Any] | None = None) -> dict:
+    return ReasonerError(message, status=status, code=code, details=details).envelope()
+
+
+def format_validation_errors(errors: list[dict[str, Any]]) -> tuple[str, list[dict[str, Any]]]:
+    """A readable one-line message and compact details from pydantic error dicts."""
+    details = []
+    parts = []
+    for err in errors:
+        loc = [str(x) for x in err.get("loc", ()) if x != "body"]
+        where = ".".join(loc) or "body"
+        msg = err.get("msg", "invalid value")
+        if err.get("type") == "extra_forbidden":
+            msg = "unknown field (not allowed)"
+        details.append({"field": where, "message": msg, "type": err.get("type")})
+        parts.append(f"{where}: {msg}")
+    shown = "; ".join(parts[:5]) + (f"; and {len(parts) - 5} more" if len(parts) > 5 else "")
+    return f"invalid request: {shown}", details

@@ -1,0 +1,57 @@
+"""Prometheus metrics of one service instance (own registry, so several apps can coexist)."""
+
+from __future__ import annotations
+
+from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram, generate_latest
+
+# Latency buckets (seconds): from a cache hit (~0.1 ms) to a slow remote engine.
+LATENCY_BUCKETS = (0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10)
+# Batch-size buckets: sentences per forward pass and requests per forward pass.
+SENTENCE_BUCKETS = (1, 2, 4, 7, 14, 28, 56, 112, 224, 448, 896)
+REQUEST_BUCKETS = (1, 2, 3, 4, 6, 8, 12, 16, 32, 64)
+
+
+class Metrics:
+    def __init__(self) -> None:
+        self.registry = CollectorRegistry()
+        r = self.registry
+        self.request_latency = Histogram(
+            "hro_request_latency_seconds",
+            "Request latency by endpoint",
+            ["endpoint"],
+            buckets=LATENCY_BUCKETS,
+            registry=r,
+        )
+        self.requests = Counter(
+            "hro_requests", "Requests by endpoint and status", ["endpoint", "status"], registry=r
+        )
+        self.forward_latency = Histogram(
+            "hro_forward_latency_seconds",
+            "Latency of one batched scoring call",
+            buckets=LATENCY_BUCKETS,
+            registry=r,
+        )
+        self.batch_sentences = Histogram(
+            "hro_batch_sentences",
+            "Sentences scored per batched call",
+            buckets=SENTENCE_BUCKETS,
+            registry=r,
+        )
+        self.batch_requests = Histogram(
+            "hro_batch_requests",
+            "Scoring jobs merged into one batched call",
+            buckets=REQUEST_BUCKETS,
+            registry=r,
+        )
+        self.cache_hits = Counter("hro_cache_hits", "Cache hits by cache", ["cache"], registry=r)
+        self.cache_misses = Counter(
+            "hro_cache_misses", "Cache misses by cache", ["cache"], registry=r
+        )
+        self.queue_rejections = Counter(
+            "hro_queue_rejections", "Jobs refused because the queue was full", registry=r
+        )
+        self.queue_depth = Gauge("hro_queue_depth", "Scoring jobs waiting", registry=r)
+        self.ready = Gauge("hro_ready", "1 when the model is loaded and warmed", registry=r)
+
+    def render(self) -> bytes:
+        return generate_latest(self.registry)
