@@ -1,0 +1,254 @@
+"""Typed configuration of the navigation agent: every weight, window and threshold it uses.
+
+All defaults are named here and documented in README.md (section "Navigation agent").
+`AgentConfig.from_dict` builds a configuration from plain JSON-like data and rejects unknown
+fields or wrong types with a `ConfigError` naming the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from dataclasses import dataclass, field
+from typing import Any, Literal, get_args, get_origin
+
+PolicyName = Literal["hro", "object", "rt", "nearest", "random"]
+POLICY_NAMES: tuple[str, ...] = get_args(PolicyName)
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, unknown or of the wrong type; the message names it."""
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """The depth/semantic camera as the agent sees it (built from the env's `sensor_spec`)."""
+
+    width: int
+    height: int
+    hfov_deg: float = 79.0
+    camera_height_m: float = 0.88
+    min_depth_m: float = 0.5
+    max_depth_m: float = 5.0
+
+    @classmethod
+    def from_sensor_spec(cls, spec: Any) -> CameraSpec:
+        """Accept any object (or mapping) with the SensorSpec fields of contract 2."""
+        names = [f.name for f in dataclasses.fields(cls)]
+        get = spec.get if isinstance(spec, dict) else lambda n, d=None: getattr(spec, n, d)
+        values = {n: get(n) for n in names if get(n) is not None}
+        for required in ("width", "height"):
+            if required not in values:
+                raise ConfigError(f"sensor_spec.{required} is missing")
+        cam = cls(**values)
+        if cam.width <= 0 or cam.height <= 0:
+            raise ConfigError(
+                f"sensor_spec width/height must be positive, got {cam.width}x{cam.height}"
+            )
+        if not 0.0 < cam.hfov_deg < 180.0:
+            raise ConfigError(f"sensor_spec.hfov_deg must be in (0, 180), got {cam.hfov_deg}")
+        return cam
+
+    @property
+    def focal_px(self) -> float:
+        return (self.width / 2.0) / math.tan(math.radians(self.hfov_deg) / 2.0)
+
+
+@dataclass(frozen=True)
+class MapConfig:
+    """Semantic map geometry and the depth-projection thresholds."""
+
+    cell_size_m: float = 0.05  # 5 cm cells (paper / SemExp)
+    map_size_m: float = 48.0  # fits the largest house (48 m x 48 m -> 960 x 960 cells)
+    obstacle_min_height_m: float = 0.25  # points above the floor by this much are obstacles
+    obstacle_above_camera_m: float = 0.5  # ... up to camera height + this
+    obstacle_min_points: int = 1  # points per cell (one frame) to mark an obstacle
+    category_min_points: int = 2  # labelled points per cell (one frame) to mark a category
+    ray_bin_deg: float = 0.5  # angular bin of the free-space rays
+    agent_clear_radius_m: float = 0.3  # disc around the agent marked explored (it stands there)
+    window_margin_m: float = 0.3  # local update window = max depth + this, around the agent
+    pixel_stride: int = 1  # use every n-th depth pixel in both directions (1 = all)
+
+    @property
+    def map_cells(self) -> int:
+        return round(self.map_size_m / self.cell_size_m)
+
+
+@dataclass(frozen=True)
+class FrontierConfig:
+    """Frontier extraction, mixed-criteria score and the object window of each frontier."""
+
+    obstacle_dilation_m: float = 0.15  # obstacles dilated by this before frontier extraction
+    min_cluster_cells: int = 10  # clusters smaller than this (0.5 m of boundary) are dropped
+    area_weight: float = 0.4  # alpha of the mixed-criteria score (area, normalised by the max)
+    distance_weight: float = 0.6  # beta: nearness = 1 - d / max d (nearer scores higher)
+    num_candidates: int = 4  # n best frontiers by mixed criteria sent to the reasoner
+    window_w_m: float = 3.0  # object window around a frontier: width (map columns) ...
+    window_h_m: float = 3.0  # ... and height (map rows), centred on the frontier point
+    max_objects_per_frontier: int = 16  # most frequent categories kept in the prompt
+    blacklist_radius_m: float = 0.5  # frontiers near a reached/failed goal are ignored
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """FMM planning, the deterministic local policy, collision recovery and the stop rule."""
+
+    downsample: int = 2  # planning grid = map cells x this (2 -> 10 cm), for FMM speed
+    inflation_m: float = 0.2  # obstacle inflation for planning (agent radius ~0.18 m)
+    crop_margin_m: float = 2.0  # planning crop = explored bounding box + this
+    lookahead_m: float = 0.5  # subgoal = lowest-distance cell within this radius
+    turn_threshold_deg: float = 15.0  # turn when |heading error| exceeds this, else forward
+    frontier_reached_m: float = 0.5  # a frontier goal counts as reached within this
+    stop_distance_m: float = 0.7  # stop within this of a mapped target cell (success: 1.0 m)
+    target_min_cells: int = 2  # mapped target cells needed before going to the target
+    target_give_up_steps: int = 25  # steps at the approach goal without a stop -> reject it
+    collision_displacement_m: float = 0.05  # forward moved less than this -> collision
+    blocked_depth_m: float = 0.2  # cells marked blocked in front of the agent after a collision
+    blocked_width_m: float = 0.3
+    recovery_after_collisions: int = 2  # consecutive collisions before a recovery manoeuvre
+    stuck_after_collisions: int = 8  # consecutive collisions that mean recovery failed
+    no_progress_steps: int = 40  # steps without getting closer to the goal -> drop the goal
+    progress_epsilon_m: float = 0.1  # what "closer" means for no_progress_steps
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """Which frontier-selection policy runs and how often it decides."""
+
+    name: PolicyName = "hro"
+    affinity_weight: float = 0.6  # a in  a * affinity/max + (1 - a) * mixed-criteria
+    decision_interval_steps: int = 10  # k: decide again every k steps (or on reaching the goal)
+    initial_spin_turns: int = 12  # turn_left x 12 = a full look around before the first decision
+    seed: int = 0  # seed of the random policy
+
+
+@dataclass(frozen=True)
+class DetectorNoiseConfig:
+    """Noisy-detector wrapper on the semantic observation (all rates 0 = ground truth)."""
+
+    drop_rate: float = 0.0  # probability that a detection (connected segment) is removed
+    confuse_rate: float = 0.0  # probability that a kept detection gets another category
+    invent_rate: float = 0.0  # expected phantom detections per frame (Poisson mean)
+    phantom_min_frac: float = 0.03  # phantom box side, fraction of the image size: min ...
+    phantom_max_frac: float = 0.15  # ... and max
+    min_detection_pixels: int = 20  # segments smaller than this are not detections (kept as is)
+    seed: int = 0
+
+    @property
+    def enabled(self) -> bool:
+        return self.drop_rate > 0 or self.confuse_rate > 0 or self.invent_rate > 0
+
+
+@dataclass(frozen=True)
+class ReasonerClientConfig:
+    """HTTP client of the room reasoner."""
+
+    base_url: str = "http://127.0.0.1:8000"
+    connect_timeout_s: float = 2.0
+    read_timeout_s: float = 60.0  # LM scoring of 4 frontiers on a CPU can take seconds
+    max_attempts: int = 3  # tries per call (connection errors, timeouts, 429, 503)
+    backoff_initial_s: float = 0.25  # first retry delay, doubled each retry ...
+    backoff_max_s: float = 4.0  # ... up to this
+    retry_after_cap_s: float = 10.0  # longest Retry-After honoured within a call
+    cooldown_s: float = 5.0  # after a failed call, calls are skipped (degraded) this long
+    max_connections: int = 4
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    map: MapConfig = field(default_factory=MapConfig)
+    frontiers: FrontierConfig = field(default_factory=FrontierConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+    noise: DetectorNoiseConfig = field(default_factory=DetectorNoiseConfig)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> AgentConfig:
+        return _build(cls, data, "config")
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def with_policy(self, name: str) -> AgentConfig:
+        return dataclasses.replace(self, policy=dataclasses.replace(self.policy, name=name))
+
+
+def _check_type(value: Any, tp: Any, where: str) -> Any:
+    origin = get_origin(tp)
+    if origin is Literal:
+        if value not in get_args(tp):
+            raise ConfigError(f"{where}: {value!r} is not one of {list(get_args(tp))}")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{where}: expected a number, got {value!r}")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}: expected an integer, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string, got {value!r}")
+        return value
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
+        return _build(tp, value, where)
+    if origin in (types.UnionType, typing.Union):
+        raise ConfigError(f"{where}: union types are not configurable")
+    return value
+
+
+def _build(cls: Any, data: Any, where: str) -> Any:
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: expected an object, got {type(data).__name__}")
+    hints = typing.get_type_hints(cls)
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ConfigError(f"{where}: unknown field(s) {unknown}; known: {sorted(known)}")
+    kwargs = {k: _check_type(v, hints[k], f"{where}.{k}") for k, v in data.items()}
+    try:
+        return cls(**kwargs)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{where}: {exc}") from exc
+
+
+def validate(cfg: AgentConfig) -> None:
+    """Range checks; raises ConfigError naming the offending field."""
+
+    def need(cond: bool, name: str, msg: str) -> None:
+        if not cond:
+            raise ConfigError(f"config.{name}: {msg}")
+
+    m, f, p, pol, n = cfg.map, cfg.frontiers, cfg.planner, cfg.policy, cfg.noise
+    need(m.cell_size_m > 0, "map.cell_size_m", "must be > 0")
+    need(m.map_size_m >= 4 * m.cell_size_m, "map.map_size_m", "too small")
+    need(m.pixel_stride >= 1, "map.pixel_stride", "must be >= 1")
+    need(m.obstacle_min_points >= 1, "map.obstacle_min_points", "must be >= 1")
+    need(m.category_min_points >= 1, "map.category_min_points", "must be >= 1")
+    need(m.ray_bin_deg > 0, "map.ray_bin_deg", "must be > 0")
+    need(f.min_cluster_cells >= 1, "frontiers.min_cluster_cells", "must be >= 1")
+    need(f.num_candidates >= 1, "frontiers.num_candidates", "must be >= 1")
+    need(f.area_weight >= 0 and f.distance_weight >= 0, "frontiers.area_weight", "weights >= 0")
+    need(f.window_w_m > 0 and f.window_h_m > 0, "frontiers.window_w_m", "window must be > 0")
+    need(p.downsample >= 1, "planner.downsample", "must be >= 1")
+    need(0 < p.turn_threshold_deg < 180, "planner.turn_threshold_deg", "must be in (0, 180)")
+    need(p.stop_distance_m > 0, "planner.stop_distance_m", "must be > 0")
+    need(p.target_min_cells >= 1, "planner.target_min_cells", "must be >= 1")
+    need(0.0 <= pol.affinity_weight <= 1.0, "policy.affinity_weight", "must be in [0, 1]")
+    need(pol.decision_interval_steps >= 1, "policy.decision_interval_steps", "must be >= 1")
+    need(pol.initial_spin_turns >= 0, "policy.initial_spin_turns", "must be >= 0")
+    need(pol.name in POLICY_NAMES, "policy.name", f"must be one of {list(POLICY_NAMES)}")
+    for rate in ("drop_rate", "confuse_rate"):
+        need(0.0 <= getattr(n, rate) <= 1.0, f"noise.{rate}", "must be in [0, 1]")
+    need(n.invent_rate >= 0.0, "noise.invent_rate", "must be >= 0")
+    need(
+        0 < n.phantom_min_frac <= n.phantom_max_frac <= 1, "noise.phantom_min_frac", "0<min<=max<=1"
+    )

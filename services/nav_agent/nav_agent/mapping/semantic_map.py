@@ -1,0 +1,248 @@
+"""The K x M x M semantic map (K = C + 2) built from depth, semantic labels and pose.
+
+Channels: 0 obstacles, 1 explored, 1 + c for category id c (1..C, contract 1). Cells are
+`MapConfig.cell_size_m` (5 cm); the agent starts at cell (M // 2, M // 2) facing +columns.
+Map axes: column = centre + forward / cell, row = centre - left / cell, so an image of a
+channel (row 0 at the top) is a top-down view with the start heading pointing right.
+
+Each update touches only the local window the camera can reach (max depth + margin around
+the agent), so the cost does not grow with the map size. In that window the point cloud is
+binned into cell x height-band voxels (np.bincount, no per-point Python loop):
+
+- obstacles: points between `obstacle_min_height_m` and camera height +
+  `obstacle_above_camera_m`;
+- explored: every point's cell (all heights, closed by one 3 x 3 step to fill the gaps of
+  distant floor points) plus the free space swept by rays from the camera to the first
+  obstacle (or, with no obstacle, the farthest point) in each `ray_bin_deg` bearing bin;
+- category c: cells with at least `category_min_points` points labelled c.
+
+The new window is fused with the previous map by a cell-wise max (logical or). A separate
+`blocked` layer holds cells found blocked by collisions; planners treat it as obstacles.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import ndimage
+
+from nav_agent.config import CameraSpec, MapConfig
+from nav_agent.mapping.projection import AgentPose, camera_points
+
+OBSTACLES = 0
+EXPLORED = 1
+CATEGORY_OFFSET = 1  # channel of category id c is c + CATEGORY_OFFSET (c >= 1)
+_CLOSE = np.ones((3, 3), dtype=bool)
+
+
+class SemanticMap:
+    def __init__(self, config: MapConfig, camera: CameraSpec, num_categories: int) -> None:
+        self.config = config
+        self.camera = camera
+        self.num_categories = num_categories
+        self.cells = config.map_cells
+        self.centre = self.cells // 2
+        reach_m = camera.max_depth_m + config.window_margin_m
+        self.window_radius = math.ceil(reach_m / config.cell_size_m)
+        self.grid = np.zeros((num_categories + 2, self.cells, self.cells), dtype=np.uint8)
+        self.blocked = np.zeros((self.cells, self.cells), dtype=bool)
+        self.bbox: tuple[int, int, int, int] | None = None  # explored rows/cols [r0, r1, c0, c1)
+        self.mapped_categories: set[int] = set()
+
+    # ----------------------------------------------------------------- coordinates
+    def reset(self) -> None:
+        self.grid[:] = 0
+        self.blocked[:] = False
+        self.bbox = None
+        self.mapped_categories.clear()
+
+    @property
+    def obstacles(self) -> np.ndarray:
+        return self.grid[OBSTACLES]
+
+    @property
+    def explored(self) -> np.ndarray:
+        return self.grid[EXPLORED]
+
+    def category(self, category_id: int) -> np.ndarray:
+        if not 1 <= category_id <= self.num_categories:
+            raise ValueError(f"category id {category_id} outside 1..{self.num_categories}")
+        return self.grid[category_id + CATEGORY_OFFSET]
+
+    def to_cells(self, forward: np.ndarray, left: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        res = self.config.cell_size_m
+        rows = np.floor(-np.asarray(left) / res + 0.5).astype(np.int64) + self.centre
+        cols = np.floor(np.asarray(forward) / res + 0.5).astype(np.int64) + self.centre
+        return rows, cols
+
+    def to_metres(self, rows: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cell centres -> (forward, left) metres in the start frame."""
+        res = self.config.cell_size_m
+        fwd = (np.asarray(cols, dtype=np.float64) - self.centre) * res
+        left = -(np.asarray(rows, dtype=np.float64) - self.centre) * res
+        return fwd, left
+
+    def pose_cell(self, pose: AgentPose) -> tuple[int, int]:
+        r, c = self.to_cells(np.array(pose.forward_m), np.array(pose.left_m))
+        r = int(np.clip(r, 0, self.cells - 1))
+        c = int(np.clip(c, 0, self.cells - 1))
+        return r, c
+
+    def _window(self, r: int, c: int, radius: int) -> tuple[int, int, int, int]:
+        return (
+            max(r - radius, 0),
+            min(r + radius + 1, self.cells),
+            max(c - radius, 0),
+            min(c + radius + 1, self.cells),
+        )
+
+    def _grow_bbox(self, r0: int, r1: int, c0: int, c1: int) -> None:
+        if self.bbox is None:
+            self.bbox = (r0, r1, c0, c1)
+        else:
+            b = self.bbox
+            self.bbox = (min(b[0], r0), max(b[1], r1), min(b[2], c0), max(b[3], c1))
+
+    # ----------------------------------------------------------------- update
+    def update(
+        self,
+        depth: np.ndarray,
+        semantic: np.ndarray | None,
+        pose: AgentPose,
+        tilt_rad: float = 0.0,
+    ) -> None:
+        cfg, cam = self.config, self.camera
+        res = cfg.cell_size_m
+        stride = cfg.pixel_stride
+        pc = camera_points(depth, cam, tilt_rad, pose, stride)
+        ar, ac = self.pose_cell(pose)
+        r0, r1, c0, c1 = self._window(ar, ac, self.window_radius)
+        wh, ww = r1 - r0, c1 - c0
+        n = wh * ww
+
+        rows, cols = self.to_cells(pc.forward, pc.left)
+        inside = (rows >= r0) & (rows < r1) & (cols >= c0) & (cols < c1)
+        local = (rows - r0) * ww + (cols - c0)
+        band = (pc.up >= cfg.obstacle_min_height_m) & (
+            pc.up <= cam.camera_height_m + cfg.obstacle_above_camera_m
+        )
+        obs_pts = inside & band
+        obstacle = np.bincount(local[obs_pts], minlength=n) >= cfg.obstacle_min_points
+        explored = np.bincount(local[inside], minlength=n) > 0
+        explored = ndimage.binary_closing(explored.reshape(wh, ww), structure=_CLOSE)
+        explored |= self._free_rays(pc.range_m, pc.bearing, band, pose, (r0, r1, c0, c1))
+        self._mark_disc(explored, ar - r0, ac - c0, cfg.agent_clear_radius_m / res)
+
+        win = np.s_[r0:r1, c0:c1]
+        np.bitwise_or(self.grid[OBSTACLES][win], obstacle.reshape(wh, ww), out=self.grid[0][win])
+        np.bitwise_or(self.grid[EXPLORED][win], explored, out=self.grid[EXPLORED][win])
+
+        if semantic is not None:
+            self._update_categories(semantic, pc.pixel_index, inside, local, (r0, r1, c0, c1))
+
+        er = np.flatnonzero(explored.any(axis=1))
+        ec = np.flatnonzero(explored.any(axis=0))
+        if er.size:
+            self._grow_bbox(r0 + er[0], r0 + er[-1] + 1, c0 + ec[0], c0 + ec[-1] + 1)
+
+    def _update_categories(
+        self,
+        semantic: np.ndarray,
+        pixel_index: np.ndarray,
+        inside: np.ndarray,
+        local: np.ndarray,
+        window: tuple[int, int, int, int],
+    ) -> None:
+        sem = np.asarray(semantic)
+        if sem.ndim == 3:
+            sem = sem[..., 0]
+        if sem.shape != (self.camera.height, self.camera.width):
+            raise ValueError(
+                f"semantic shape {sem.shape} does not match sensor "
+                f"{self.camera.height}x{self.camera.width}"
+            )
+        stride = self.config.pixel_stride
+        labels = sem[::stride, ::stride].ravel()[pixel_index]
+        sel = inside & (labels > 0) & (labels <= self.num_categories)
+        if not sel.any():
+            return
+        labels = labels[sel]
+        loc = local[sel]
+        r0, r1, c0, c1 = window
+        wh, ww = r1 - r0, c1 - c0
+        for cid in np.unique(labels):  # loop over the few categories in view, not points
+            counts = np.bincount(loc[labels == cid], minlength=wh * ww)
+            hit = (counts >= self.config.category_min_points).reshape(wh, ww)
+            if hit.any():
+                ch = self.grid[int(cid) + CATEGORY_OFFSET]
+                np.bitwise_or(ch[r0:r1, c0:c1], hit, out=ch[r0:r1, c0:c1])
+                self.mapped_categories.add(int(cid))
+
+    def _free_rays(
+        self,
+        rng: np.ndarray,
+        bearing: np.ndarray,
+        obstacle_band: np.ndarray,
+        pose: AgentPose,
+        window: tuple[int, int, int, int],
+    ) -> np.ndarray:
+        """Cells swept by rays from the camera to the first obstacle in each bearing bin."""
+        cfg = self.config
+        res = cfg.cell_size_m
+        r0, r1, c0, c1 = window
+        out = np.zeros((r1 - r0, c1 - c0), dtype=bool)
+        if rng.size == 0:
+            return out
+        bin_w = math.radians(cfg.ray_bin_deg)
+        nbins = math.ceil(2 * math.pi / bin_w)
+        nr = self.window_radius + 1
+        b = np.clip(((bearing + math.pi) / bin_w).astype(np.int64), 0, nbins - 1)
+        rc = np.clip((rng / res).astype(np.int64), 0, nr - 1)
+        flat = b * nr + rc
+        any_hist = np.bincount(flat, minlength=nbins * nr).reshape(nbins, nr) > 0
+        obs_hist = np.bincount(flat[obstacle_band], minlength=nbins * nr).reshape(nbins, nr) > 0
+        has_any = any_hist.any(axis=1)
+        has_obs = obs_hist.any(axis=1)
+        first_obs = np.argmax(obs_hist, axis=1)
+        farthest = nr - 1 - np.argmax(any_hist[:, ::-1], axis=1)
+        free_cells = np.where(has_obs, first_obs, np.where(has_any, farthest + 1, 0))
+        active = np.flatnonzero(free_cells > 0)
+        if active.size == 0:
+            return out
+        free_m = free_cells[active] * res
+        steps = np.arange(0.0, free_m.max(), res / 2.0)
+        ang = (active + 0.5) * bin_w - math.pi + pose.heading_rad
+        s = steps[None, :]
+        keep = s < free_m[:, None]
+        fwd = pose.forward_m + s * np.cos(ang)[:, None]
+        left = pose.left_m + s * np.sin(ang)[:, None]
+        rows, cols = self.to_cells(fwd[keep], left[keep])
+        ok = (rows >= r0) & (rows < r1) & (cols >= c0) & (cols < c1)
+        out[rows[ok] - r0, cols[ok] - c0] = True
+        return out
+
+    @staticmethod
+    def _mark_disc(mask: np.ndarray, r: int, c: int, radius_cells: float) -> None:
+        rad = math.ceil(radius_cells)
+        rr, cc = np.ogrid[-rad : rad + 1, -rad : rad + 1]
+        disc = rr * rr + cc * cc <= radius_cells * radius_cells
+        h, w = mask.shape
+        ys, xs = np.nonzero(disc)
+        ys = ys + r - rad
+        xs = xs + c - rad
+        ok = (ys >= 0) & (ys < h) & (xs >= 0) & (xs < w)
+        mask[ys[ok], xs[ok]] = True
+
+    def mark_blocked(self, pose: AgentPose, depth_m: float, width_m: float) -> None:
+        """Mark the cells just in front of the agent as blocked (after a collision)."""
+        res = self.config.cell_size_m
+        along = np.arange(res, depth_m + res / 2, res / 2)
+        across = np.arange(-width_m / 2, width_m / 2 + res / 4, res / 2)
+        a, x = np.meshgrid(along, across)
+        ch, sh = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+        fwd = pose.forward_m + a * ch - x * sh
+        left = pose.left_m + a * sh + x * ch
+        rows, cols = self.to_cells(fwd.ravel(), left.ravel())
+        ok = (rows >= 0) & (rows < self.cells) & (cols >= 0) & (cols < self.cells)
+        self.blocked[rows[ok], cols[ok]] = True

@@ -1,0 +1,33 @@
+"""FMM path planning on the traversable map and the deterministic local policy."""
+
+from nav_agent.planning.fmm import distance_field, downsample_any, traversable_map
+from nav_agent.planning.local_policy import (
+    FORWARD,
+    LOOK_DOWN,
+    LOOK_UP,
+    STOP,
+    TURN_LEFT,
+    TURN_RIGHT,
+    heading_to,
+    line_of_sight,
+    local_action,
+    wrap_angle,
+)
+from nav_agent.planning.stop_rule import stop_check
+
+__all__ = [
+    "FORWARD",
+    "LOOK_DOWN",
+    "LOOK_UP",
+    "STOP",
+    "TURN_LEFT",
+    "TURN_RIGHT",
+    "distance_field",
+    "downsample_any",
+    "heading_to",
+    "line_of_sight",
+    "local_action",
+    "stop_check",
+    "traversable_map",
+    "wrap_angle",
+]

@@ -1,0 +1,42 @@
+"""The stop rule: stop only when a mapped target cell is within reach and in sight.
+
+The agent believes it is next to the target when the nearest mapped target cell with a
+straight line of sight (no obstacle cell between, target cells themselves excluded) is
+within `stop_distance_m` (0.7 m by default, well inside the benchmark's 1 m success radius).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from nav_agent.planning.local_policy import line_of_sight
+
+
+def stop_check(
+    target: np.ndarray,
+    obstacles: np.ndarray,
+    agent: tuple[int, int],
+    cell_size_m: float,
+    stop_distance_m: float,
+) -> tuple[bool, float]:
+    """(stop?, distance in metres to the nearest target cell in sight; inf if none)."""
+    rad = math.ceil(stop_distance_m / cell_size_m)
+    r, c = agent
+    h, w = target.shape
+    r0, r1 = max(r - rad, 0), min(r + rad + 1, h)
+    c0, c1 = max(c - rad, 0), min(c + rad + 1, w)
+    tr, tc = np.nonzero(target[r0:r1, c0:c1])
+    if tr.size == 0:
+        return False, math.inf
+    tr, tc = tr + r0, tc + c0
+    d = np.hypot(tr - r, tc - c) * cell_size_m
+    order = np.argsort(d)
+    free = ~(obstacles[r0:r1, c0:c1].astype(bool) & ~target[r0:r1, c0:c1].astype(bool))
+    for i in order[:64]:
+        if d[i] > stop_distance_m:
+            break
+        if line_of_sight(free, (r - r0, c - c0), (int(tr[i]) - r0, int(tc[i]) - c0)):
+            return True, float(d[i])
+    return False, float(d[order[0]])

@@ -1,0 +1,206 @@
+"""Clients of the room reasoner's POST /affinity (contract 3), over HTTP or in-process.
+
+Both expose `affinity(body: dict) -> dict` taking and returning the JSON bodies of the HTTP
+endpoint, so the agent's decisions do not depend on the transport.
+
+- `HTTPReasonerClient`: one pooled `httpx.Client` with explicit connect/read timeouts. A call
+  is tried up to `max_attempts` times on connection errors, timeouts, 429 and 503, waiting
+  with exponential backoff (`backoff_initial_s` doubled, capped at `backoff_max_s`) or the
+  server's Retry-After (capped at `retry_after_cap_s`). When the attempts are used up it
+  raises `ReasonerUnavailable` and refuses further calls for `cooldown_s` (or the
+  Retry-After) without touching the network, so an absent service costs an episode little;
+  after the cooldown it tries again. Other 4xx/5xx raise `ReasonerRequestError` with the
+  server's message.
+- `InProcessReasonerClient`: wraps `room_reasoner.inprocess.InProcessReasoner` (imported
+  lazily; optional extra `inprocess`).
+
+`check_affinity_response` validates a response against the request (one affinity and one
+distribution per frontier) and raises `ReasonerResponseError` otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any, Protocol
+
+import httpx
+
+from nav_agent.config import ReasonerClientConfig
+
+RETRY_STATUS = (429, 503)
+
+
+class ReasonerError(RuntimeError):
+    """Base class of reasoner failures; the agent falls back to mixed criteria on any."""
+
+
+class ReasonerUnavailable(ReasonerError):
+    """The service could not be reached (or stayed overloaded) within the bounded retries."""
+
+
+class ReasonerRequestError(ReasonerError):
+    """The service answered with an error other than 429/503."""
+
+    def __init__(self, status: int, message: str) -> None:
+        super().__init__(f"reasoner answered {status}: {message}")
+        self.status = status
+
+
+class ReasonerResponseError(ReasonerError):
+    """The response does not match the request."""
+
+
+class ReasonerClient(Protocol):
+    def affinity(self, body: dict[str, Any]) -> dict[str, Any]: ...
+
+
+def _retry_after_s(response: httpx.Response) -> float | None:
+    value = response.headers.get("Retry-After")
+    if value is None:
+        return None
+    try:
+        seconds = float(value)
+    except ValueError:
+        return None
+    return seconds if math.isfinite(seconds) and seconds >= 0 else None
+
+
+def _error_message(response: httpx.Response) -> str:
+    try:
+        data = response.json()
+    except ValueError:
+        return response.text[:200]
+    if isinstance(data, dict):
+        for key in ("detail", "error", "message"):
+            if key in data:
+                return str(data[key])[:500]
+    return str(data)[:500]
+
+
+class HTTPReasonerClient:
+    def __init__(
+        self,
+        config: ReasonerClientConfig | None = None,
+        *,
+        transport: httpx.BaseTransport | None = None,
+        sleep: Callable[[float], None] = time.sleep,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.config = config or ReasonerClientConfig()
+        cfg = self.config
+        self._client = httpx.Client(
+            base_url=cfg.base_url,
+            timeout=httpx.Timeout(cfg.read_timeout_s, connect=cfg.connect_timeout_s),
+            limits=httpx.Limits(
+                max_connections=cfg.max_connections, max_keepalive_connections=cfg.max_connections
+            ),
+            transport=transport,
+        )
+        self._sleep = sleep
+        self._clock = clock
+        self._blocked_until = 0.0
+        self.attempts = 0  # HTTP requests sent, for tests and logs
+
+    def close(self) -> None:
+        self._client.close()
+
+    def __enter__(self) -> HTTPReasonerClient:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
+        return self._post("/affinity", body)
+
+    def _post(self, path: str, body: dict[str, Any]) -> dict[str, Any]:
+        cfg = self.config
+        now = self._clock()
+        if now < self._blocked_until:
+            raise ReasonerUnavailable(
+                f"reasoner in cooldown for {self._blocked_until - now:.1f} s after a failure"
+            )
+        delay = cfg.backoff_initial_s
+        last = "no attempt made"
+        retry_after: float | None = None
+        for attempt in range(cfg.max_attempts):
+            if attempt > 0:
+                wait = min(retry_after, cfg.retry_after_cap_s) if retry_after is not None else delay
+                self._sleep(wait)
+                delay = min(delay * 2, cfg.backoff_max_s)
+            retry_after = None
+            self.attempts += 1
+            try:
+                response = self._client.post(path, json=body)
+            except (httpx.TransportError, httpx.TimeoutException) as exc:
+                last = f"{type(exc).__name__}: {exc}"
+                continue
+            if response.status_code in RETRY_STATUS:
+                retry_after = _retry_after_s(response)
+                last = f"status {response.status_code}: {_error_message(response)}"
+                continue
+            if response.status_code >= 400:
+                raise ReasonerRequestError(response.status_code, _error_message(response))
+            try:
+                data = response.json()
+            except ValueError as exc:
+                raise ReasonerResponseError(f"response is not JSON: {exc}") from exc
+            if not isinstance(data, dict):
+                raise ReasonerResponseError("response is not a JSON object")
+            return data
+        cooldown = cfg.cooldown_s
+        if retry_after is not None:
+            cooldown = max(cooldown, retry_after)
+        self._blocked_until = self._clock() + cooldown
+        raise ReasonerUnavailable(
+            f"reasoner at {cfg.base_url} unavailable after {cfg.max_attempts} attempts ({last})"
+        )
+
+
+class InProcessReasonerClient:
+    """The reasoner in the agent's own process (no HTTP); same bodies, same decisions."""
+
+    def __init__(self, settings: Any = None, reasoner: Any = None) -> None:
+        if reasoner is None:
+            try:
+                from room_reasoner.inprocess import InProcessReasoner
+            except ImportError as exc:  # optional extra `inprocess`
+                raise ReasonerError(
+                    "the in-process reasoner needs the room_reasoner package "
+                    "(pip install 'hro-nav-agent[inprocess]')"
+                ) from exc
+            reasoner = InProcessReasoner(settings) if settings is not None else InProcessReasoner()
+        self._reasoner = reasoner
+
+    def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
+        try:
+            out = self._reasoner.affinity(body)
+        except ReasonerError:
+            raise
+        except Exception as exc:  # the in-process reasoner's own validation errors
+            raise ReasonerRequestError(getattr(exc, "status_code", 400), str(exc)) from exc
+        if not isinstance(out, dict):
+            raise ReasonerResponseError("in-process reasoner returned a non-dict")
+        return out
+
+
+def check_affinity_response(body: dict[str, Any], response: dict[str, Any]) -> None:
+    n = len(body["frontiers"])
+    aff = response.get("affinities")
+    if not isinstance(aff, list) or len(aff) != n:
+        raise ReasonerResponseError(f"expected {n} affinities, got {aff!r}")
+    if not all(isinstance(a, int | float) and math.isfinite(a) and a >= 0 for a in aff):
+        raise ReasonerResponseError(f"affinities must be finite numbers >= 0, got {aff!r}")
+    if body.get("method", "room") == "room":
+        dists = response.get("distributions")
+        rooms = response.get("rooms")
+        if not isinstance(rooms, list) or not isinstance(dists, list) or len(dists) != n:
+            raise ReasonerResponseError(
+                "room method response needs rooms and one distribution per frontier"
+            )
+        if any(not isinstance(d, list) or len(d) != len(rooms) for d in dists):
+            raise ReasonerResponseError("each distribution must have one value per room")
+        if not isinstance(response.get("target_rooms"), list):
+            raise ReasonerResponseError("room method response needs target_rooms")
