@@ -7,7 +7,8 @@
 - Mixed criteria: S_MC = alpha * area / max area + beta * (1 - d / max d), with d the FMM
   path distance from the agent to the frontier point. Nearness, not distance, is scored, so a
   nearer frontier scores higher; both terms are in [0, 1] and normalised over the frontiers
-  of one decision (a single frontier scores alpha + beta).
+  of one decision (linear in d: the farthest frontier gets nearness 0, so a single
+  frontier scores alpha).
 - Objects of a frontier: categories with a mapped cell in a window_w_m x window_h_m window
   (3 m x 3 m by default) centred on the frontier point, most cells first.
 - Final score: a * affinity / max affinity + (1 - a) * S_MC (affinity term 0 when all are 0).

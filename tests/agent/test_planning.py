@@ -1,0 +1,111 @@
+"""FMM distance fields, the deterministic local policy and the stop rule."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from nav_agent.planning import (
+    FORWARD,
+    STOP,
+    TURN_LEFT,
+    TURN_RIGHT,
+    distance_field,
+    downsample_any,
+    local_action,
+    stop_check,
+    traversable_map,
+)
+
+RES = 0.1
+
+
+def test_fmm_goes_around_a_wall_and_marks_unreachable_inf():
+    obst = np.zeros((40, 40), bool)
+    obst[5:40, 20] = True  # wall with a gap at the top (rows 0..4)
+    trav = traversable_map(obst, inflation_cells=1.0)
+    goal = np.zeros_like(obst)
+    goal[30, 30] = True
+    d = distance_field(trav, goal, RES)
+    assert d[30, 30] == 0.0
+    straight = math.hypot(0, 20) * RES
+    assert d[30, 10] > straight + 2.0  # must go up through the gap and back down
+    closed = obst.copy()
+    closed[:, 20] = True
+    d2 = distance_field(traversable_map(closed, 1.0), goal, RES)
+    assert np.isinf(d2[30, 10]) and np.isfinite(d2[30, 35])
+    assert np.isinf(distance_field(trav, np.zeros_like(goal), RES)).all()
+
+
+def test_inflation_and_agent_clearing():
+    obst = np.zeros((20, 20), bool)
+    obst[10, :] = True
+    trav = traversable_map(obst, inflation_cells=2.0)
+    assert not trav[8, 5] and trav[7, 5]
+    cleared = traversable_map(obst, inflation_cells=2.0, agent=(8, 5), clear_radius_cells=3.0)
+    assert cleared[8, 5] and cleared[9, 5] and not cleared[10, 5]  # real obstacle stays
+
+
+def test_downsample_any():
+    m = np.zeros((5, 5), bool)
+    m[4, 4] = True
+    d = downsample_any(m, 2)
+    assert d.shape == (3, 3) and d[2, 2] and d.sum() == 1
+
+
+def field_to(goal_rc: tuple[int, int], shape=(60, 60)) -> tuple[np.ndarray, np.ndarray]:
+    trav = np.ones(shape, bool)
+    goal = np.zeros(shape, bool)
+    goal[goal_rc] = True
+    return distance_field(trav, goal, RES), trav
+
+
+@pytest.mark.parametrize(
+    ("goal", "heading_deg", "expected"),
+    [
+        ((30, 50), 0.0, FORWARD),  # goal straight ahead (+columns)
+        ((30, 50), 10.0, FORWARD),  # 10 degrees off: within the 15 degree band
+        ((30, 50), -20.0, TURN_LEFT),  # heading right of the goal: turn left (CCW)
+        ((10, 30), 0.0, TURN_LEFT),  # goal at smaller rows = to the left
+        ((50, 30), 0.0, TURN_RIGHT),
+        ((30, 5), 170.0, FORWARD),  # facing back toward the goal
+    ],
+)
+def test_local_action(goal, heading_deg, expected):
+    d, trav = field_to(goal)
+    action, sub = local_action(d, trav, (30, 30), math.radians(heading_deg), 5.0, 15.0)
+    assert action == expected
+    assert sub is not None and d[sub] < d[30, 30]
+
+
+def test_local_action_stops_at_the_goal_and_avoids_a_wall():
+    d, trav = field_to((30, 30))
+    assert local_action(d, trav, (30, 30), 0.0, 5.0, 15.0) == (STOP, None)
+    trav = np.ones((60, 60), bool)
+    trav[20:40, 33] = False  # wall between the agent and a goal straight ahead
+    goal = np.zeros_like(trav)
+    goal[30, 50] = True
+    d = distance_field(trav, goal, RES)
+    action, sub = local_action(d, trav, (30, 30), 0.0, 5.0, 15.0)
+    assert action in (TURN_LEFT, TURN_RIGHT)  # it must head for an end of the wall
+    assert abs(sub[0] - 30) >= 2
+
+
+def test_stop_rule_distance_and_line_of_sight():
+    res = 0.05
+    target = np.zeros((60, 60), bool)
+    obst = np.zeros((60, 60), bool)
+    target[30, 42] = True  # 12 cells = 0.6 m to the right of the agent at (30, 30)
+    obst |= target
+    ok, dist = stop_check(target, obst, (30, 30), res, 0.7)
+    assert ok and dist == pytest.approx(0.6)
+    far = np.zeros_like(target)
+    far[30, 49] = True  # 0.95 m: inside the 1 m success radius but beyond 0.7 m
+    assert stop_check(far, far.copy(), (30, 30), res, 0.7)[0] is False
+    wall = obst.copy()
+    wall[25:35, 36] = True  # an obstacle between agent and target
+    ok, _ = stop_check(target, wall, (30, 30), res, 0.7)
+    assert not ok
+    assert stop_check(np.zeros_like(target), obst, (30, 30), res, 0.7) == (False, math.inf)

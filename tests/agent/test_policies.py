@@ -1,0 +1,117 @@
+"""Frontier selection per policy, with a fake reasoner client."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nav_agent.config import FrontierConfig, PolicyConfig
+from nav_agent.frontiers import Frontier
+from nav_agent.policies import FrontierSelector
+from nav_agent.reasoner_client import ReasonerUnavailable
+
+
+def frontiers() -> list[Frontier]:
+    # (area, distance, objects): f0 best by mixed criteria, f2 sits next to a bed
+    spec = [
+        (40, 1.0, ["sofa"]),
+        (30, 2.0, ["sink"]),
+        (20, 3.0, ["bed", "pillow"]),
+        (10, 4.0, []),
+        (5, 9.0, ["toilet"]),
+    ]
+    out = []
+    for i, (a, d, objs) in enumerate(spec):
+        f = Frontier(cells=np.array([[i, 0]]), point=(i, 0), area=a, distance_m=d)
+        f.objects = objs
+        out.append(f)
+    return out
+
+
+class FakeReasoner:
+    def __init__(self, fail: bool = False) -> None:
+        self.bodies: list[dict] = []
+        self.fail = fail
+
+    def affinity(self, body):
+        self.bodies.append(body)
+        if self.fail:
+            raise ReasonerUnavailable("down")
+        aff = [0.9 if "bed" in f["objects"] else 0.1 for f in body["frontiers"]]
+        dists = [[0.8, 0.2] if "bed" in f["objects"] else [0.3, 0.7] for f in body["frontiers"]]
+        return {
+            "target": body["target"],
+            "target_rooms": ["bedroom"],
+            "affinities": aff,
+            "distributions": dists,
+            "rooms": ["bedroom", "kitchen"],
+        }
+
+
+def select(name: str, client=None, weight: float = 0.6):
+    sel = FrontierSelector(
+        PolicyConfig(name=name, affinity_weight=weight), FrontierConfig(), client
+    )
+    return sel, sel.choose(frontiers(), "bed")
+
+
+def test_nearest_takes_the_best_mixed_criteria_without_the_lm():
+    client = FakeReasoner()
+    _, d = select("nearest", client)
+    assert d.frontier.point == (0, 0) and not d.reasoner_called and client.bodies == []
+    assert len(d.candidates) == 4  # n = 4 best by mixed criteria
+    assert (4, 0) not in [f.point for f in d.candidates]
+
+
+def test_hro_one_call_for_all_candidates_and_the_final_score():
+    client = FakeReasoner()
+    sel, d = select("hro", client)
+    assert len(client.bodies) == 1 and sel.calls == 1
+    body = client.bodies[0]
+    assert body["method"] == "room" and body["target"] == "bed"
+    assert [f["objects"] for f in body["frontiers"]] == [["sofa"], ["sink"], ["bed", "pillow"], []]
+    assert d.frontier.point == (2, 0)  # the bed frontier wins with a = 0.6
+    for f in d.candidates:
+        expected = 0.6 * (f.affinity / 0.9) + 0.4 * f.mc_score
+        assert f.score == pytest.approx(expected)
+    _, d0 = select("hro", FakeReasoner(), weight=0.0)  # a = 0: pure mixed criteria
+    assert d0.frontier.point == (0, 0)
+
+
+def test_object_policy_uses_the_object_method():
+    client = FakeReasoner()
+    select("object", client)
+    assert client.bodies[0]["method"] == "object"
+
+
+def test_rt_scores_room_match_only():
+    client = FakeReasoner()
+    _, d = select("rt", client)
+    assert client.bodies[0]["method"] == "room"
+    assert [f.affinity for f in d.candidates] == [0.0, 0.0, 1.0, 0.0]
+    assert d.frontier.point == (2, 0)
+
+
+def test_random_is_seeded_and_draws_among_all_reachable():
+    picks = {select("random")[1].frontier.point for _ in range(3)}
+    assert len(picks) == 1  # same seed, same draw
+    sel = FrontierSelector(PolicyConfig(name="random", seed=0), FrontierConfig(), None)
+    seen = {sel.choose(frontiers(), "bed").frontier.point for _ in range(60)}
+    assert (4, 0) in seen  # not limited to the n best
+
+
+def test_degraded_on_failure_and_no_call_without_objects():
+    sel, d = select("hro", FakeReasoner(fail=True))
+    assert d.degraded and "down" in d.error and sel.failures == 1
+    assert d.frontier.point == (0, 0)  # falls back to mixed criteria
+    empty = frontiers()
+    for f in empty:
+        f.objects = []
+    client = FakeReasoner()
+    sel = FrontierSelector(PolicyConfig(name="hro"), FrontierConfig(), client)
+    d = sel.choose(empty, "bed")
+    assert client.bodies == [] and not d.degraded and d.frontier.point == (0, 0)
+    unreachable = frontiers()
+    for f in unreachable:
+        f.distance_m = float("inf")
+    assert sel.choose(unreachable, "bed").chosen is None
