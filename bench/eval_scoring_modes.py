@@ -1,0 +1,175 @@
+"""Top-1 accuracy and mean P(true room) of every scoring mode on real rooms.
+
+Data (read-only, outside the repository; the script exits with a message when absent):
+- ../shared/data/rooms/dev_rooms.json: rooms with ground-truth type and object list
+  (types outside the 7 rooms are mapped where the meaning is clear, otherwise skipped).
+- ../shared/data/houses/procthor-dev/*.jsonl.gz: every ProcTHOR room's roomType vs. the object
+  types whose position lies inside its floorPolygon (types from the asset database by assetId),
+  in two views: all object types (CamelCase split into words) and only the objects that the
+  agent's category table knows (what the agent sends).
+
+Usage: python bench/eval_scoring_modes.py [--backend packaged] [--model ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import gzip
+import json
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+from room_reasoner.backends import build_backend
+from room_reasoner.config import DEFAULT_ROOMS, SCORING_MODES, Settings
+from room_reasoner.engine import ReasonerEngine
+from room_reasoner.labels import normalize_label
+from room_reasoner.schemas import RoomDistributionRequest
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO / ".." / "shared" / "data"
+CATEGORIES = REPO / "services" / "nav_agent" / "nav_agent" / "data" / "categories.json"
+# Dev-room labels outside the 7 rooms that have an unambiguous equivalent; others are skipped.
+DEV_ROOM_MAP = {
+    "lounge": "living room",
+    "familyroom": "living room",
+    "tv": "living room",
+    "toilet": "bathroom",
+    "entryway/foyer/lobby": "hallway",
+}
+PROCTHOR_ROOM_MAP = {
+    "LivingRoom": "living room",
+    "Bedroom": "bedroom",
+    "Bathroom": "bathroom",
+    "Kitchen": "kitchen",
+    "DiningRoom": "dining room",
+    "Office": "office",
+    "Hallway": "hallway",
+}
+# Frontiers per request when evaluating (the agent's request size is ~4).
+REQUEST_FRONTIERS = 16
+
+Room = tuple[set[str], list[str]]  # acceptable true rooms, objects
+
+
+def dev_rooms(path: Path) -> list[Room]:
+    rooms = []
+    for entry in json.loads(path.read_text()):
+        truth = set()
+        for label in entry["room_type"].split(";"):
+            label = label.strip()
+            label = DEV_ROOM_MAP.get(label, label)
+            if label in DEFAULT_ROOMS:
+                truth.add(label)
+        if truth and entry["objects"]:
+            rooms.append((truth, list(entry["objects"])))
+    return rooms
+
+
+def _inside(x: float, z: float, poly: list[dict]) -> bool:
+    inside = False
+    n = len(poly)
+    for i in range(n):
+        x1, z1 = poly[i]["x"], poly[i]["z"]
+        x2, z2 = poly[(i + 1) % n]["x"], poly[(i + 1) % n]["z"]
+        if (z1 > z) != (z2 > z) and x < x1 + (z - z1) * (x2 - x1) / (z2 - z1):
+            inside = not inside
+    return inside
+
+
+def _walk(objects: list[dict]) -> Iterator[dict]:
+    for obj in objects:
+        yield obj
+        yield from _walk(obj.get("children") or [])
+
+
+def procthor_rooms(folder: Path, assets: Path, agent_view: bool) -> list[Room]:
+    type_of = {
+        a["assetId"]: t for t, items in json.loads(assets.read_text()).items() for a in items
+    }
+    table = json.loads(CATEGORIES.read_text())["procthor_types"] if agent_view else {}
+    rooms = []
+    for file in sorted(folder.glob("*.jsonl.gz")):
+        with gzip.open(file, "rt") as fh:
+            for line in fh:
+                house = json.loads(line)
+                objs = [
+                    (o["position"]["x"], o["position"]["z"], type_of.get(o["assetId"]))
+                    for o in _walk(house.get("objects", []))
+                ]
+                for room in house["rooms"]:
+                    truth = PROCTHOR_ROOM_MAP.get(room["roomType"])
+                    if truth is None:
+                        continue
+                    names = []
+                    for x, z, t in objs:
+                        if t is None or not _inside(x, z, room["floorPolygon"]):
+                            continue
+                        if agent_view:
+                            if t in table:
+                                names.append(table[t])
+                        else:
+                            names.append(normalize_label(t))
+                    if names:
+                        rooms.append(({truth}, names))
+    return rooms
+
+
+def evaluate(engine: ReasonerEngine, rooms: list[Room]) -> tuple[float, float]:
+    correct = 0
+    p_true = 0.0
+    labels = list(DEFAULT_ROOMS)
+    for i in range(0, len(rooms), REQUEST_FRONTIERS):
+        chunk = rooms[i : i + REQUEST_FRONTIERS]
+        req = RoomDistributionRequest(frontiers=[{"objects": objs[:64]} for _, objs in chunk])
+        for (truth, _), dist in zip(
+            chunk, engine.room_distribution(req).distributions, strict=True
+        ):
+            top = labels[max(range(len(dist)), key=dist.__getitem__)]
+            correct += top in truth
+            p_true += sum(p for lab, p in zip(labels, dist, strict=True) if lab in truth)
+    return correct / len(rooms), p_true / len(rooms)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--backend", default="packaged")
+    parser.add_argument("--model", default=None)
+    args = parser.parse_args()
+    dev = SHARED / "rooms" / "dev_rooms.json"
+    houses = SHARED / "houses" / "procthor-dev"
+    assets = SHARED / "procthor" / "asset-database.json"
+    if not (dev.is_file() and houses.is_dir() and assets.is_file()):
+        print(f"data not found under {SHARED.resolve()}; nothing to evaluate", file=sys.stderr)
+        return 1
+    sets = {
+        "dev_rooms": dev_rooms(dev),
+        "procthor (all types)": procthor_rooms(houses, assets, agent_view=False),
+        "procthor (agent categories)": procthor_rooms(houses, assets, agent_view=True),
+    }
+    base = Settings(backend=args.backend, model=args.model)
+    backend = build_backend(base)
+    backend.load()
+    print(f"backend={backend.name} model={backend.model_id}")
+    print("rooms per set: " + ", ".join(f"{k}={len(v)}" for k, v in sets.items()))
+    print()
+    header = "| mode | " + " | ".join(f"{k} top-1 | {k} P(true)" for k in sets) + " |"
+    print(header)
+    print("|" + "---|" * (1 + 2 * len(sets)))
+    for mode in SCORING_MODES:
+        engine = ReasonerEngine(base.with_overrides(scoring=mode), backend)
+        start = time.perf_counter()
+        cells = []
+        for rooms in sets.values():
+            acc, pt = evaluate(engine, rooms)
+            cells += [f"{acc:.3f}", f"{pt:.3f}"]
+        engine.close()
+        print(f"| {mode} | " + " | ".join(cells) + f" |  ({time.perf_counter() - start:.0f} s)")
+    chance = 1 / len(DEFAULT_ROOMS)
+    print(f"\nchance: top-1 {chance:.3f} (uniform P(true) {chance:.3f} per single-label room)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

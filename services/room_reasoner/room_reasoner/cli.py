@@ -1,0 +1,84 @@
+"""Command line: `hro-reasoner serve [--host 127.0.0.1] [--port 8000] [--backend ...]`."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+from room_reasoner.config import BACKENDS, SCORING_MODES, Settings, SettingsError
+from room_reasoner.errors import BackendConfigError, BackendUnavailable
+
+# Defaults of `serve`: loopback only unless the user asks for another interface.
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_PORT = 8000
+
+log = logging.getLogger("room_reasoner")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="hro-reasoner", description="HRO room reasoner")
+    sub = parser.add_subparsers(dest="command")
+    serve = sub.add_parser("serve", help="run the HTTP service")
+    serve.add_argument("--host", default=DEFAULT_HOST, help=f"bind address ({DEFAULT_HOST})")
+    serve.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port ({DEFAULT_PORT})")
+    serve.add_argument("--backend", choices=BACKENDS, help="auto (default), hf, packaged, openai")
+    serve.add_argument(
+        "--model", help="hf: model id or folder (default gpt2); openai: served model name"
+    )
+    serve.add_argument("--scoring", choices=SCORING_MODES, help="scoring mode")
+    serve.add_argument("--openai-base-url", help="openai backend: engine URL (vLLM)")
+    serve.add_argument("--device", help="torch device for hf/packaged (default cpu)")
+    serve.add_argument("--log-level", default="info", choices=["debug", "info", "warning"])
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        args = parser.parse_args(["serve", *(argv if argv is not None else sys.argv[1:])])
+    logging.basicConfig(
+        level=args.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s"
+    )
+    try:
+        settings = Settings.from_env().with_overrides(
+            backend=args.backend,
+            model=args.model,
+            scoring=args.scoring,
+            openai_base_url=args.openai_base_url,
+            device=args.device,
+        )
+    except SettingsError as exc:
+        print(f"hro-reasoner: {exc}", file=sys.stderr)
+        return 2
+
+    import uvicorn
+
+    from room_reasoner.app import create_app
+    from room_reasoner.service import ReasonerService
+
+    # Load before serving so a bad configuration fails here with a clear message; a remote
+    # engine that is merely down is retried in the background (503 until it answers).
+    service = ReasonerService(settings)
+    try:
+        service.start(background=False)
+    except BackendUnavailable as exc:
+        log.warning("%s; serving anyway, /readyz is 503 until it answers", exc.message)
+        service = ReasonerService(settings)
+        service.start(background=True)
+    except (BackendConfigError, SettingsError, OSError, ValueError) as exc:
+        print(f"hro-reasoner: cannot start backend {settings.backend!r}: {exc}", file=sys.stderr)
+        return 2
+    info = service.info()
+    log.info(
+        "serving model %s via backend %s (scoring %s) on http://%s:%d",
+        info["model"],
+        info["backend"],
+        info["scoring"],
+        args.host,
+        args.port,
+    )
+    app = create_app(settings, service=service)
+    uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level)
+    return 0

@@ -1,0 +1,95 @@
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from room_reasoner.labels import canonical_objects
+from room_reasoner.prompts import Prompt, room_prompt
+from room_reasoner.scoring import (
+    PromptScore,
+    continuation_mask,
+    mode_value,
+    score_prompts,
+    softmax,
+)
+
+ROOMS = ["living room", "bedroom", "bathroom", "kitchen", "dining room", "office", "hallway"]
+
+
+def hf_loss(model, tokenizer, text: str) -> float:
+    ids = tokenizer(text, return_tensors="pt").input_ids
+    with torch.inference_mode():
+        return float(model(input_ids=ids, labels=ids).loss)
+
+
+def sample_prompts() -> list[Prompt]:
+    objects = [("bed", "lamp"), ("toilet",), ("chair", "desk", "laptop", "monitor", "printer")]
+    return [room_prompt(o, r) for o in objects for r in ROOMS]
+
+
+def test_batched_sentence_mean_equals_unbatched_hf_loss(tiny_gpt2) -> None:
+    model, tokenizer = tiny_gpt2
+    prompts = sample_prompts()
+    # max_batch=8 mixes lengths in a batch, so padding is exercised.
+    scores = score_prompts(model, tokenizer, prompts, max_batch=8)
+    for prompt, score in zip(prompts, scores, strict=True):
+        expected = -hf_loss(model, tokenizer, prompt.text)
+        assert mode_value(score, "sentence_mean") == pytest.approx(expected, abs=1e-5)
+
+
+def test_batch_size_does_not_change_scores(tiny_gpt2) -> None:
+    model, tokenizer = tiny_gpt2
+    prompts = sample_prompts()
+    one = score_prompts(model, tokenizer, prompts, max_batch=1)
+    many = score_prompts(model, tokenizer, prompts, max_batch=64)
+    for a, b in zip(one, many, strict=True):
+        assert a.total_tokens == b.total_tokens and a.cont_tokens == b.cont_tokens
+        assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=1e-4)
+
+
+def test_continuation_tokens_are_the_room_tokens(tiny_gpt2) -> None:
+    model, tokenizer = tiny_gpt2
+    prompt = room_prompt(("bed",), "dining room")
+    (score,) = score_prompts(model, tokenizer, [prompt], max_batch=4)
+    cont_ids = tokenizer(prompt.continuation).input_ids  # " dining room." -> 3 tokens
+    assert score.cont_tokens == len(cont_ids) == 3
+    full = tokenizer(prompt.text).input_ids
+    assert score.total_tokens == len(full) - 1
+
+
+def test_continuation_mask_from_offsets() -> None:
+    # special token (0, 0), prefix tokens, then a token starting right at the cut.
+    assert continuation_mask([(0, 0), (0, 1), (1, 6), (6, 13)], 6) == [False, False, False, True]
+    # a token straddling the cut counts as continuation
+    assert continuation_mask([(0, 4), (4, 9)], 6) == [False, True]
+
+
+def test_mode_values() -> None:
+    s = PromptScore(total_logprob=-20.0, total_tokens=10, cont_logprob=-3.0, cont_tokens=2)
+    assert mode_value(s, "sentence_mean") == -2.0
+    assert mode_value(s, "room_loglik") == -3.0
+    assert mode_value(s, "room_mean") == -1.5
+    assert mode_value(s, "calibrated") == -3.0
+
+
+def test_softmax_sums_to_one_and_is_stable() -> None:
+    p = softmax([-1000.0, -1001.0, -999.0])
+    assert math.isclose(sum(p), 1.0) and p[2] > p[0] > p[1]
+    with pytest.raises(ValueError):
+        softmax([0.0, float("nan")])
+
+
+def test_empty_tokenizer_is_an_error(tiny_gpt2) -> None:
+    model, _ = tiny_gpt2
+
+    class Empty:
+        pad_token_id = 0
+        eos_token_id = 0
+
+        def __call__(self, texts, **_):
+            return {"input_ids": [[] for _ in texts], "offset_mapping": [[] for _ in texts]}
+
+    with pytest.raises(ValueError, match="fewer than 2 tokens"):
+        score_prompts(model, Empty(), [room_prompt(canonical_objects(["bed"]).kept, "bedroom")], 4)
