@@ -325,7 +325,10 @@ def _build_house(
             if box.category in goal_of_id:
                 goal_cells[goal_of_id[box.category]][cells[:, 0], cells[:, 1]] = True
 
-    blocked = ndimage.binary_dilation(~floor | obstacles, structure=disk(AGENT_RADIUS_M / res))
+    # A cell is blocked when its centre lies within the agent radius of an obstacle cell's
+    # extent (approximated by the cell centre distance <= radius + half a cell).
+    clearance_cells = (AGENT_RADIUS_M + res / 2) / res
+    blocked = ndimage.binary_dilation(~floor | obstacles, structure=disk(clearance_cells))
     navigable = floor & ~blocked
     vertices, vcats = mesh.build()
     return SceneGeometry(
@@ -403,3 +406,14 @@ def load_houses(path: str | Path, assets: AssetTable | None = None) -> list[Scen
         for name, house in read_house_file(file):
             scenes.append(scene_from_house(house, name, file, assets))
     return scenes
+
+
+def example_houses_path() -> Path:
+    """The folder of example houses shipped in the package (data/houses)."""
+    from importlib import resources
+
+    return Path(str(resources.files("nav_agent").joinpath("data/houses")))
+
+
+def load_example_houses() -> list[Scene]:
+    return load_houses(example_houses_path())
