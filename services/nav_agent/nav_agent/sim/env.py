@@ -172,7 +172,7 @@ class ObjectNavEnv:
         renderer = get_renderer(cfg.width, cfg.height, cfg.hfov_deg)
         eye = np.array([self.x, cfg.camera_height_m, self.z])
         rgb, depth, sem = renderer.render(
-            id(self.scene), geo.vertices, geo.vertex_categories, eye, self.heading, self.tilt
+            self.scene.uid, geo.vertices, geo.vertex_categories, eye, self.heading, self.tilt
         )
         hit = depth > 0
         depth = np.where(hit, np.clip(depth, cfg.min_depth_m, cfg.max_depth_m), 0.0)

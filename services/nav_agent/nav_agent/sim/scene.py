@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -14,6 +15,8 @@ from ..categories import load_categories
 from .config import GRID_RESOLUTION_M, SUCCESS_DISTANCE_M
 from .errors import SceneError
 from .geometry import GridFrame, disk
+
+_SCENE_UIDS = itertools.count(1)
 
 
 @dataclass
@@ -72,6 +75,8 @@ class Scene:
         self._geometry: SceneGeometry | None = None
         self._fields: dict[int, DistanceField] = {}
         self._lock = threading.Lock()
+        # Renderer cache key: unique per scene object and geometry build (never reused).
+        self.uid = next(_SCENE_UIDS)
 
     def __repr__(self) -> str:
         return f"Scene({self.name!r}, kind={self.kind!r}, floor={self.floor_id})"
@@ -124,6 +129,7 @@ class Scene:
         """Forget geometry and distance fields (the next use rebuilds them)."""
         self._geometry = None
         self._fields.clear()
+        self.uid = next(_SCENE_UIDS)
 
 
 def geodesic_distance(
