@@ -74,6 +74,7 @@ RECOVERY_TURNS = 3  # a recovery turns 90 degrees (3 x 30) to the freer side ...
 RECOVERY_FORWARDS = 2  # ... then moves forward twice
 MAX_IDLE_TURNS = 12  # turns without any frontier (a full circle) before giving up
 MAX_REPLANS_PER_STEP = 3  # goal changes within one step (reached / unreachable goals)
+FOOTPRINT_M = 0.1  # cells this close to the agent's centre are free for planning (its body)
 
 
 @dataclass
@@ -267,7 +268,7 @@ class HROAgent:
                     self.stop_reason = "target"
                     return STOP
                 if self.goal is None or self.goal.kind != "target":
-                    self._set_goal(Goal("target", tuple(target[0]), target))
+                    self._set_goal(Goal("target", (int(target[0, 0]), int(target[0, 1])), target))
                 else:
                     self.goal.cells = target
             elif (
@@ -301,10 +302,11 @@ class HROAgent:
         self._no_progress = 0
         self._target_stall = 0
 
-    def _drop_goal(self) -> None:
-        """Forget the current goal: blacklist a frontier, reject a target's mapped cells."""
+    def _drop_goal(self, remember: bool = True) -> None:
+        """Forget the current goal; with `remember`, blacklist a frontier's point or reject a
+        target's mapped cells so that later decisions skip them."""
         g = self.goal
-        if g is not None:
+        if g is not None and remember:
             if g.kind == "frontier":
                 self._blacklist.append(g.point)
             else:
@@ -409,7 +411,13 @@ class HROAgent:
         coarse = downsample_any(obst, f)
         infl = p.inflation_m / (m.config.cell_size_m * f)
         ar, ac = self.pose_cell
-        trav = traversable_map(coarse, infl, ((ar - r0) // f, (ac - c0) // f), infl + 1.0)
+        trav = traversable_map(
+            coarse,
+            infl,
+            ((ar - r0) // f, (ac - c0) // f),
+            clear_radius_cells=infl + 1.0,
+            footprint_cells=FOOTPRINT_M / (m.config.cell_size_m * f),
+        )
         return trav, f
 
     def _plan_step(self) -> int | None:
@@ -438,7 +446,8 @@ class HROAgent:
         agent = ((self.pose_cell[0] - r0) // f, (self.pose_cell[1] - c0) // f)
         here = float(dist[agent])
         if not math.isfinite(here):
-            self._drop_goal()
+            # the map changed since the decision (new obstacles closed the way): decide again
+            self._drop_goal(remember=self.goal.kind == "target")
             return None
         if here < self._best_goal_dist - p.progress_epsilon_m:
             self._best_goal_dist = here

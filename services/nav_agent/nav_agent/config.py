@@ -70,6 +70,8 @@ class MapConfig:
     agent_clear_radius_m: float = 0.3  # disc around the agent marked explored (it stands there)
     window_margin_m: float = 0.3  # local update window = max depth + this, around the agent
     pixel_stride: int = 1  # use every n-th depth pixel in both directions (1 = all)
+    far_margin_m: float = 0.05  # depth >= max depth - this is a clipped far hit: free space
+    # along the ray up to it, but no obstacle / explored / category point at it
 
     @property
     def map_cells(self) -> int:

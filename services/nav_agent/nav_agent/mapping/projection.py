@@ -46,6 +46,7 @@ class PointCloud:
     range_m: np.ndarray  # horizontal distance from the camera
     bearing: np.ndarray  # horizontal angle from the agent's heading, CCW positive
     pixel_index: np.ndarray  # flat index into the (strided) image
+    far: np.ndarray  # reading at the max depth: a clipped farther hit, not a surface there
 
 
 @lru_cache(maxsize=8)
@@ -63,10 +64,12 @@ def camera_points(
     tilt_rad: float,
     pose: AgentPose,
     stride: int = 1,
+    far_margin_m: float = 0.0,
 ) -> PointCloud:
     """Valid depth pixels as points (see `PointCloud`); the pixel indices let callers pick the
     matching semantic labels. Depth 0 (no reading) and values outside [min_depth, max_depth]
-    are dropped.
+    are dropped; readings within `far_margin_m` of the max depth are flagged `far` (the
+    simulator, like Habitat, clips farther hits to the max depth).
     """
     d = np.asarray(depth, dtype=np.float32)
     if d.ndim == 3:
@@ -93,4 +96,5 @@ def camera_points(
         range_m=np.hypot(fwd, left),
         bearing=np.arctan2(left, fwd),
         pixel_index=valid,
+        far=z >= cam.max_depth_m - far_margin_m,
     )

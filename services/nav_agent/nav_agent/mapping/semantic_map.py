@@ -14,6 +14,7 @@ binned into cell x height-band voxels (np.bincount, no per-point Python loop):
 - explored: every point's cell (all heights, closed by one 3 x 3 step to fill the gaps of
   distant floor points) plus the free space swept by rays from the camera to the first
   obstacle (or, with no obstacle, the farthest point) in each `ray_bin_deg` bearing bin;
+  readings at the max depth (farther hits clipped by the sensor) only extend these rays.
 - category c: cells with at least `category_min_points` points labelled c.
 
 The new window is fused with the previous map by a cell-wise max (logical or). A separate
@@ -115,14 +116,15 @@ class SemanticMap:
         cfg, cam = self.config, self.camera
         res = cfg.cell_size_m
         stride = cfg.pixel_stride
-        pc = camera_points(depth, cam, tilt_rad, pose, stride)
+        pc = camera_points(depth, cam, tilt_rad, pose, stride, cfg.far_margin_m)
         ar, ac = self.pose_cell(pose)
         r0, r1, c0, c1 = self._window(ar, ac, self.window_radius)
         wh, ww = r1 - r0, c1 - c0
         n = wh * ww
 
         rows, cols = self.to_cells(pc.forward, pc.left)
-        inside = (rows >= r0) & (rows < r1) & (cols >= c0) & (cols < c1)
+        in_window = (rows >= r0) & (rows < r1) & (cols >= c0) & (cols < c1)
+        inside = in_window & ~pc.far  # surface points
         local = (rows - r0) * ww + (cols - c0)
         band = (pc.up >= cfg.obstacle_min_height_m) & (
             pc.up <= cam.camera_height_m + cfg.obstacle_above_camera_m
@@ -131,7 +133,7 @@ class SemanticMap:
         obstacle = np.bincount(local[obs_pts], minlength=n) >= cfg.obstacle_min_points
         explored = np.bincount(local[inside], minlength=n) > 0
         explored = ndimage.binary_closing(explored.reshape(wh, ww), structure=_CLOSE)
-        explored |= self._free_rays(pc.range_m, pc.bearing, band, pose, (r0, r1, c0, c1))
+        explored |= self._free_rays(pc.range_m, pc.bearing, band & ~pc.far, pose, (r0, r1, c0, c1))
         self._mark_disc(explored, ar - r0, ac - c0, cfg.agent_clear_radius_m / res)
 
         win = np.s_[r0:r1, c0:c1]

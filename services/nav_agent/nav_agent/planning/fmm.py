@@ -2,8 +2,8 @@
 
 Obstacles are inflated by a disc (the agent's radius plus margin). Unknown cells are
 traversable (optimistic planning, as in SemExp). The agent's own surroundings are cleared of
-inflation (but not of real obstacles) so that an agent standing close to a wall still has a
-defined distance.
+inflation (but not of real obstacles beyond its footprint) so that an agent standing close
+to a wall still has a defined distance.
 """
 
 from __future__ import annotations
@@ -30,7 +30,11 @@ def traversable_map(
     inflation_cells: float,
     agent: tuple[int, int] | None = None,
     clear_radius_cells: float = 0.0,
+    footprint_cells: float = 0.0,
 ) -> np.ndarray:
+    """Cells the agent's centre may plan through. Around `agent`, inflation is removed within
+    `clear_radius_cells` and even mapped obstacles within `footprint_cells` (the agent stands
+    there, so they are mapping errors or collision marks under its own body)."""
     obstacles = obstacles.astype(bool)
     inflated = (
         ndimage.binary_dilation(obstacles, structure=disc(inflation_cells))
@@ -46,6 +50,11 @@ def traversable_map(
         c0, c1 = max(c - rad, 0), min(c + rad + 1, w)
         sub = d[r0 - (r - rad) : r1 - (r - rad), c0 - (c - rad) : c1 - (c - rad)]
         inflated[r0:r1, c0:c1] &= ~(sub & ~obstacles[r0:r1, c0:c1])
+        fp = disc(footprint_cells)
+        frad = fp.shape[0] // 2
+        for dr, dc in np.argwhere(fp) - frad:
+            if 0 <= r + dr < h and 0 <= c + dc < w:
+                inflated[r + dr, c + dc] = False
     return ~inflated
 
 
