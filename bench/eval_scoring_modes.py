@@ -18,14 +18,17 @@ import gzip
 import json
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from room_reasoner.backends import build_backend
+from room_reasoner.backends.base import ScoringBackend
 from room_reasoner.config import DEFAULT_ROOMS, SCORING_MODES, Settings
 from room_reasoner.engine import ReasonerEngine
 from room_reasoner.labels import normalize_label
+from room_reasoner.prompts import Prompt
 from room_reasoner.schemas import RoomDistributionRequest
+from room_reasoner.scoring import PromptScore
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO / ".." / "shared" / "data"
@@ -116,6 +119,28 @@ def procthor_rooms(folder: Path, assets: Path, agent_view: bool) -> list[Room]:
     return rooms
 
 
+class MemoBackend(ScoringBackend):
+    """Wraps a loaded backend and remembers every prompt's score: all modes derive from the
+    same per-prompt log-likelihoods, so each sentence is scored once for all modes."""
+
+    def __init__(self, inner: ScoringBackend) -> None:
+        self.inner = inner
+        self.name = inner.name
+        self.memo: dict[Prompt, PromptScore] = {}
+
+    @property
+    def model_id(self) -> str:
+        return self.inner.model_id
+
+    def load(self) -> None:
+        self.inner.load()
+
+    def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
+        todo = [p for p in prompts if p not in self.memo]
+        self.memo.update(zip(todo, self.inner.score(todo), strict=True))
+        return [self.memo[p] for p in prompts]
+
+
 def evaluate(engine: ReasonerEngine, rooms: list[Room]) -> tuple[float, float]:
     correct = 0
     p_true = 0.0
@@ -149,7 +174,7 @@ def main() -> int:
         "procthor (agent categories)": procthor_rooms(houses, assets, agent_view=True),
     }
     base = Settings(backend=args.backend, model=args.model)
-    backend = build_backend(base)
+    backend = MemoBackend(build_backend(base))
     backend.load()
     print(f"backend={backend.name} model={backend.model_id}")
     print("rooms per set: " + ", ".join(f"{k}={len(v)}" for k, v in sets.items()))

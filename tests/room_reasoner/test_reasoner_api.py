@@ -46,11 +46,16 @@ def test_room_distribution_contract(client) -> None:
 
 
 def test_rooms_override_and_label_normalisation(client) -> None:
-    body = {"frontiers": [{"objects": ["Potted_Plant", "sofa", "sofa"]}], "rooms": ["Attic", "garage"]}
+    body = {
+        "frontiers": [{"objects": ["Potted_Plant", "sofa", "sofa"]}],
+        "rooms": ["Attic", "garage"],
+    }
     data = client.post("/room-distribution", json=body).json()
     assert data["rooms"] == ["attic", "garage"]
     assert data["objects"] == [["potted plant", "sofa"]]
-    same = client.post("/room-distribution", json={**body, "frontiers": [{"objects": ["sofa", "potted plant"]}]})
+    same = client.post(
+        "/room-distribution", json={**body, "frontiers": [{"objects": ["sofa", "potted plant"]}]}
+    )
     assert same.json()["distributions"] == data["distributions"]
 
 
@@ -67,10 +72,14 @@ def test_affinity_room_method(client) -> None:
 
 
 def test_affinity_multi_room_target_takes_max(client) -> None:
-    data = client.post("/affinity", json={"target": "tv_monitor", "frontiers": BODY["frontiers"]}).json()
+    data = client.post(
+        "/affinity", json={"target": "tv_monitor", "frontiers": BODY["frontiers"]}
+    ).json()
     assert set(data["target_rooms"]) == {"living room", "bedroom"}
     idx = [DEFAULT_ROOMS.index(r) for r in data["target_rooms"]]
-    assert data["affinities"] == pytest.approx([max(d[i] for i in idx) for d in data["distributions"]])
+    assert data["affinities"] == pytest.approx(
+        [max(d[i] for i in idx) for d in data["distributions"]]
+    )
 
 
 def test_affinity_object_method(client) -> None:
@@ -153,14 +162,18 @@ def test_bad_affinity_requests_get_422(client, body) -> None:
 
 
 def test_malformed_json_and_wrong_content(client) -> None:
-    resp = client.post("/affinity", content=b"{not json", headers={"content-type": "application/json"})
+    resp = client.post(
+        "/affinity", content=b"{not json", headers={"content-type": "application/json"}
+    )
     assert_envelope(resp, 422)
     assert_envelope(client.post("/affinity", json=[1, 2]), 422)
 
 
 def test_huge_body_gets_413(client) -> None:
     big = b'{"frontiers": [{"objects": ["' + b"a" * (MAX_BODY_BYTES + 10) + b'"]}]}'
-    resp = client.post("/room-distribution", content=big, headers={"content-type": "application/json"})
+    resp = client.post(
+        "/room-distribution", content=big, headers={"content-type": "application/json"}
+    )
     assert_envelope(resp, 413, "body_too_large")
 
 

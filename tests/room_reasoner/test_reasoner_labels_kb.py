@@ -3,10 +3,10 @@ from __future__ import annotations
 import json
 
 import pytest
+from reasoner_paths import CATEGORIES
 
 from room_reasoner.knowledge_base import KnowledgeBase, load_default_kb
 from room_reasoner.labels import MAX_PROMPT_OBJECTS, canonical_objects, normalize_label
-from reasoner_paths import CATEGORIES
 
 
 @pytest.mark.parametrize(
@@ -59,6 +59,8 @@ def test_kb_file_errors_name_the_problem() -> None:
     with pytest.raises(ValueError, match="unknown 'sofa'"):
         KnowledgeBase.from_dict({"rooms": ["bedroom"], "targets": {}, "aliases": {"couch": "sofa"}})
     with pytest.raises(ValueError, match="bad rooms"):
-        KnowledgeBase.from_dict({"rooms": ["bedroom"], "targets": {"bed": ["attic"]}, "aliases": {}})
+        KnowledgeBase.from_dict(
+            {"rooms": ["bedroom"], "targets": {"bed": ["attic"]}, "aliases": {}}
+        )
     with pytest.raises(ValueError, match="needs"):
         KnowledgeBase.from_dict({"rooms": []})

@@ -1,0 +1,130 @@
+"""Reasoner speed for the agent's request shape (4 frontiers x 7 rooms), side by side:
+
+1. batched: one cache-cold request = all sentences in one forward pass (the service path);
+2. sequential: the same sentences scored one prompt at a time (the naive way);
+3. cache hit: the same request again (no forward pass);
+4. throughput with 1 and with 8 concurrent clients (cache-cold requests; the micro-batcher
+   merges concurrent requests into shared forward passes).
+
+Runs in-process through ReasonerService (the code behind the HTTP endpoints, without the HTTP
+layer). Usage: python bench/bench_reasoner.py [--backend packaged] [--model ...] [--scoring ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import statistics
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+from room_reasoner.config import DEFAULT_ROOMS, Settings
+from room_reasoner.engine import ROOM
+from room_reasoner.labels import canonical_objects
+from room_reasoner.service import ReasonerService
+
+# Request shape of the agent: 4 frontiers, each with up to 4 observed objects.
+FRONTIERS = 4
+OBJECTS_PER_FRONTIER = 4
+# Repetitions per measurement (kept small: one cold request takes ~1 s on a 2-core CPU).
+BATCHED_REPS = 5
+SEQUENTIAL_REPS = 3
+CACHE_REPS = 200
+THROUGHPUT_REQUESTS = 16
+CLIENTS = 8
+SEED = 0
+VOCAB = [
+    "chair", "sofa", "potted plant", "bed", "toilet", "tv", "dining table", "oven", "sink",
+    "refrigerator", "book", "clock", "vase", "cup", "bottle", "lamp", "desk", "dresser", "shelf",
+    "side table", "coffee table", "laptop", "painting", "pillow", "microwave", "toaster",
+    "bathtub", "shower", "towel", "stool", "ottoman", "candle", "box", "kettle",
+]  # fmt: skip
+
+
+class Requests:
+    """Cache-cold bodies: every request gets object sets never seen before."""
+
+    def __init__(self) -> None:
+        self.rng = random.Random(SEED)
+        self.seen: set[tuple[str, ...]] = set()
+
+    def frontier(self) -> dict:
+        while True:
+            objs = tuple(sorted(self.rng.sample(VOCAB, self.rng.randint(1, OBJECTS_PER_FRONTIER))))
+            if objs not in self.seen:
+                self.seen.add(objs)
+                return {"objects": list(objs)}
+
+    def body(self) -> dict:
+        return {"frontiers": [self.frontier() for _ in range(FRONTIERS)]}
+
+
+def timed(fn) -> float:
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--backend", default="packaged")
+    parser.add_argument("--model", default=None)
+    parser.add_argument("--scoring", default=None)
+    args = parser.parse_args()
+    settings = Settings.from_env().with_overrides(
+        backend=args.backend, model=args.model, scoring=args.scoring
+    )
+    svc = ReasonerService(settings)
+    load_s = timed(lambda: svc.start(background=False))
+    engine = svc.require_engine()
+    backend = engine.backend
+    print(f"backend={backend.name} model={backend.model_id} scoring={settings.scoring}")
+    print(f"threads={settings.resolved_torch_threads()} load+warm-up {load_s:.1f} s")
+    reqs = Requests()
+
+    batched = [timed(lambda: svc.room_distribution(reqs.body())) for _ in range(BATCHED_REPS)]
+
+    def one_at_a_time() -> None:
+        body = reqs.body()
+        prompts = [
+            ROOM.make(canonical_objects(f["objects"]).kept, room)
+            for f in body["frontiers"]
+            for room in DEFAULT_ROOMS
+        ]
+        for p in prompts:
+            backend.score([p])
+
+    sequential = [timed(one_at_a_time) for _ in range(SEQUENTIAL_REPS)]
+
+    hot = reqs.body()
+    svc.room_distribution(hot)
+    cache_hit = [timed(lambda: svc.room_distribution(hot)) for _ in range(CACHE_REPS)]
+
+    def throughput(clients: int) -> float:
+        bodies = [reqs.body() for _ in range(THROUGHPUT_REQUESTS)]
+        with ThreadPoolExecutor(clients) as pool:
+            wall = timed(lambda: list(pool.map(svc.room_distribution, bodies)))
+        return THROUGHPUT_REQUESTS / wall
+
+    tp1 = throughput(1)
+    tp8 = throughput(CLIENTS)
+    svc.close()
+
+    b, s, c = (
+        statistics.median(batched),
+        statistics.median(sequential),
+        statistics.median(cache_hit),
+    )
+    print(f"\n{FRONTIERS}-frontier request ({FRONTIERS * 7} sentences), medians:")
+    print(f"  batched (one forward pass)   {b * 1000:9.1f} ms")
+    print(f"  one prompt at a time         {s * 1000:9.1f} ms   -> batched is {s / b:.1f}x faster")
+    print(f"  cache hit                    {c * 1000:9.3f} ms   -> {b / c:.0f}x faster than cold")
+    print(f"  throughput, 1 client         {tp1:9.2f} req/s")
+    print(
+        f"  throughput, {CLIENTS} clients        {tp8:9.2f} req/s   -> {tp8 / tp1:.2f}x of 1 client"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,79 @@
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+from reasoner_paths import OPENAPI, REPO
+
+from room_reasoner.cli import build_parser, main
+from room_reasoner.config import Settings, SettingsError
+from room_reasoner.openapi_export import openapi_spec, render
+
+
+def test_openapi_file_matches_the_app() -> None:
+    assert OPENAPI.is_file(), "openapi/openapi.json missing: run `make openapi`"
+    assert json.loads(OPENAPI.read_text()) == openapi_spec(), (
+        "openapi/openapi.json is stale: run `make openapi`"
+    )
+    assert OPENAPI.read_text() == render()
+
+
+def test_openapi_has_the_endpoints_and_error_envelope() -> None:
+    spec = openapi_spec()
+    for path in ["/room-distribution", "/affinity", "/healthz", "/readyz", "/metrics", "/info"]:
+        assert path in spec["paths"]
+    responses = spec["paths"]["/affinity"]["post"]["responses"]
+    for code in ("413", "422", "429", "503"):
+        assert responses[code]["content"]["application/json"]["schema"]["$ref"].endswith(
+            "ErrorResponse"
+        )
+
+
+def test_export_writes_file(tmp_path) -> None:
+    out = tmp_path / "spec.json"
+    subprocess.run(
+        [sys.executable, "-m", "room_reasoner.openapi_export", str(out)], check=True, cwd=REPO
+    )
+    assert json.loads(out.read_text()) == openapi_spec()
+
+
+def test_cli_defaults_bind_loopback() -> None:
+    args = build_parser().parse_args(["serve"])
+    assert (args.host, args.port) == ("127.0.0.1", 8000)
+    args = build_parser().parse_args(
+        ["serve", "--backend", "hf", "--model", "gpt2", "--scoring", "room_loglik"]
+    )
+    assert (args.backend, args.model, args.scoring) == ("hf", "gpt2", "room_loglik")
+
+
+def test_cli_rejects_bad_values(capsys) -> None:
+    with pytest.raises(SystemExit):
+        main(["serve", "--scoring", "nonsense"])
+    assert "invalid choice" in capsys.readouterr().err
+
+
+def test_cli_openai_without_model_fails_cleanly(capsys, monkeypatch) -> None:
+    monkeypatch.delenv("HRO_MODEL", raising=False)
+    assert main(["serve", "--backend", "openai"]) == 2
+    assert "needs --model" in capsys.readouterr().err
+
+
+def test_module_entry_point_help() -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "room_reasoner", "serve", "--help"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert "--backend" in out.stdout and "--scoring" in out.stdout
+
+
+def test_settings_from_env() -> None:
+    s = Settings.from_env({"HRO_BACKEND": "hf", "HRO_CACHE_SIZE": "7", "HRO_SCORING": "room_mean"})
+    assert (s.backend, s.cache_size, s.scoring) == ("hf", 7, "room_mean")
+    with pytest.raises(SettingsError, match="HRO_CACHE_SIZE"):
+        Settings.from_env({"HRO_CACHE_SIZE": "many"})
+    with pytest.raises(SettingsError, match="scoring must be one of"):
+        Settings(scoring="best")  # type: ignore[arg-type]

@@ -1,0 +1,100 @@
+"""The packaged offline model: atomic conversion cache, and end-to-end runs with the real
+SmolLM2 (slow: loaded once per session by the packaged_backend fixture)."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from fastapi.testclient import TestClient
+
+from room_reasoner.app import create_app
+from room_reasoner.backends import packaged
+from room_reasoner.config import DEFAULT_ROOMS, Settings
+from room_reasoner.prompts import room_prompt
+from room_reasoner.scoring import mode_value, score_prompts
+
+
+class _FakeSaver:
+    def __init__(self, fail: bool) -> None:
+        self.fail = fail
+        self.config = type("C", (), {})()
+
+    def save_pretrained(self, folder) -> None:
+        (folder / "model.safetensors").write_bytes(b"partial")
+        if self.fail:
+            raise OSError("disk full")
+
+
+def test_conversion_is_atomic(tmp_path, monkeypatch) -> None:
+    import transformers
+
+    gguf = tmp_path / "pkg" / packaged.GGUF_FILE
+    gguf.parent.mkdir()
+    gguf.write_bytes(b"gguf")
+    monkeypatch.setattr(packaged, "packaged_gguf_path", lambda: gguf)
+    fail = {"value": True}
+    monkeypatch.setattr(
+        transformers.AutoModelForCausalLM,
+        "from_pretrained",
+        staticmethod(lambda *a, **k: _FakeSaver(fail["value"])),
+    )
+    monkeypatch.setattr(
+        transformers.AutoTokenizer,
+        "from_pretrained",
+        staticmethod(lambda *a, **k: _FakeSaver(False)),
+    )
+    cache = tmp_path / "cache"
+    with pytest.raises(OSError, match="disk full"):
+        packaged.ensure_converted(cache)
+    models = cache / "models"
+    assert list(models.iterdir()) == []  # no half-written copy, no temp folder left
+    fail["value"] = False
+    target = packaged.ensure_converted(cache)
+    assert target == packaged.converted_dir(cache)
+    assert (target / packaged.COMPLETE_MARKER).is_file()
+    # a second call reuses the copy without loading anything
+    monkeypatch.setattr(transformers.AutoModelForCausalLM, "from_pretrained", None)
+    assert packaged.ensure_converted(cache) == target
+
+
+@pytest.mark.slow
+def test_real_model_batched_loss_equals_hf_loss(packaged_backend) -> None:
+    model, tokenizer = packaged_backend.model, packaged_backend.tokenizer
+    prompts = [
+        room_prompt(o, r)
+        for o in [("bed", "lamp"), ("toilet", "sink", "bathtub")]
+        for r in DEFAULT_ROOMS
+    ]
+    scores = score_prompts(model, tokenizer, prompts, max_batch=16)
+    for prompt, score in zip(prompts[::3], scores[::3], strict=True):
+        ids = tokenizer(prompt.text, return_tensors="pt").input_ids
+        with torch.inference_mode():
+            loss = float(model(input_ids=ids, labels=ids).loss)
+        assert mode_value(score, "sentence_mean") == pytest.approx(-loss, abs=1e-5)
+
+
+@pytest.mark.slow
+def test_real_model_end_to_end(packaged_backend) -> None:
+    app = create_app(
+        Settings(backend="packaged"), backend=packaged_backend, load_in_background=False
+    )
+    with TestClient(app) as client:
+        body = {
+            "target": "toilet",
+            "frontiers": [
+                {"objects": ["toilet", "sink", "bathtub"]},
+                {"objects": ["oven", "refrigerator", "microwave"]},
+                {"objects": ["bed", "pillow", "dresser"]},
+                {"objects": []},
+            ],
+        }
+        data = client.post("/affinity", json=body).json()
+        rooms = data["labels"]
+        bathroom = data["distributions"][0]
+        assert rooms[max(range(7), key=bathroom.__getitem__)] == "bathroom"
+        kitchen = data["distributions"][1]
+        assert rooms[max(range(7), key=kitchen.__getitem__)] == "kitchen"
+        assert data["normalized"][0] == 1.0  # the bathroom frontier wins for a toilet
+        assert data["model"] == "SmolLM2-135M-Instruct" and data["backend"] == "packaged"
+        info = client.get("/info").json()
+        assert info["model"] == "SmolLM2-135M-Instruct" and info["revision"]
