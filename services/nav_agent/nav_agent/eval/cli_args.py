@@ -1,0 +1,120 @@
+"""Command-line flags of ``hro-eval`` and ``hro-compare`` and their validation."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+POLICIES = ("hro", "object", "rt", "nearest", "random")
+DEFAULT_EPISODES_PER_HOUSE = 3
+DEFAULT_SEED = 0
+
+
+class UsageError(Exception):
+    """A flag or an input path is wrong; the message names it."""
+
+
+def _add_common(parser: argparse.ArgumentParser) -> None:
+    src = parser.add_argument_group("episode source (one of)")
+    src.add_argument(
+        "--houses", type=Path, help="ProcTHOR house .json, JSON list, .jsonl.gz or folder"
+    )
+    src.add_argument("--episodes-per-house", type=int, default=DEFAULT_EPISODES_PER_HOUSE)
+    src.add_argument("--seed", type=int, default=DEFAULT_SEED, help="episode generator seed")
+    src.add_argument("--gibson-maps", type=Path, help="SemExp {split}_info.pbz2 map file")
+    src.add_argument(
+        "--gibson-episodes", type=Path, help="folder holding content/{scene}_episodes.json.gz"
+    )
+    src.add_argument("--max-episodes", type=int, default=None, help="run at most N episodes")
+    parser.add_argument(
+        "--out", type=Path, required=True, help="output folder (resumed if it exists)"
+    )
+    reasoner = parser.add_mutually_exclusive_group()
+    reasoner.add_argument("--reasoner-url", help="URL of a running room reasoner service")
+    reasoner.add_argument(
+        "--in-process-reasoner",
+        action="store_true",
+        help="load the LM in this process (the default when no URL is given)",
+    )
+    parser.add_argument("--backend", default=None, help="reasoner backend when started here")
+    parser.add_argument("--model", default=None, help="reasoner model when started here")
+    parser.add_argument("--scoring", default=None, help="reasoner scoring mode when started here")
+    parser.add_argument("--workers", type=int, default=1, help="episode worker processes")
+    parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="local",
+        default=None,
+        metavar="ADDRESS",
+        help="run episodes as Ray tasks (local Ray when no address is given)",
+    )
+    parser.add_argument("--semantic", choices=("gt", "noisy"), default="gt")
+    parser.add_argument("--video", action="store_true", help="write a GIF per episode")
+    parser.add_argument("--resolution", default="160x120", help="sensor WIDTHxHEIGHT")
+    parser.add_argument("--max-steps", type=int, default=500)
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def eval_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="hro-eval", description="Run one navigation policy over ObjectNav episodes."
+    )
+    _add_common(parser)
+    parser.add_argument("--policy", choices=POLICIES, default="hro")
+    return parser
+
+
+def compare_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="hro-compare", description="Run several policies on the same episodes."
+    )
+    _add_common(parser)
+    parser.add_argument("--policies", default=",".join(POLICIES), help="comma-separated list")
+    return parser
+
+
+def parse_resolution(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(part) for part in text.lower().split("x"))
+    except ValueError as exc:
+        raise UsageError(f"--resolution must look like 160x120, got {text!r}") from exc
+    if not (16 <= width <= 4096 and 16 <= height <= 4096):
+        raise UsageError(f"--resolution {text!r} is outside 16..4096 pixels per side")
+    return width, height
+
+
+def parse_policies(text: str) -> list[str]:
+    names = [p.strip() for p in text.split(",") if p.strip()]
+    bad = [p for p in names if p not in POLICIES]
+    if bad or not names:
+        raise UsageError(f"--policies: unknown {bad or text!r}; choose from {', '.join(POLICIES)}")
+    return names
+
+
+def validate(args: argparse.Namespace) -> None:
+    """Check the flag combination and that input paths exist; raise UsageError naming the flag."""
+    has_houses = args.houses is not None
+    has_gibson = args.gibson_maps is not None or args.gibson_episodes is not None
+    if has_houses == has_gibson:
+        raise UsageError("give either --houses PATH or --gibson-maps FILE --gibson-episodes DIR")
+    if has_gibson and (args.gibson_maps is None or args.gibson_episodes is None):
+        raise UsageError("--gibson-maps and --gibson-episodes go together")
+    for flag, path in (
+        ("--houses", args.houses),
+        ("--gibson-maps", args.gibson_maps),
+        ("--gibson-episodes", args.gibson_episodes),
+    ):
+        if path is not None and not path.exists():
+            raise UsageError(f"{flag}: {path} does not exist")
+    for flag, value, low in (
+        ("--workers", args.workers, 1),
+        ("--episodes-per-house", args.episodes_per_house, 1),
+        ("--max-steps", args.max_steps, 1),
+    ):
+        if value < low:
+            raise UsageError(f"{flag} must be >= {low}, got {value}")
+    if args.max_episodes is not None and args.max_episodes < 1:
+        raise UsageError(f"--max-episodes must be >= 1, got {args.max_episodes}")
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out: {args.out} exists and is not a folder")
+    parse_resolution(args.resolution)

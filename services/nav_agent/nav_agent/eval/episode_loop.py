@@ -1,0 +1,107 @@
+"""Run one episode: env and agent in a loop until the env says done; optional GIF."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nav_agent.agent import HROAgent
+from nav_agent.eval.records import EpisodeRecord, classify_failure
+from nav_agent.sim import Episode, EpisodeRecorder, ObjectNavEnv
+
+VIDEO_EVERY_N_STEPS = 1  # every step becomes a GIF frame (500 frames at most)
+
+
+def start_frame_to_world(
+    episode: Episode, forward: np.ndarray, left: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Agent start-frame metres (forward, left) -> world (x, z); heading 0 looks along -z."""
+    x0, _, z0 = episode.start_position
+    h0 = episode.start_heading
+    fx, fz = -math.sin(h0), -math.cos(h0)
+    lx, lz = -math.cos(h0), math.sin(h0)
+    return x0 + forward * fx + left * lx, z0 + forward * fz + left * lz
+
+
+def _cells_to_world(agent: HROAgent, episode: Episode, cells: list[tuple[int, int]]) -> list:
+    if not cells:
+        return []
+    rows = np.array([c[0] for c in cells])
+    cols = np.array([c[1] for c in cells])
+    fwd, left = agent.semantic_map.to_metres(rows, cols)
+    xs, zs = start_frame_to_world(episode, fwd, left)
+    return list(zip(xs.tolist(), zs.tolist(), strict=True))
+
+
+def run_episode(
+    env: ObjectNavEnv,
+    agent: HROAgent,
+    *,
+    policy: str,
+    video_path: Path | None = None,
+) -> EpisodeRecord:
+    episode = env.episode
+    started = time.perf_counter()
+    obs = env.reset()
+    agent.reset(int(obs["objectgoal"][0]), seed=_episode_seed(episode))
+    recorder = EpisodeRecorder(env.scene, episode.goal) if video_path is not None else None
+    done = False
+    called_stop = False
+    info: dict[str, Any] = {}
+    while not done:
+        action = agent.act(obs)
+        called_stop = action == 0
+        obs, done, info = env.step(action)
+        if recorder is not None and env.steps % VIDEO_EVERY_N_STEPS == 0:
+            _add_frame(recorder, env, agent, episode, obs)
+    metrics = info["metrics"]
+    if recorder is not None:
+        recorder.save_gif(video_path)
+    success = bool(metrics["success"])
+    return EpisodeRecord(
+        scene=episode.scene if episode.floor_id == 0 else f"{episode.scene}:{episode.floor_id}",
+        episode_id=str(episode.episode_id),
+        target=episode.goal_name,
+        success=success,
+        spl=float(metrics["spl"]),
+        dts=float(metrics["dts"]),
+        steps=int(metrics["steps"]),
+        path_length=float(metrics["path_length"]),
+        start_geodesic=float(metrics["start_geodesic"]),
+        reasoner_calls=int(agent.reasoner_calls),
+        degraded=bool(agent.degraded),
+        failure=classify_failure(success=success, called_stop=called_stop, stuck=agent.stuck),
+        collisions=int(metrics["collisions"]),
+        policy=policy,
+        wall_s=round(time.perf_counter() - started, 3),
+    )
+
+
+def _episode_seed(episode: Episode) -> int:
+    """A stable per-episode seed (random policy, noisy detector) independent of run order."""
+    text = f"{episode.scene}/{episode.floor_id}/{episode.episode_id}"
+    return int.from_bytes(text.encode()[-8:].rjust(8, b"\0"), "little") % (2**31 - 1)
+
+
+def _add_frame(
+    recorder: EpisodeRecorder,
+    env: ObjectNavEnv,
+    agent: HROAgent,
+    episode: Episode,
+    obs: dict[str, Any],
+) -> None:
+    frontier_cells = [f.point for f in agent.frontiers]
+    goal_cells = [agent.goal.point] if agent.goal is not None else []
+    frontiers = _cells_to_world(agent, episode, frontier_cells)
+    chosen = _cells_to_world(agent, episode, goal_cells)
+    recorder.add(
+        obs["rgb"],
+        env.trajectory,
+        env.pose,
+        frontiers=[(x, z) for x, z in frontiers],
+        chosen_goal=chosen[0] if chosen else None,
+    )
