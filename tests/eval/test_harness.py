@@ -1,0 +1,89 @@
+"""End-to-end harness behaviour on tiny runs of the shipped example houses."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from nav_agent.eval.cli import eval_main
+from nav_agent.eval.harness import RunSpec, run_evaluation
+from nav_agent.eval.results_file import read_records
+
+HOUSES = Path(__file__).resolve().parents[2] / "services/nav_agent/nav_agent/data/houses"
+
+
+def spec(out: Path, **kw) -> RunSpec:
+    base = dict(
+        out_dir=out,
+        policy="nearest",
+        houses=HOUSES,
+        episodes_per_house=1,
+        max_episodes=2,
+        quiet=True,
+    )
+    base.update(kw)
+    return RunSpec(**base)
+
+
+def comparable(path: Path) -> list[dict]:
+    rows = [r.to_json() for r in read_records(path)]
+    for row in rows:
+        row.pop("wall_s")
+    return sorted(rows, key=lambda r: (r["scene"], r["episode_id"]))
+
+
+def test_results_do_not_depend_on_worker_count(tmp_path):
+    one = run_evaluation(spec(tmp_path / "w1", workers=1))
+    two = run_evaluation(spec(tmp_path / "w2", workers=2))
+    assert one["episodes"] == two["episodes"] == 2
+    assert comparable(tmp_path / "w1/episodes.jsonl") == comparable(tmp_path / "w2/episodes.jsonl")
+    assert one["sr"] == two["sr"] and one["spl"] == two["spl"]
+
+
+def test_resume_skips_finished_episodes(tmp_path):
+    out = tmp_path / "run"
+    run_evaluation(spec(out, max_episodes=1))
+    first = (out / "episodes.jsonl").read_text()
+    summary = run_evaluation(spec(out, max_episodes=2))
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    assert len(lines) == 2 and lines[0] == first.strip()  # the first episode was not re-run
+    assert summary["episodes"] == 2 and summary["complete"]
+    again = run_evaluation(spec(out, max_episodes=2))  # nothing left: nothing appended
+    assert len((out / "episodes.jsonl").read_text().splitlines()) == 2
+    assert again["sr"] == summary["sr"]
+    stored = json.loads((out / "episodes_spec.json").read_text())
+    assert len(stored["episodes"]) >= 2
+
+
+def test_cli_writes_the_documented_files(tmp_path, capsys):
+    out = tmp_path / "cli"
+    argv = ["--houses", str(HOUSES), "--episodes-per-house", "1", "--max-episodes", "1"]
+    rc = eval_main([*argv, "--policy", "random", "--out", str(out), "--quiet"])
+    assert rc == 0
+    for name in ("episodes.jsonl", "summary.json", "summary.md", "per_category.png"):
+        assert (out / name).exists(), name
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["policy"] == "random" and summary["episodes"] == 1
+    row = json.loads((out / "episodes.jsonl").read_text().splitlines()[0])
+    for key in (
+        "scene", "episode_id", "target", "success", "spl", "dts", "steps", "path_length",
+        "start_geodesic", "reasoner_calls", "degraded", "failure",
+    ):  # fmt: skip
+        assert key in row
+    assert "SR" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--houses", "/nonexistent/houses"], "--houses: /nonexistent/houses does not exist"),
+        (["--houses", str(HOUSES), "--workers", "0"], "--workers must be >= 1"),
+        (["--gibson-maps", str(HOUSES)], "go together"),
+        (["--houses", str(HOUSES), "--resolution", "big"], "--resolution"),
+    ],
+)
+def test_cli_usage_errors_name_the_flag(tmp_path, capsys, argv, message):
+    with pytest.raises(SystemExit) as exc:
+        eval_main([*argv, "--out", str(tmp_path / "o")])
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
