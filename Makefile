@@ -36,6 +36,9 @@ format: $(STAMP)
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
+demo: $(STAMP)
+	$(BIN)/hro-demo --out runs/demo
+
 serve: $(STAMP)
 	$(BIN)/hro-reasoner serve --host 127.0.0.1 --port 8000
 

@@ -47,6 +47,7 @@ def spec_from_args(args: argparse.Namespace, policy: str) -> RunSpec:
         ray_address=args.ray,
         semantic=args.semantic,
         video=args.video,
+        video_limit=args.video_limit,
         width=width,
         height=height,
         max_steps=args.max_steps,

@@ -50,6 +50,9 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--semantic", choices=("gt", "noisy"), default="gt")
     parser.add_argument("--video", action="store_true", help="write a GIF per episode")
+    parser.add_argument(
+        "--video-limit", type=int, default=None, metavar="N", help="GIFs for the first N only"
+    )
     parser.add_argument("--resolution", default="160x120", help="sensor WIDTHxHEIGHT")
     parser.add_argument("--max-steps", type=int, default=500)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -69,6 +69,7 @@ class RunSpec:
     ray_address: str | None = None  # "local" or a cluster address
     semantic: str = "gt"
     video: bool = False
+    video_limit: int | None = None  # GIFs for the first N episodes of the list only
     width: int = 160
     height: int = 120
     max_steps: int = 500
@@ -130,6 +131,7 @@ class _WorkerState:
     episodes: dict[tuple[str, int, str], Episode]
     agent: HROAgent | None = None
     in_process: Any = None  # the InProcessReasoner, when the LM runs in this process
+    order: dict[tuple[str, int, str], int] = field(default_factory=dict)  # position in the list
 
 
 _STATE: _WorkerState | None = None
@@ -165,7 +167,8 @@ def _worker_init(spec: RunSpec) -> None:
     global _STATE
     scenes, episodes = load_source(spec)
     index = {(ep.scene, ep.floor_id, str(ep.episode_id)): ep for ep in episodes}
-    _STATE = _WorkerState(spec=spec, scenes=scenes, episodes=index)
+    order = {key: i for i, key in enumerate(index)}
+    _STATE = _WorkerState(spec=spec, scenes=scenes, episodes=index, order=order)
 
 
 def _agent(state: _WorkerState, env: ObjectNavEnv) -> HROAgent:
@@ -190,8 +193,9 @@ def _run_job(job: tuple[str, int, str]) -> dict[str, Any]:
     config = SimConfig(width=spec.width, height=spec.height, max_steps=spec.max_steps)
     env = ObjectNavEnv(scene, episode, config)
     video = None
-    if spec.video:
-        video = spec.out_dir / VIDEO_DIR / f"{episode.scene}_{episode.episode_id}.gif"
+    if spec.video and (spec.video_limit is None or state.order[job] < spec.video_limit):
+        name = f"{episode.scene}_{episode.episode_id}".replace(":", "_").replace("/", "_")
+        video = spec.out_dir / VIDEO_DIR / f"{name}.gif"
     try:
         record = run_episode(env, _agent(state, env), policy=spec.policy, video_path=video)
     except SceneError as exc:  # a broken episode is reported; the others go on

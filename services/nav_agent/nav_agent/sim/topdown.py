@@ -98,8 +98,24 @@ class EpisodeRecorder:
         self.map_height = map_height
         self.frames: list[np.ndarray] = []
 
-    def add(self, rgb: np.ndarray, path: Sequence[tuple[float, float]], pose: tuple) -> None:
-        top = render_topdown(self.scene, path=path, goal=self.goal, agent=pose, scale=1)
+    def add(
+        self,
+        rgb: np.ndarray,
+        path: Sequence[tuple[float, float]],
+        pose: tuple,
+        frontiers: Iterable[tuple[float, float]] | None = None,
+        chosen_goal: tuple[float, float] | None = None,
+    ) -> None:
+        """One frame: ``rgb`` beside the map with the path, frontiers and the chosen goal."""
+        top = render_topdown(
+            self.scene,
+            path=path,
+            goal=self.goal,
+            frontiers=frontiers,
+            chosen_goal=chosen_goal,
+            agent=pose,
+            scale=1,
+        )
         h = rgb.shape[0]
         width = max(1, round(top.shape[1] * h / top.shape[0]))
         top = np.asarray(Image.fromarray(top).resize((width, h), Image.NEAREST))

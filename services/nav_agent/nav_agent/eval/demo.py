@@ -1,0 +1,68 @@
+"""``hro-demo`` (``make demo``): the main job on a fresh machine.
+
+Starts the room reasoner service on loopback (packaged offline LM unless GPT-2 is cached),
+runs the HRO policy over HTTP on a handful of episodes in the shipped ProcTHOR houses, prints
+the SR/SPL table and writes one episode GIF (first-person view beside the top-down map).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import time
+from importlib import resources
+from pathlib import Path
+
+import httpx
+
+from nav_agent.eval.harness import VIDEO_DIR, RunSpec, run_evaluation
+from nav_agent.eval.local_service import LocalReasonerService
+
+DEMO_EPISODES_PER_HOUSE = 1  # one episode in each of the five shipped houses
+DEMO_VIDEOS = 1  # GIF of the first episode only (GIF writing costs ~1 s per 100 frames)
+DEMO_RESOLUTION = (320, 240)  # sensor size: large enough to watch, cheap to render
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="hro-demo", description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("runs/demo"))
+    parser.add_argument("--episodes-per-house", type=int, default=DEMO_EPISODES_PER_HOUSE)
+    parser.add_argument("--policy", default="hro")
+    args = parser.parse_args(argv)
+    houses = Path(str(resources.files("nav_agent").joinpath("data/houses")))
+    if args.out.exists():  # the demo always starts afresh (hro-eval resumes instead)
+        shutil.rmtree(args.out)
+    started = time.perf_counter()
+    print("== starting the room reasoner on loopback (first run converts the packaged LM)")
+    with LocalReasonerService(args.out / "reasoner.log") as url:
+        info = httpx.get(f"{url}/info", timeout=10).json()
+        print(
+            f"   {url}: backend {info.get('backend')}, model {info.get('model')}, "
+            f"scoring {info.get('scoring')}"
+        )
+        print(f"== running policy {args.policy} on the shipped houses in {houses}")
+        spec = RunSpec(
+            out_dir=args.out,
+            policy=args.policy,
+            houses=houses,
+            episodes_per_house=args.episodes_per_house,
+            reasoner_url=url,
+            video=True,
+            video_limit=DEMO_VIDEOS,
+            width=DEMO_RESOLUTION[0],
+            height=DEMO_RESOLUTION[1],
+        )
+        run_evaluation(spec)
+    print((args.out / "summary.md").read_text())
+    videos = sorted((args.out / VIDEO_DIR).glob("*.gif"))
+    print(f"episodes: {args.out / 'episodes.jsonl'}")
+    print(f"per-category chart: {args.out / 'per_category.png'}")
+    for video in videos:
+        print(f"episode video: {video}")
+    print(f"demo finished in {time.perf_counter() - started:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
