@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import logging
-import random
-from collections import defaultdict
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -39,6 +37,7 @@ from nav_agent.sim import (
     load_houses,
     save_episodes,
     scene_index,
+    select_per_scene,
 )
 
 log = logging.getLogger(__name__)
@@ -82,26 +81,6 @@ class RunSpec:
 
 
 # --------------------------------------------------------------------------- episodes
-def _select_per_house(episodes: list[Episode], per_house: int, seed: int) -> list[Episode]:
-    """``per_house`` episodes of each house, spread round-robin over its goal categories."""
-    by_scene: dict[str, dict[int, list[Episode]]] = defaultdict(lambda: defaultdict(list))
-    for ep in episodes:
-        by_scene[ep.scene][ep.goal].append(ep)
-    rng = random.Random(seed)
-    chosen: list[Episode] = []
-    for scene in by_scene:
-        goals = sorted(by_scene[scene])
-        rng.shuffle(goals)
-        queues = [list(by_scene[scene][g]) for g in goals]
-        picked: list[Episode] = []
-        while len(picked) < per_house and any(queues):
-            for queue in queues:
-                if queue and len(picked) < per_house:
-                    picked.append(queue.pop(0))
-        chosen.extend(picked)
-    return chosen
-
-
 def load_source(spec: RunSpec) -> tuple[dict[tuple[str, int], Scene], list[Episode]]:
     """Scenes and the ordered episode list; ProcTHOR episodes are generated once and stored."""
     if spec.gibson_maps is not None:
@@ -115,7 +94,7 @@ def load_source(spec: RunSpec) -> tuple[dict[tuple[str, int], Scene], list[Episo
             episodes = load_episodes(stored)
         else:
             generated = generate_episodes(scenes, per_goal=spec.episodes_per_house, seed=spec.seed)
-            episodes = _select_per_house(generated, spec.episodes_per_house, spec.seed)
+            episodes = select_per_scene(generated, spec.episodes_per_house, spec.seed)
             spec.out_dir.mkdir(parents=True, exist_ok=True)
             save_episodes(stored, episodes)
     if spec.max_episodes is not None:

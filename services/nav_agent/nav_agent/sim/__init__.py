@@ -27,6 +27,7 @@ from .episodes import (
     load_gibson,
     save_episodes,
     scene_index,
+    select_per_scene,
     write_gibson_episodes,
 )
 from .errors import RendererUnavailableError, SceneError
@@ -56,5 +57,6 @@ __all__ = [
     "save_topdown",
     "scene_from_house",
     "scene_index",
+    "select_per_scene",
     "write_gibson_episodes",
 ]

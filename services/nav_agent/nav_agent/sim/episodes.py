@@ -232,12 +232,39 @@ def gibson_episode_path(episodes_dir: str | Path, scene: str) -> Path:
     return base / "content" / f"{scene}_episodes.json.gz"
 
 
+def select_per_scene(episodes: Iterable[Episode], per_scene: int, seed: int) -> list[Episode]:
+    """``per_scene`` episodes of each scene, taken round-robin over its goal categories in a
+    seeded order, keeping scene order; a scene with fewer episodes keeps all of them."""
+    by_scene: dict[str, dict[int, list[Episode]]] = {}
+    for ep in episodes:
+        by_scene.setdefault(ep.scene, {}).setdefault(ep.goal, []).append(ep)
+    rng = np.random.default_rng(seed)
+    chosen: list[Episode] = []
+    for goals in by_scene.values():
+        queues = [list(goals[g]) for g in rng.permutation(sorted(goals))]
+        picked: list[Episode] = []
+        while len(picked) < per_scene and any(queues):
+            for queue in queues:
+                if queue and len(picked) < per_scene:
+                    picked.append(queue.pop(0))
+        chosen.extend(picked)
+    return chosen
+
+
 def write_gibson_episodes(
-    maps_file: str | Path, out_dir: str | Path, per_goal: int, seed: int
+    maps_file: str | Path,
+    out_dir: str | Path,
+    per_goal: int,
+    seed: int,
+    per_scene: int | None = None,
 ) -> list[Path]:
-    """Generate SemExp-format episode files ``out_dir/content/{scene}_episodes.json.gz``."""
+    """Generate SemExp-format episode files ``out_dir/content/{scene}_episodes.json.gz``
+    (at most ``per_scene`` episodes a scene when given, spread over its goals)."""
+    episodes = generate_episodes(load_gibson_maps(maps_file), per_goal, seed)
+    if per_scene is not None:
+        episodes = select_per_scene(episodes, per_scene, seed)
     by_scene: dict[str, list[Episode]] = {}
-    for ep in generate_episodes(load_gibson_maps(maps_file), per_goal, seed):
+    for ep in episodes:
         by_scene.setdefault(ep.scene, []).append(ep)
     return [
         save_episodes(Path(out_dir) / "content" / f"{name}_episodes.json.gz", eps)

@@ -13,7 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .episodes import generate_episodes, save_episodes, write_gibson_episodes
+from .episodes import generate_episodes, save_episodes, select_per_scene, write_gibson_episodes
 from .errors import SceneError
 from .procthor import load_houses
 
@@ -28,16 +28,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("out", type=Path, help="episode file (procthor) or folder (gibson)")
     parser.add_argument("--per-goal", type=int, default=DEFAULT_PER_GOAL)
     parser.add_argument("--seed", type=int, default=DEFAULT_SEED)
+    parser.add_argument(
+        "--per-scene", type=int, default=None, help="keep at most N episodes per scene"
+    )
     args = parser.parse_args(argv)
     if args.per_goal < 1:
         parser.error("--per-goal must be at least 1")
     try:
         if args.source == "procthor":
             episodes = generate_episodes(load_houses(args.input), args.per_goal, args.seed)
+            if args.per_scene is not None:
+                episodes = select_per_scene(episodes, args.per_scene, args.seed)
             save_episodes(args.out, episodes)
             print(f"{args.out}: {len(episodes)} episodes")
         else:
-            files = write_gibson_episodes(args.input, args.out, args.per_goal, args.seed)
+            files = write_gibson_episodes(
+                args.input, args.out, args.per_goal, args.seed, args.per_scene
+            )
             print(f"{args.out}: {len(files)} episode files")
     except SceneError as exc:
         print(f"error: {exc}", file=sys.stderr)
