@@ -173,7 +173,7 @@ def main() -> int:
         "procthor (all types)": procthor_rooms(houses, assets, agent_view=False),
         "procthor (agent categories)": procthor_rooms(houses, assets, agent_view=True),
     }
-    base = Settings(backend=args.backend, model=args.model)
+    base = Settings.from_env().with_overrides(backend=args.backend, model=args.model)
     backend = MemoBackend(build_backend(base))
     backend.load()
     print(f"backend={backend.name} model={backend.model_id}")

@@ -19,6 +19,10 @@ REPO = Path(__file__).resolve().parents[2]
 SHARED = REPO / ".." / "shared"
 # Seed of the tiny GPT-2's random weights (deterministic tests).
 TINY_SEED = 1234
+# One torch thread in tests: on the shared 2-core CI machine more threads oversubscribe the
+# CPU and make small forward passes several times slower.
+TEST_TORCH_THREADS = 1
+torch.set_num_threads(TEST_TORCH_THREADS)
 
 
 def gpt2_tokenizer() -> GPT2TokenizerFast:
@@ -42,7 +46,9 @@ class CountingBackend(HFBackend):
     """The tiny GPT-2 backend, counting calls and scored prompts."""
 
     def __init__(self, model: GPT2LMHeadModel, tokenizer: GPT2TokenizerFast) -> None:
-        super().__init__("tiny-gpt2", model=model, tokenizer=tokenizer, torch_threads=1)
+        super().__init__(
+            "tiny-gpt2", model=model, tokenizer=tokenizer, torch_threads=TEST_TORCH_THREADS
+        )
         self.calls = 0
         self.prompts_scored = 0
 
@@ -68,6 +74,6 @@ def packaged_backend() -> HFBackend:
         packaged_gguf_path()
     except BackendConfigError as exc:
         pytest.skip(str(exc))
-    backend = PackagedBackend(default_cache_dir(), torch_threads=2)
+    backend = PackagedBackend(default_cache_dir(), torch_threads=TEST_TORCH_THREADS)
     backend.load()
     return backend

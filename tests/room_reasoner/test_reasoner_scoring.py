@@ -12,6 +12,7 @@ from room_reasoner.scoring import (
     continuation_mask,
     mode_value,
     score_prompts,
+    score_prompts_packed,
     softmax,
 )
 
@@ -37,6 +38,20 @@ def test_batched_sentence_mean_equals_unbatched_hf_loss(tiny_gpt2) -> None:
     for prompt, score in zip(prompts, scores, strict=True):
         expected = -hf_loss(model, tokenizer, prompt.text)
         assert mode_value(score, "sentence_mean") == pytest.approx(expected, abs=1e-5)
+
+
+@pytest.mark.parametrize("max_batch", [1, 5, 64])
+def test_packed_prefixes_equal_hf_loss_and_unpacked(tiny_gpt2, max_batch: int) -> None:
+    model, tokenizer = tiny_gpt2
+    prompts = sample_prompts()
+    prompts.append(Prompt("A room", "containing a sink."))  # no space: cannot pack, falls back
+    packed = score_prompts_packed(model, tokenizer, prompts, max_batch=max_batch)
+    plain = score_prompts(model, tokenizer, prompts, max_batch=8)
+    for prompt, a, b in zip(prompts, packed, plain, strict=True):
+        assert (a.total_tokens, a.cont_tokens) == (b.total_tokens, b.cont_tokens)
+        assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=1e-4)
+        expected = -hf_loss(model, tokenizer, prompt.text)
+        assert mode_value(a, "sentence_mean") == pytest.approx(expected, abs=1e-5)
 
 
 def test_batch_size_does_not_change_scores(tiny_gpt2) -> None:

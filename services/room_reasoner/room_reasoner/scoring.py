@@ -99,6 +99,138 @@ def score_prompts(
     return [r for r in results if r is not None]
 
 
+# Longest packed row (prefix + its continuations) in tokens; longer groups are split.
+MAX_PACKED_ROW_TOKENS = 512
+
+
+@dataclass
+class _Row:
+    prefix_ids: list[int]
+    members: list[tuple[int, list[int]]]  # (prompt index, continuation ids)
+
+    @property
+    def length(self) -> int:
+        return len(self.prefix_ids) + sum(len(c) for _, c in self.members)
+
+
+def _pack(prompts: Sequence[Prompt], tokenizer: Any) -> tuple[list[_Row], list[int]]:
+    """Group prompts sharing a prefix into rows; return rows and prompts that cannot pack
+    (their tokenisation does not split cleanly at the prefix)."""
+    prefixes = list(dict.fromkeys(p.prefix for p in prompts))
+    prefix_ids = dict(zip(prefixes, tokenizer(prefixes)["input_ids"], strict=True))
+    enc = tokenizer([p.text for p in prompts], return_offsets_mapping=True)
+    rows: dict[str, list[_Row]] = {}
+    unpacked: list[int] = []
+    for i, p in enumerate(prompts):
+        pre = prefix_ids[p.prefix]
+        ids, offs = enc["input_ids"][i], enc["offset_mapping"][i]
+        k = len(pre)
+        cont = ids[k:]
+        aligned = (
+            k >= 1
+            and bool(cont)
+            and ids[:k] == pre
+            and continuation_mask(offs, len(p.prefix)) == [False] * k + [True] * len(cont)
+        )
+        if not aligned:
+            unpacked.append(i)
+            continue
+        group = rows.setdefault(p.prefix, [])
+        if not group or group[-1].length + len(cont) > MAX_PACKED_ROW_TOKENS:
+            group.append(_Row(pre, []))
+        group[-1].members.append((i, cont))
+    return [r for group in rows.values() for r in group], unpacked
+
+
+def score_prompts_packed(
+    model: Any,
+    tokenizer: Any,
+    prompts: Sequence[Prompt],
+    max_batch: int,
+    device: str = "cpu",
+) -> list[PromptScore]:
+    """Like score_prompts, but each shared prefix is run once: a row holds the prefix followed
+    by all its continuations, a 4-D attention mask lets each continuation see only the prefix
+    and itself, and position ids restart after the prefix. Equal to score_prompts up to float
+    rounding; `max_batch` bounds the sentences per forward pass."""
+    if not prompts:
+        return []
+    rows, unpacked = _pack(prompts, tokenizer)
+    results: list[PromptScore | None] = [None] * len(prompts)
+    if unpacked:
+        fallback = score_prompts(
+            model, tokenizer, [prompts[i] for i in unpacked], max_batch, device
+        )
+        for i, sc in zip(unpacked, fallback, strict=True):
+            results[i] = sc
+    pad_id = tokenizer.pad_token_id if tokenizer.pad_token_id is not None else 0
+    chunks: list[list[_Row]] = [[]]
+    for row in rows:
+        if chunks[-1] and sum(len(r.members) for r in chunks[-1]) + len(row.members) > max_batch:
+            chunks.append([])
+        chunks[-1].append(row)
+    with torch.inference_mode():
+        for chunk in chunks:
+            if not chunk:
+                continue
+            width = max(r.length for r in chunk)
+            ids = torch.full((len(chunk), width), pad_id, dtype=torch.long)
+            pos = torch.zeros((len(chunk), width), dtype=torch.long)
+            allow = torch.eye(width, dtype=torch.bool).repeat(len(chunk), 1, 1)
+            # (row, source position, target token, prompt index, is continuation)
+            picks: list[tuple[int, int, int, int, bool]] = []
+            prefix_picks: list[tuple[int, int, int, int]] = []  # (row, src, token, row id)
+            for b, row in enumerate(chunk):
+                k = len(row.prefix_ids)
+                ids[b, :k] = torch.tensor(row.prefix_ids)
+                pos[b, :k] = torch.arange(k)
+                allow[b, :k, :k] = torch.tril(torch.ones(k, k, dtype=torch.bool))
+                prefix_picks += [(b, t - 1, row.prefix_ids[t], b) for t in range(1, k)]
+                start = k
+                for i, cont in row.members:
+                    n = len(cont)
+                    end = start + n
+                    ids[b, start:end] = torch.tensor(cont)
+                    pos[b, start:end] = torch.arange(k, k + n)
+                    allow[b, start:end, :k] = True
+                    allow[b, start:end, start:end] = torch.tril(torch.ones(n, n, dtype=torch.bool))
+                    sources = [k - 1, *range(start, end - 1)]
+                    picks += [
+                        (b, src, tok, i, True) for src, tok in zip(sources, cont, strict=True)
+                    ]
+                    start = end
+            logits = model(
+                input_ids=ids.to(device),
+                attention_mask=allow[:, None].to(device),
+                position_ids=pos.to(device),
+            ).logits
+            every = [(b, src, tok) for b, src, tok, _, _ in picks] + [
+                (b, src, tok) for b, src, tok, _ in prefix_picks
+            ]
+            bi = torch.tensor([e[0] for e in every], device=device)
+            si = torch.tensor([e[1] for e in every], device=device)
+            ti = torch.tensor([e[2] for e in every], device=device)
+            chosen = logits[bi, si].float()
+            lp = chosen.gather(-1, ti[:, None]).squeeze(-1) - torch.logsumexp(chosen, -1)
+            lp = lp.double().cpu().tolist()
+            prefix_sum = [0.0] * len(chunk)
+            for (b, _, _, _), v in zip(prefix_picks, lp[len(picks) :], strict=True):
+                prefix_sum[b] += v
+            cont_sum: dict[int, float] = {}
+            for (_, _, _, i, _), v in zip(picks, lp[: len(picks)], strict=True):
+                cont_sum[i] = cont_sum.get(i, 0.0) + v
+            for b, row in enumerate(chunk):
+                k = len(row.prefix_ids)
+                for i, cont in row.members:
+                    results[i] = PromptScore(
+                        total_logprob=prefix_sum[b] + cont_sum[i],
+                        total_tokens=k - 1 + len(cont),
+                        cont_logprob=cont_sum[i],
+                        cont_tokens=len(cont),
+                    )
+    return [r for r in results if r is not None]
+
+
 def mode_value(score: PromptScore, mode: ScoringMode) -> float:
     """The per-label score of a prompt under a mode (calibration is applied by the caller)."""
     if mode == "sentence_mean":

@@ -14,7 +14,7 @@ from room_reasoner.backends.base import ScoringBackend
 from room_reasoner.config import DEFAULT_MAX_BATCH_SENTENCES
 from room_reasoner.errors import BackendConfigError
 from room_reasoner.prompts import Prompt
-from room_reasoner.scoring import PromptScore, score_prompts
+from room_reasoner.scoring import PromptScore, score_prompts, score_prompts_packed
 
 log = logging.getLogger(__name__)
 
@@ -53,6 +53,7 @@ class HFBackend(ScoringBackend):
         local_files_only: bool = False,
         torch_threads: int | None = None,
         revision: str | None = None,
+        packed: bool = True,
     ) -> None:
         self._model_id = model_id
         self.model = model
@@ -62,6 +63,8 @@ class HFBackend(ScoringBackend):
         self.local_files_only = local_files_only
         self.torch_threads = torch_threads
         self.revision = revision
+        # packed: shared prefixes run once (scoring.score_prompts_packed); else one row each.
+        self.packed = packed
         self._lock = threading.Lock()
 
     @property
@@ -102,7 +105,8 @@ class HFBackend(ScoringBackend):
     def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
         if self.model is None:
             raise RuntimeError("HFBackend.score called before load()")
-        return score_prompts(self.model, self.tokenizer, prompts, self.max_batch, self.device)
+        fn = score_prompts_packed if self.packed else score_prompts
+        return fn(self.model, self.tokenizer, prompts, self.max_batch, self.device)
 
     def info(self) -> dict[str, Any]:
         dtype = str(next(self.model.parameters()).dtype) if self.model is not None else None
