@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import os
+import socket
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import httpx
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
@@ -16,6 +19,12 @@ REPO = Path(__file__).resolve().parents[2]
 os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
 # CPUs of the test's local Ray instance: this project's 2-core CI machines.
 TEST_RAY_CPUS = 2
+# Reasoner replicas of the test's Ray Serve app and the CPUs each reserves (what is left of
+# TEST_RAY_CPUS runs episode tasks).
+TEST_REPLICAS = 2
+TEST_CPUS_PER_REPLICA = 0.5
+# Seconds the test waits for the Serve proxy to route to started replicas.
+READY_TIMEOUT_S = 60.0
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -36,3 +45,44 @@ def ray_executor() -> Iterator[Any]:
     assert executor.owns_ray
     yield executor
     executor.close()
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture(scope="session")
+def served(ray_executor: Any) -> Iterator[str]:
+    """The reasoner app on Ray Serve (fake LM), behind a proxy on a free loopback port."""
+    from fake_lm import fake_backend
+    from ray import serve
+
+    from room_reasoner import ray_serve
+
+    port = _free_port()
+    serve.start(http_options={"host": "127.0.0.1", "port": port})
+    app = ray_serve.reasoner_app(
+        {"backend": "packaged"},
+        replicas=TEST_REPLICAS,
+        cpus_per_replica=TEST_CPUS_PER_REPLICA,
+        backend_factory=fake_backend,
+    )
+    serve.run(app, name="hro-test", route_prefix="/")
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + READY_TIMEOUT_S
+    while time.monotonic() < deadline:
+        try:
+            if httpx.get(f"{url}/readyz", timeout=5).status_code == 200:
+                break
+        except httpx.HTTPError:
+            pass
+        time.sleep(0.5)
+    else:
+        serve.shutdown()
+        pytest.fail(f"the Ray Serve reasoner was not ready within {READY_TIMEOUT_S} s")
+    try:
+        yield url
+    finally:
+        serve.shutdown()

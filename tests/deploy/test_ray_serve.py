@@ -5,71 +5,18 @@ from __future__ import annotations
 import asyncio
 import gc
 import math
-import socket
-import time
-import zlib
-from collections.abc import Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import httpx
 import pytest
-
-from room_reasoner.backends.base import ScoringBackend
-from room_reasoner.prompts import Prompt
-from room_reasoner.scoring import PromptScore
+from fake_lm import failing_backend, fake_backend
 
 pytestmark = pytest.mark.ray
 
 ray_serve = pytest.importorskip("room_reasoner.ray_serve")
 
-# Seconds the test waits for the proxy to route to started replicas.
-READY_TIMEOUT_S = 60.0
 BODY = {"frontiers": [{"objects": ["bed", "lamp"]}, {"objects": ["toilet", "sink"]}]}
-
-
-class FakeBackend(ScoringBackend):
-    """A tiny deterministic LM: scores depend only on the prompt's text (crc32, not hash(),
-    so every replica process gives the same numbers)."""
-
-    name = "fake"
-
-    def __init__(self, fail_load: bool = False) -> None:
-        self.fail_load = fail_load
-        self.loaded = False
-
-    @property
-    def model_id(self) -> str:
-        return "fake-lm"
-
-    def load(self) -> None:
-        if self.fail_load:
-            raise RuntimeError("fake load failure")
-        self.loaded = True
-
-    def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
-        out = []
-        for p in prompts:
-            words = p.text.split()
-            cont = p.continuation.split()
-            total = -sum(1.0 + zlib.crc32(w.encode()) % 97 / 10.0 for w in words)
-            cont_lp = -sum(1.0 + zlib.crc32((p.prefix + w).encode()) % 89 / 10.0 for w in cont)
-            out.append(PromptScore(total, len(words), cont_lp, max(1, len(cont))))
-        return out
-
-
-def fake_backend() -> ScoringBackend:
-    return FakeBackend()
-
-
-def failing_backend() -> ScoringBackend:
-    return FakeBackend(fail_load=True)
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 async def _replica(factory: Any) -> Any:
@@ -116,31 +63,6 @@ def test_bad_settings_fail_in_the_driver() -> None:
         ray_serve.build_app({"replica": "2"})
     with pytest.raises(ValueError, match="max_batch_sentences"):
         ray_serve.build_app({"max_batch_sentences": "many"})
-
-
-@pytest.fixture(scope="module")
-def served(ray_executor: Any) -> Iterator[str]:
-    from ray import serve
-
-    port = _free_port()
-    serve.start(http_options={"host": "127.0.0.1", "port": port})
-    app = ray_serve.reasoner_app(
-        {"backend": "packaged"}, replicas=2, cpus_per_replica=0.5, backend_factory=fake_backend
-    )
-    serve.run(app, name="hro-test", route_prefix="/")
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + READY_TIMEOUT_S
-    while time.monotonic() < deadline:
-        try:
-            if httpx.get(f"{url}/readyz", timeout=5).status_code == 200:
-                break
-        except httpx.HTTPError:
-            pass
-        time.sleep(0.5)
-    try:
-        yield url
-    finally:
-        serve.shutdown()
 
 
 def test_two_replicas_run(served: str) -> None:
