@@ -21,7 +21,9 @@ State the evaluation harness and the video may read after each `act` (read-only)
   `last_decision`: the last `policies.Decision`.
 - `target_name`, `target_id`, `steps`, `decisions`, `reasoner_calls`, `reasoner_failures`,
   `degraded` (some decision fell back to mixed criteria because the reasoner failed),
-  `stuck` (a collision recovery failed at least once), `collisions`, `stop_reason`
+  `stuck` (a collision recovery failed at least once: the goal was given up after
+  `planner.stuck_after_collisions` consecutive or `planner.max_collisions_per_goal`
+  collisions), `stuck_events`, `collisions`, `stop_reason`
   ("target" or "no_frontiers" once the agent has chosen STOP), `timings` (seconds of the
   last step per component: mapping, frontiers, reasoner, planning).
 - `summary()`: the above scalars as a JSON-ready dict.
@@ -60,11 +62,12 @@ from nav_agent.planning import (
     STOP,
     TURN_LEFT,
     TURN_RIGHT,
+    InflatedObstacles,
+    clear_around_agent,
     distance_field,
     downsample_any,
     local_action,
     stop_check,
-    traversable_map,
 )
 from nav_agent.policies import Decision, FrontierSelector
 from nav_agent.reasoner_client import ReasonerClient
@@ -74,6 +77,7 @@ RECOVERY_TURNS = 3  # a recovery turns 90 degrees (3 x 30) to the freer side ...
 RECOVERY_FORWARDS = 2  # ... then moves forward twice
 MAX_IDLE_TURNS = 12  # turns without any frontier (a full circle) before giving up
 MAX_REPLANS_PER_STEP = 3  # goal changes within one step (reached / unreachable goals)
+SAME_GOAL_M = 1.0  # a re-decided goal this close to the last one is the same goal
 FOOTPRINT_M = 0.1  # cells this close to the agent's centre are free for planning (its body)
 
 
@@ -102,6 +106,10 @@ class HROAgent:
             NoisyDetector(self.config.noise, n_cat) if self.config.noise.enabled else None
         )
         self.selector = FrontierSelector(self.config.policy, self.config.frontiers, reasoner)
+        self._inflated = InflatedObstacles(
+            (self.semantic_map.cells, self.semantic_map.cells),
+            self.config.planner.inflation_m / self.config.map.cell_size_m,
+        )
         self.target_id: int | None = None
         self.target_name: str | None = None
         self.reset()
@@ -111,6 +119,7 @@ class HROAgent:
         """Start an episode. `target`: goal index 0..5 (Habitat objectgoal) or a category
         name/alias; None reads `objectgoal` from the first observation."""
         self.semantic_map.reset()
+        self._inflated.reset()
         self.selector.reset(seed)
         if self.detector is not None:
             self.detector.reset(seed)
@@ -141,7 +150,10 @@ class HROAgent:
         self._best_goal_dist = math.inf
         self._no_progress = 0
         self._target_stall = 0
+        self._goal_collisions = 0
+        self.stuck_events = 0
         self._idle_turns = 0
+        self._inflation_m = self.config.planner.inflation_m
 
     def _set_target(self, target: int | str | None) -> None:
         if target is None:
@@ -177,6 +189,7 @@ class HROAgent:
             "reasoner_failures": self.reasoner_failures,
             "degraded": self.degraded,
             "stuck": self.stuck,
+            "stuck_events": self.stuck_events,
             "collisions": self.collisions,
             "stop_reason": self.stop_reason,
             "target_mapped": self._target_cells().shape[0] > 0,
@@ -200,6 +213,7 @@ class HROAgent:
         if semantic is not None and self.detector is not None:
             semantic = self.detector(semantic, obs["depth"])
         self.semantic_map.update(obs["depth"], semantic, self.pose, self.tilt_rad)
+        self._refresh_inflation()
         self.pose_cell = self.semantic_map.pose_cell(self.pose)
         self.timings["mapping"] = time.perf_counter() - t0
 
@@ -225,15 +239,30 @@ class HROAgent:
             return
         self.collisions += 1
         self._consecutive_collisions += 1
-        self.semantic_map.mark_blocked(prev, p.blocked_depth_m, p.blocked_width_m)
-        if self._consecutive_collisions >= p.stuck_after_collisions:
+        self.semantic_map.mark_blocked(
+            prev, p.blocked_depth_m, p.blocked_width_m, p.blocked_start_m
+        )
+        self._refresh_inflation()
+        self._goal_collisions += 1
+        if (
+            self._consecutive_collisions >= p.stuck_after_collisions
+            or self._goal_collisions >= p.max_collisions_per_goal
+        ):
+            # recovery did not get the agent past this obstacle: give the goal up
             self.stuck = True
+            self.stuck_events += 1
             self._consecutive_collisions = 0
             self._queue.clear()
             self._drop_goal()
         elif self._consecutive_collisions >= p.recovery_after_collisions and not self._queue:
             turn = self._freer_side()
             self._queue = [turn] * RECOVERY_TURNS + [FORWARD] * RECOVERY_FORWARDS
+
+    def _refresh_inflation(self) -> None:
+        m = self.semantic_map
+        if m.last_window is not None:
+            self._inflated.refresh(m.last_window, m.obstacles)
+            m.last_window = None
 
     def _freer_side(self) -> int:
         """TURN_LEFT or TURN_RIGHT, toward the side with fewer obstacle cells within 0.5 m."""
@@ -297,10 +326,19 @@ class HROAgent:
         return STOP
 
     def _set_goal(self, goal: Goal | None) -> None:
+        prev = self.goal
         self.goal = goal
-        self._best_goal_dist = math.inf
-        self._no_progress = 0
-        self._target_stall = 0
+        same = (
+            goal is not None
+            and prev is not None
+            and goal.kind == prev.kind
+            and math.dist(goal.point, prev.point) * self.config.map.cell_size_m <= SAME_GOAL_M
+        )
+        if not same:  # progress and collisions are counted per goal, across re-decisions
+            self._best_goal_dist = math.inf
+            self._no_progress = 0
+            self._target_stall = 0
+            self._goal_collisions = 0
 
     def _drop_goal(self, remember: bool = True) -> None:
         """Forget the current goal; with `remember`, blacklist a frontier's point or reject a
@@ -356,21 +394,14 @@ class HROAgent:
         if self._blacklist:
             pts = np.array(self._blacklist)
             found = [f for f in found if np.min(np.hypot(*(pts - np.array(f.point)).T)) > bl]
-        trav, factor = self._traversable(crop)
-        ar, ac = self.pose_cell
-        start = np.zeros_like(trav)
-        start[(ar - r0) // factor, (ac - c0) // factor] = True
-        dist_from_agent = distance_field(trav, start, res * factor)
-        for f in found:
-            local = f.shifted(-r0, -c0)
-            coarse = Frontier(
-                cells=local.cells // factor,
-                point=(local.point[0] // factor, local.point[1] // factor),
-                area=f.area,
-            )
-            frontier_distances([coarse], dist_from_agent)
-            f.distance_m = coarse.distance_m
-        reachable = [f for f in found if np.isfinite(f.distance_m)]
+        reachable: list[Frontier] = []
+        p = self.config.planner
+        for inflation in (p.inflation_m, p.min_inflation_m):
+            # with no frontier reachable at the normal inflation, try the narrow one
+            self._inflation_m = inflation
+            reachable = self._reachable(found, crop, inflation)
+            if reachable or not found:
+                break
         names = self.categories.names
         channels = m.grid[CATEGORY_OFFSET + 1 :]
         for f in reachable:
@@ -389,6 +420,28 @@ class HROAgent:
         if chosen is not None:
             self._idle_turns = 0
 
+    def _reachable(
+        self, found: list[Frontier], crop: tuple[int, int, int, int], inflation_m: float
+    ) -> list[Frontier]:
+        """Set each frontier's FMM path distance from the agent; keep the reachable ones."""
+        r0, _, c0, _ = crop
+        res = self.semantic_map.config.cell_size_m
+        trav, factor = self._traversable(crop, inflation_m)
+        ar, ac = self.pose_cell
+        start = np.zeros_like(trav)
+        start[(ar - r0) // factor, (ac - c0) // factor] = True
+        dist_from_agent = distance_field(trav, start, res * factor)
+        for f in found:
+            local = f.shifted(-r0, -c0)
+            coarse = Frontier(
+                cells=local.cells // factor,
+                point=(local.point[0] // factor, local.point[1] // factor),
+                area=f.area,
+            )
+            frontier_distances([coarse], dist_from_agent)
+            f.distance_m = coarse.distance_m
+        return [f for f in found if np.isfinite(f.distance_m)]
+
     # ----------------------------------------------------------------- planning
     def _crop(self) -> tuple[int, int, int, int]:
         m = self.semantic_map
@@ -402,23 +455,31 @@ class HROAgent:
         c1 = min(max(b[3], ac + 1) + margin, m.cells)
         return r0, r1, c0, c1
 
-    def _traversable(self, crop: tuple[int, int, int, int]) -> tuple[np.ndarray, int]:
+    def _traversable(
+        self, crop: tuple[int, int, int, int], inflation_m: float | None = None
+    ) -> tuple[np.ndarray, int]:
+        """Coarse traversable grid of the crop: obstacles (and collision marks) inflated at
+        full resolution, cleared around the agent, then a coarse cell is traversable when
+        any of its fine cells is (so that narrow doors stay open after downsampling).
+        Collision marks are not inflated: they already lie where the body was stopped."""
         m = self.semantic_map
         p = self.config.planner
         f = p.downsample
+        res = m.config.cell_size_m
         r0, r1, c0, c1 = crop
-        obst = m.obstacles[r0:r1, c0:c1].astype(bool) | m.blocked[r0:r1, c0:c1]
-        coarse = downsample_any(obst, f)
-        infl = p.inflation_m / (m.config.cell_size_m * f)
+        obst = m.obstacles[r0:r1, c0:c1].astype(bool)
+        if inflation_m is None or inflation_m == p.inflation_m:
+            blocked = self._inflated.mask[r0:r1, c0:c1].copy()
+            inflation_m = p.inflation_m
+        else:
+            blocked = ndimage.binary_dilation(obst, structure=disc(inflation_m / res))
+        blocked |= m.blocked[r0:r1, c0:c1]  # collision marks: already where the body hit
+        obst = obst | m.blocked[r0:r1, c0:c1]
         ar, ac = self.pose_cell
-        trav = traversable_map(
-            coarse,
-            infl,
-            ((ar - r0) // f, (ac - c0) // f),
-            clear_radius_cells=infl + 1.0,
-            footprint_cells=FOOTPRINT_M / (m.config.cell_size_m * f),
+        clear_around_agent(
+            blocked, obst, (ar - r0, ac - c0), inflation_m / res + 1.0, FOOTPRINT_M / res
         )
-        return trav, f
+        return downsample_any(~blocked, f), f
 
     def _plan_step(self) -> int | None:
         """One action toward the goal, or None when the goal was dropped (re-decide)."""
@@ -435,7 +496,8 @@ class HROAgent:
         res = m.config.cell_size_m
         crop = self._crop()
         r0, r1, c0, c1 = crop
-        trav, f = self._traversable(crop)
+        inflation = self._inflation_m if self.goal.kind == "frontier" else p.inflation_m
+        trav, f = self._traversable(crop, inflation)
         goal = np.zeros_like(trav)
         cells = self.goal.cells
         inside = (cells[:, 0] >= r0) & (cells[:, 0] < r1) & (cells[:, 1] >= c0) & (cells[:, 1] < c1)

@@ -99,6 +99,7 @@ class PlannerConfig:
 
     downsample: int = 2  # planning grid = map cells x this (2 -> 10 cm), for FMM speed
     inflation_m: float = 0.2  # obstacle inflation for planning (agent radius ~0.18 m)
+    min_inflation_m: float = 0.1  # used when no frontier is reachable with inflation_m
     crop_margin_m: float = 2.0  # planning crop = explored bounding box + this
     lookahead_m: float = 0.5  # subgoal = lowest-distance cell within this radius
     turn_threshold_deg: float = 15.0  # turn when |heading error| exceeds this, else forward
@@ -107,10 +108,12 @@ class PlannerConfig:
     target_min_cells: int = 2  # mapped target cells needed before going to the target
     target_give_up_steps: int = 25  # steps at the approach goal without a stop -> reject it
     collision_displacement_m: float = 0.05  # forward moved less than this -> collision
-    blocked_depth_m: float = 0.2  # cells marked blocked in front of the agent after a collision
-    blocked_width_m: float = 0.3
+    blocked_start_m: float = 0.2  # after a collision, cells from this far ahead of the centre
+    blocked_depth_m: float = 0.15  # ... over this depth ...
+    blocked_width_m: float = 0.2  # ... and this width are marked blocked
     recovery_after_collisions: int = 2  # consecutive collisions before a recovery manoeuvre
     stuck_after_collisions: int = 8  # consecutive collisions that mean recovery failed
+    max_collisions_per_goal: int = 6  # collisions while pursuing one goal: give it up
     no_progress_steps: int = 40  # steps without getting closer to the goal -> drop the goal
     progress_epsilon_m: float = 0.1  # what "closer" means for no_progress_steps
 

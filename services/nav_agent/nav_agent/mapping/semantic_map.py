@@ -50,6 +50,7 @@ class SemanticMap:
         self.blocked = np.zeros((self.cells, self.cells), dtype=bool)
         self.bbox: tuple[int, int, int, int] | None = None  # explored rows/cols [r0, r1, c0, c1)
         self.mapped_categories: set[int] = set()
+        self.last_window: tuple[int, int, int, int] | None = None  # cells the last change touched
 
     # ----------------------------------------------------------------- coordinates
     def reset(self) -> None:
@@ -57,6 +58,7 @@ class SemanticMap:
         self.blocked[:] = False
         self.bbox = None
         self.mapped_categories.clear()
+        self.last_window = None
 
     @property
     def obstacles(self) -> np.ndarray:
@@ -136,6 +138,7 @@ class SemanticMap:
         explored |= self._free_rays(pc.range_m, pc.bearing, band & ~pc.far, pose, (r0, r1, c0, c1))
         self._mark_disc(explored, ar - r0, ac - c0, cfg.agent_clear_radius_m / res)
 
+        self.last_window = (r0, r1, c0, c1)
         win = np.s_[r0:r1, c0:c1]
         np.bitwise_or(self.grid[OBSTACLES][win], obstacle.reshape(wh, ww), out=self.grid[0][win])
         np.bitwise_or(self.grid[EXPLORED][win], explored, out=self.grid[EXPLORED][win])
@@ -236,10 +239,13 @@ class SemanticMap:
         ok = (ys >= 0) & (ys < h) & (xs >= 0) & (xs < w)
         mask[ys[ok], xs[ok]] = True
 
-    def mark_blocked(self, pose: AgentPose, depth_m: float, width_m: float) -> None:
-        """Mark the cells just in front of the agent as blocked (after a collision)."""
+    def mark_blocked(
+        self, pose: AgentPose, depth_m: float, width_m: float, start_m: float = 0.0
+    ) -> None:
+        """Mark a depth x width rectangle from `start_m` in front of the agent as blocked
+        (after a collision)."""
         res = self.config.cell_size_m
-        along = np.arange(res, depth_m + res / 2, res / 2)
+        along = np.arange(start_m, start_m + depth_m + res / 4, res / 2)
         across = np.arange(-width_m / 2, width_m / 2 + res / 4, res / 2)
         a, x = np.meshgrid(along, across)
         ch, sh = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
@@ -248,3 +254,10 @@ class SemanticMap:
         rows, cols = self.to_cells(fwd.ravel(), left.ravel())
         ok = (rows >= 0) & (rows < self.cells) & (cols >= 0) & (cols < self.cells)
         self.blocked[rows[ok], cols[ok]] = True
+        if ok.any():
+            self.last_window = (
+                int(rows[ok].min()),
+                int(rows[ok].max()) + 1,
+                int(cols[ok].min()),
+                int(cols[ok].max()) + 1,
+            )

@@ -1,6 +1,12 @@
 """FMM path planning on the traversable map and the deterministic local policy."""
 
-from nav_agent.planning.fmm import distance_field, downsample_any, traversable_map
+from nav_agent.planning.fmm import (
+    InflatedObstacles,
+    clear_around_agent,
+    distance_field,
+    downsample_any,
+    traversable_map,
+)
 from nav_agent.planning.local_policy import (
     FORWARD,
     LOOK_DOWN,
@@ -22,6 +28,8 @@ __all__ = [
     "STOP",
     "TURN_LEFT",
     "TURN_RIGHT",
+    "InflatedObstacles",
+    "clear_around_agent",
     "distance_field",
     "downsample_any",
     "heading_to",
