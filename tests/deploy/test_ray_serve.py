@@ -100,3 +100,12 @@ def test_concurrent_requests_get_the_same_answer_from_any_replica(served: str) -
     for i, answer in enumerate(answers):
         assert answer == answers[i % 4]
     assert answers[0] != answers[1]  # the object list matters
+
+
+def test_cli_rejects_bad_flags_before_starting_ray(capsys: pytest.CaptureFixture[str]) -> None:
+    assert ray_serve.main(["--replicas", "0"]) == 2
+    assert "replicas must be >= 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:
+        ray_serve.main(["--backend", "gpt"])
+    assert exc.value.code == 2
+    assert "invalid choice: 'gpt'" in capsys.readouterr().err
