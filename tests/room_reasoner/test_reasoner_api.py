@@ -9,7 +9,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from room_reasoner.app import create_app
-from room_reasoner.config import DEFAULT_ROOMS, Settings
+from room_reasoner.config import DEFAULT_ROOMS, DEFAULT_SCORING, Settings
 from room_reasoner.inprocess import InProcessReasoner
 from room_reasoner.schemas import MAX_BODY_BYTES, MAX_FRONTIERS, MAX_LABEL_CHARS
 
@@ -42,7 +42,7 @@ def test_room_distribution_contract(client) -> None:
         assert len(dist) == 7 and math.isclose(sum(dist), 1.0, abs_tol=1e-9)
     assert data["evidence"] == [True, True, False]
     assert data["distributions"][2] == pytest.approx([1 / 7] * 7)
-    assert (data["model"], data["backend"], data["scoring"]) == ("tiny-gpt2", "hf", "calibrated")
+    assert (data["model"], data["backend"], data["scoring"]) == ("tiny-gpt2", "hf", DEFAULT_SCORING)
 
 
 def test_rooms_override_and_label_normalisation(client) -> None:
@@ -187,7 +187,7 @@ def test_health_info(client) -> None:
     assert client.get("/readyz").status_code == 200
     info = client.get("/info").json()
     assert info["backend"] == "hf" and info["model"] == "tiny-gpt2" and info["ready"]
-    assert info["dtype"] == "float32" and info["scoring"] == "calibrated"
+    assert info["dtype"] == "float32" and info["scoring"] == DEFAULT_SCORING
     assert "{objects}" in info["prompt_template"]
 
 
@@ -242,5 +242,32 @@ def test_inprocess_matches_http(client, tiny_gpt2) -> None:
         with pytest.raises(ReasonerError) as info:
             reasoner.affinity({"target": "", "frontiers": []})
         assert info.value.status == 422 and "target" in info.value.message
+    finally:
+        reasoner.close()
+
+
+@pytest.mark.parametrize("mode", ["sentence_mean", "room_loglik", "room_mean", "calibrated"])
+def test_every_mode_matches_its_formula(tiny_gpt2, mode) -> None:
+    from conftest import CountingBackend
+
+    from room_reasoner.prompts import room_prompt, room_prompt_content_free
+    from room_reasoner.scoring import softmax
+
+    backend = CountingBackend(*tiny_gpt2)
+    reasoner = InProcessReasoner(Settings(backend="hf", scoring=mode), backend=backend)
+    try:
+        out = reasoner.room_distribution({"frontiers": [{"objects": ["lamp", "bed"]}]})
+        scores = backend.score([room_prompt(("bed", "lamp"), r) for r in DEFAULT_ROOMS])
+        free = backend.score([room_prompt_content_free(r) for r in DEFAULT_ROOMS])
+        values = {
+            "sentence_mean": [s.total_logprob / s.total_tokens for s in scores],
+            "room_loglik": [s.cont_logprob for s in scores],
+            "room_mean": [s.cont_logprob / s.cont_tokens for s in scores],
+            "calibrated": [
+                s.cont_logprob - f.cont_logprob for s, f in zip(scores, free, strict=True)
+            ],
+        }[mode]
+        assert out["scoring"] == mode
+        assert out["distributions"][0] == pytest.approx(softmax(values), abs=1e-6)
     finally:
         reasoner.close()

@@ -14,7 +14,7 @@ BACKENDS: tuple[str, ...] = get_args(BackendName)
 SCORING_MODES: tuple[str, ...] = get_args(ScoringMode)
 
 # Default scoring mode, chosen by bench/eval_scoring_modes.py (table in README.md).
-DEFAULT_SCORING: ScoringMode = "calibrated"
+DEFAULT_SCORING: ScoringMode = "room_loglik"
 # The reference model of the paper; used by backend "auto" when it is in the local HF cache.
 REFERENCE_MODEL = "gpt2"
 # Seven room types of the paper (candidate set R).
