@@ -92,6 +92,17 @@ def test_rt_scores_room_match_only():
     assert d.frontier.point == (2, 0)
 
 
+def test_rt_reads_the_labels_field_of_the_response():
+    class LabelsReasoner(FakeReasoner):
+        def affinity(self, body):
+            out = super().affinity(body)
+            out["labels"] = out.pop("rooms")
+            return out
+
+    _, d = select("rt", LabelsReasoner())
+    assert not d.degraded and d.frontier.point == (2, 0)
+
+
 def test_random_is_seeded_and_draws_among_all_reachable():
     picks = {select("random")[1].frontier.point for _ in range(3)}
     assert len(picks) == 1  # same seed, same draw

@@ -27,7 +27,12 @@ import numpy as np
 
 from nav_agent.config import FrontierConfig, PolicyConfig
 from nav_agent.frontiers import Frontier, final_scores, mixed_criteria
-from nav_agent.reasoner_client import ReasonerClient, ReasonerError, check_affinity_response
+from nav_agent.reasoner_client import (
+    ReasonerClient,
+    ReasonerError,
+    check_affinity_response,
+    distribution_labels,
+)
 
 LM_POLICIES = ("hro", "object", "rt")
 
@@ -51,7 +56,7 @@ class Decision:
 
 def rt_scores(response: dict[str, Any]) -> list[float]:
     """1.0 where the most probable room of a frontier is in M(target), else 0.0."""
-    rooms = list(response["rooms"])
+    rooms = list(distribution_labels(response))
     targets = set(response["target_rooms"])
     out = []
     for dist in response["distributions"]:

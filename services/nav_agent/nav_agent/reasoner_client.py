@@ -186,6 +186,12 @@ class InProcessReasonerClient:
         return out
 
 
+def distribution_labels(response: dict[str, Any]) -> Any:
+    """What each distribution is over: the /affinity response's `labels` (its OpenAPI
+    name), or `rooms` as in the architecture notes."""
+    return response.get("labels", response.get("rooms"))
+
+
 def check_affinity_response(body: dict[str, Any], response: dict[str, Any]) -> None:
     n = len(body["frontiers"])
     aff = response.get("affinities")
@@ -195,10 +201,10 @@ def check_affinity_response(body: dict[str, Any], response: dict[str, Any]) -> N
         raise ReasonerResponseError(f"affinities must be finite numbers >= 0, got {aff!r}")
     if body.get("method", "room") == "room":
         dists = response.get("distributions")
-        rooms = response.get("rooms")
+        rooms = distribution_labels(response)
         if not isinstance(rooms, list) or not isinstance(dists, list) or len(dists) != n:
             raise ReasonerResponseError(
-                "room method response needs rooms and one distribution per frontier"
+                "room method response needs labels (rooms) and one distribution per frontier"
             )
         if any(not isinstance(d, list) or len(d) != len(rooms) for d in dists):
             raise ReasonerResponseError("each distribution must have one value per room")
