@@ -83,7 +83,8 @@ def _driver_pythonpath() -> str:
 
 
 class RayExecutor:
-    """Runs jobs as Ray tasks: ``address=None`` (or ``"local"``) starts a local instance.
+    """Runs jobs as Ray tasks: ``address=None`` (or ``"local"``) starts a local instance
+    (unless ``RAY_ADDRESS`` names a cluster, as for ``ray.init``).
 
     ``address`` is anything ``ray.init`` accepts: ``"auto"`` on a cluster node,
     ``"HOST:6379"``, or a Ray Client ``"ray://HOST:10001"``. If Ray is already initialised in
@@ -108,6 +109,8 @@ class RayExecutor:
         ray = _import_ray()
         self._ray = ray
         self._owns_ray = False
+        if address is None and os.environ.get("RAY_ADDRESS"):
+            address = os.environ["RAY_ADDRESS"]  # ray.init() would join that cluster anyway
         local = address is None or address == "local"
         if not ray.is_initialized():
             if local:
