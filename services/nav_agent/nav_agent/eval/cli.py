@@ -79,6 +79,7 @@ def _run_main(argv: list[str] | None, compare: bool) -> int:
     parser = compare_parser() if compare else eval_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    logging.getLogger("httpx").setLevel(logging.WARNING)  # one line per request otherwise
     try:
         validate(args)
         policies = parse_policies(args.policies) if compare else [args.policy]
