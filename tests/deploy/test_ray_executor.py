@@ -125,3 +125,19 @@ def test_missing_ray_gives_install_hint() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert "pip install 'hro-nav-agent[ray]'" in out.stdout, out.stderr
+
+
+def test_unreachable_cluster_is_a_quick_clear_error() -> None:
+    # A fresh interpreter (no Ray running there) asked to join a cluster that is not there;
+    # ray.init alone would retry for minutes.
+    code = (
+        "from nav_agent.eval.ray_executor import RayExecutor, RayUnavailableError\n"
+        "for address in ('127.0.0.1:1', 'ray://127.0.0.1:1'):\n"
+        "    try:\n        RayExecutor(address)\n    except RayUnavailableError as e:\n"
+        "        print('unavailable:', e)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert "unavailable: cannot connect to the Ray cluster at '127.0.0.1:1'" in out.stdout, (
+        out.stdout + out.stderr
+    )
+    assert "cluster at 'ray://127.0.0.1:1'" in out.stdout

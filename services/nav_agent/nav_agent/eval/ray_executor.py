@@ -21,6 +21,8 @@ from __future__ import annotations
 import contextlib
 import itertools
 import os
+import re
+import socket
 import sys
 import uuid
 from collections.abc import Callable, Iterable, Iterator
@@ -45,6 +47,9 @@ IN_FLIGHT_PER_CPU = 2
 # Times Ray re-runs a job whose worker process or node died (a seeded episode gives the same
 # record when re-run). Exceptions raised by the job itself are never retried.
 TASK_MAX_RETRIES = 3
+# Seconds to wait for a TCP connection to a cluster address before giving up (ray.init itself
+# retries an unreachable address for minutes).
+CONNECT_PROBE_TIMEOUT_S = 5.0
 INSTALL_HINT = "Ray is not installed; install the extra: pip install 'hro-nav-agent[ray]'"
 
 _END = object()
@@ -76,6 +81,22 @@ def _call_job(
         initializer(*initargs)
         _initialized_tokens.add(token)
     return fn(job)
+
+
+def _probe_address(address: str) -> None:
+    """Fail fast when a ``HOST:PORT`` or ``ray://HOST:PORT`` address does not accept TCP."""
+    m = re.fullmatch(r"(?:ray://)?\[?([A-Za-z0-9_.:-]+?)\]?:(\d+)", address)
+    if m is None:  # "auto" and other forms are left to ray.init
+        return
+    host, port = m.group(1), int(m.group(2))
+    try:
+        with socket.create_connection((host, port), timeout=CONNECT_PROBE_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        raise RayUnavailableError(
+            f"cannot connect to the Ray cluster at {address!r}: {exc} "
+            f"(start it with `ray start --head`, or leave out the address for local Ray)"
+        ) from exc
 
 
 def _driver_pythonpath() -> str:
@@ -125,6 +146,7 @@ class RayExecutor:
                     runtime_env=env,
                 )
             else:
+                _probe_address(str(address))
                 try:
                     ray.init(address=address, runtime_env=runtime_env)
                 except (ConnectionError, RuntimeError, ValueError) as exc:
