@@ -1,11 +1,14 @@
 """Reasoner speed for the agent's request shape (4 frontiers x 7 rooms), side by side:
 
-1. batched: one cache-cold request = all sentences in one forward pass (the service path);
-2. sequential: the same sentences scored one prompt at a time (the naive way);
-3. cache hit: the same request again (no forward pass);
-4. throughput with 1 and with 8 concurrent clients (cache-cold requests; the micro-batcher
+1. service path: one cache-cold request = all sentences in one packed forward pass (each
+   frontier's shared prefix run once);
+2. batched without packing: the sentences as right-padded rows of one forward pass;
+3. sequential: the sentences scored one prompt at a time (the naive way);
+4. cache hit: the same request again (no forward pass);
+5. throughput with 1 and with 8 concurrent clients (cache-cold requests; the micro-batcher
    merges concurrent requests into shared forward passes).
 
+1-3 are interleaved (one of each per round) so load from other processes hits them alike.
 Runs in-process through ReasonerService (the code behind the HTTP endpoints, without the HTTP
 layer). Usage: python bench/bench_reasoner.py [--backend packaged] [--model ...] [--scoring ...]
 """
@@ -21,16 +24,16 @@ from concurrent.futures import ThreadPoolExecutor
 from room_reasoner.config import DEFAULT_ROOMS, Settings
 from room_reasoner.engine import ROOM
 from room_reasoner.labels import canonical_objects
+from room_reasoner.scoring import score_prompts
 from room_reasoner.service import ReasonerService
 
 # Request shape of the agent: 4 frontiers, each with up to 4 observed objects.
 FRONTIERS = 4
 OBJECTS_PER_FRONTIER = 4
 # Repetitions per measurement (kept small: one cold request takes ~1 s on a 2-core CPU).
-BATCHED_REPS = 5
-SEQUENTIAL_REPS = 3
+ROUNDS = 5
 CACHE_REPS = 200
-THROUGHPUT_REQUESTS = 16
+THROUGHPUT_REQUESTS = 32
 CLIENTS = 8
 SEED = 0
 VOCAB = [
@@ -82,19 +85,27 @@ def main() -> int:
     print(f"threads={settings.resolved_torch_threads()} load+warm-up {load_s:.1f} s")
     reqs = Requests()
 
-    batched = [timed(lambda: svc.room_distribution(reqs.body())) for _ in range(BATCHED_REPS)]
-
-    def one_at_a_time() -> None:
-        body = reqs.body()
-        prompts = [
+    def prompts_of(body: dict) -> list:
+        return [
             ROOM.make(canonical_objects(f["objects"]).kept, room)
             for f in body["frontiers"]
             for room in DEFAULT_ROOMS
         ]
-        for p in prompts:
+
+    def unpacked() -> None:
+        score_prompts(backend.model, backend.tokenizer, prompts_of(reqs.body()), 256)
+
+    def one_at_a_time() -> None:
+        for p in prompts_of(reqs.body()):
             backend.score([p])
 
-    sequential = [timed(one_at_a_time) for _ in range(SEQUENTIAL_REPS)]
+    packed: list[float] = []
+    plain: list[float] = []
+    sequential: list[float] = []
+    for _ in range(ROUNDS):
+        packed.append(timed(lambda: svc.room_distribution(reqs.body())))
+        plain.append(timed(unpacked))
+        sequential.append(timed(one_at_a_time))
 
     hot = reqs.body()
     svc.room_distribution(hot)
@@ -110,14 +121,14 @@ def main() -> int:
     tp8 = throughput(CLIENTS)
     svc.close()
 
-    b, s, c = (
-        statistics.median(batched),
-        statistics.median(sequential),
-        statistics.median(cache_hit),
-    )
-    print(f"\n{FRONTIERS}-frontier request ({FRONTIERS * 7} sentences), medians:")
-    print(f"  batched (one forward pass)   {b * 1000:9.1f} ms")
-    print(f"  one prompt at a time         {s * 1000:9.1f} ms   -> batched is {s / b:.1f}x faster")
+    b = statistics.median(packed)
+    u = statistics.median(plain)
+    s = statistics.median(sequential)
+    c = statistics.median(cache_hit)
+    print(f"\n{FRONTIERS}-frontier request ({FRONTIERS * 7} sentences), medians of {ROUNDS}:")
+    print(f"  service (packed, 1 pass)     {b * 1000:9.1f} ms")
+    print(f"  batched, not packed          {u * 1000:9.1f} ms   -> packed is {u / b:.2f}x faster")
+    print(f"  one prompt at a time         {s * 1000:9.1f} ms   -> packed is {s / b:.2f}x faster")
     print(f"  cache hit                    {c * 1000:9.3f} ms   -> {b / c:.0f}x faster than cold")
     print(f"  throughput, 1 client         {tp1:9.2f} req/s")
     print(

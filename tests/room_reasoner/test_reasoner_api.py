@@ -241,7 +241,8 @@ def test_inprocess_matches_http(client, tiny_gpt2) -> None:
 
         with pytest.raises(ReasonerError) as info:
             reasoner.affinity({"target": "", "frontiers": []})
-        assert info.value.status == 422 and "target" in info.value.message
+        assert info.value.status == info.value.status_code == 422
+        assert "target" in info.value.message
     finally:
         reasoner.close()
 

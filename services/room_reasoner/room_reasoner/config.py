@@ -38,7 +38,8 @@ DEFAULT_MAX_BATCH_SENTENCES = 256
 DEFAULT_BATCH_WINDOW_MS = 2.0
 # Most scoring jobs waiting for the model; beyond it requests get 429 + Retry-After.
 DEFAULT_MAX_QUEUE = 64
-# Torch intra-op threads; 0 = min(4, CPU count) (small models gain nothing from more).
+# Torch intra-op threads; 0 = half the CPUs (at least 1, at most 4): the rest is left to the
+# HTTP server and to an agent on the same machine; oversubscribed threads slow small models.
 DEFAULT_TORCH_THREADS = 0
 MAX_DEFAULT_TORCH_THREADS = 4
 # Remote (openai) backend: per-request timeout (s) and retries after a failed request.
@@ -101,7 +102,7 @@ class Settings:
     def resolved_torch_threads(self) -> int:
         if self.torch_threads:
             return self.torch_threads
-        return max(1, min(MAX_DEFAULT_TORCH_THREADS, os.cpu_count() or 1))
+        return max(1, min(MAX_DEFAULT_TORCH_THREADS, (os.cpu_count() or 1) // 2))
 
     @classmethod
     def from_env(cls, environ: dict[str, str] | None = None) -> Settings:

@@ -33,6 +33,11 @@ class ReasonerError(Exception):
         self.retry_after_s = retry_after_s
         self.details = details or []
 
+    @property
+    def status_code(self) -> int:
+        """Alias of `status` (the HTTP status this error maps to)."""
+        return self.status
+
     def envelope(self) -> dict[str, Any]:
         body: dict[str, Any] = {"status": self.status, "code": self.code, "message": self.message}
         if self.details:

@@ -165,7 +165,7 @@ def score_prompts_packed(
             results[i] = sc
     pad_id = tokenizer.pad_token_id if tokenizer.pad_token_id is not None else 0
     chunks: list[list[_Row]] = [[]]
-    for row in rows:
+    for row in sorted(rows, key=lambda r: r.length):  # similar lengths share a batch
         if chunks[-1] and sum(len(r.members) for r in chunks[-1]) + len(row.members) > max_batch:
             chunks.append([])
         chunks[-1].append(row)
