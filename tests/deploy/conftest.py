@@ -1,4 +1,4 @@
-"""Shared fixtures of the deployment tests: the repository root and one local Ray instance."""
+"""Shared fixtures of the deployment tests: one local Ray instance and the reasoner on Ray Serve."""
 
 from __future__ import annotations
 
@@ -11,8 +11,6 @@ from typing import Any
 
 import httpx
 import pytest
-
-REPO = Path(__file__).resolve().parents[2]
 
 # Ray binds a local instance to the host's network address unless this is off; keep every
 # test's Ray traffic on the loopback interface. Read when ray is first imported.
@@ -31,9 +29,28 @@ def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "ray: starts a local Ray instance (a few seconds)")
 
 
-@pytest.fixture(scope="session")
-def repo() -> Path:
-    return REPO
+def _stop_ray() -> None:
+    """Stop Serve and the local Ray instance if they run (idempotent)."""
+    import sys
+
+    ray = sys.modules.get("ray")
+    if ray is None or not ray.is_initialized():
+        return
+    from ray import serve
+
+    serve.shutdown()
+    ray.shutdown()
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_runtest_teardown(item: pytest.Item, nextitem: pytest.Item | None) -> None:
+    """Stop Ray after the last test of this folder, so that its processes do not sit on the
+    2-core machine's memory and CPU through the rest of the suite."""
+    here = Path(__file__).parent
+    if here in Path(item.path).parents and (
+        nextitem is None or here not in Path(nextitem.path).parents
+    ):
+        _stop_ray()
 
 
 @pytest.fixture(scope="session")
@@ -45,6 +62,7 @@ def ray_executor() -> Iterator[Any]:
     assert executor.owns_ray
     yield executor
     executor.close()
+    _stop_ray()
 
 
 def _free_port() -> int:
@@ -85,4 +103,4 @@ def served(ray_executor: Any) -> Iterator[str]:
     try:
         yield url
     finally:
-        serve.shutdown()
+        _stop_ray()
