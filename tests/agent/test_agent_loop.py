@@ -1,0 +1,153 @@
+"""The agent's closed loop on a small ray-cast grid world (tests/agent/fake_world.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fake_world import FakeWorld, two_rooms
+
+from nav_agent.agent import HROAgent
+from nav_agent.categories import load_categories
+from nav_agent.config import AgentConfig, ConfigError, MapConfig
+from nav_agent.reasoner_client import ReasonerUnavailable
+
+CATS = load_categories()
+BED, SOFA = CATS.id_of("bed"), CATS.id_of("sofa")
+SMALL = AgentConfig(map=MapConfig(map_size_m=20.0))
+
+
+def world() -> FakeWorld:
+    solid, labels = two_rooms(BED, SOFA)
+    return FakeWorld(solid, labels, (1.0, 2.0, 0.0), CATS.goal_index("bed"))
+
+
+def run(agent: HROAgent, env: FakeWorld, max_steps: int = 300) -> int:
+    obs = env.reset()
+    agent.reset(int(obs["objectgoal"][0]))
+    for step in range(max_steps):
+        action = agent.act(obs)
+        if action == 0:
+            return step
+        obs, _, _ = env.step(action)
+    return max_steps
+
+
+def test_finds_the_target_in_the_other_room_and_stops_near_it():
+    env = world()
+    agent = HROAgent(SMALL.with_policy("nearest"), None, env.sensor_spec)
+    steps = run(agent, env)
+    assert steps < 300 and agent.stop_reason == "target"
+    assert env.distance_to(BED) < 1.0  # the benchmark's success radius
+    s = agent.summary()
+    assert s["target"] == "bed" and s["target_mapped"] and not s["degraded"]
+    assert s["reasoner_calls"] == 0 and s["decisions"] >= 1
+    r, c = agent.pose_cell
+    assert agent.semantic_map.explored[r, c]
+    assert set(agent.timings) == {"mapping", "frontiers", "reasoner", "planning"}
+
+
+class FlakyReasoner:
+    """Down for the first `down` calls, then answers (affinity by object overlap)."""
+
+    def __init__(self, down: int) -> None:
+        self.down = down
+        self.calls = 0
+
+    def affinity(self, body):
+        self.calls += 1
+        if self.calls <= self.down:
+            raise ReasonerUnavailable("connection refused")
+        n = len(body["frontiers"])
+        return {
+            "affinities": [0.5] * n,
+            "distributions": [[0.5, 0.5]] * n,
+            "labels": ["bedroom", "kitchen"],
+            "target_rooms": ["bedroom"],
+        }
+
+
+def test_reasoner_outage_degrades_then_the_service_is_used_again():
+    env = world()
+    flaky = FlakyReasoner(down=1)
+    cfg = AgentConfig(map=MapConfig(map_size_m=20.0)).with_policy("hro")
+    agent = HROAgent(cfg, flaky, env.sensor_spec)
+    run(agent, env)
+    assert env.distance_to(BED) < 1.0  # the episode carried on
+    assert agent.degraded and agent.reasoner_failures == 1
+    assert flaky.calls >= 2 and agent.reasoner_calls == flaky.calls  # tried again later
+
+
+def test_same_seed_same_actions():
+    actions = []
+    for _ in range(2):
+        env = world()
+        agent = HROAgent(SMALL.with_policy("random"), None, env.sensor_spec)
+        obs = env.reset()
+        agent.reset("bed", seed=3)
+        seq = []
+        for _ in range(40):
+            a = agent.act(obs)
+            seq.append(a)
+            obs, _, _ = env.step(a)
+        actions.append(seq)
+    assert actions[0] == actions[1]
+
+
+class GlassWorld(FakeWorld):
+    """Forward moves never succeed (an invisible obstacle): every forward is a collision."""
+
+    def step(self, action: int):
+        if action == 1:
+            obs = self._obs()
+            self.collisions += 1
+            return obs, False, {"collided": True}
+        return super().step(action)
+
+
+def test_collisions_mark_blocked_cells_recover_and_flag_stuck():
+    solid, labels = two_rooms(BED, SOFA)
+    env = GlassWorld(solid, labels, (1.0, 2.0, 0.0), CATS.goal_index("bed"))
+    agent = HROAgent(SMALL.with_policy("nearest"), None, env.sensor_spec)
+    obs = env.reset()
+    agent.reset("bed")
+    actions = []
+    for _ in range(80):
+        a = agent.act(obs)
+        actions.append(a)
+        obs, _, _ = env.step(a)
+    assert agent.collisions == env.collisions >= 2
+    assert agent.semantic_map.blocked.any()
+    text = "".join(map(str, actions[12:]))
+    assert "11222" in text or "11333" in text  # two collisions, then a 90 degree turn
+    assert agent.stuck and agent.summary()["stuck_events"] >= 1
+
+
+def test_reset_targets_and_bad_input():
+    env = world()
+    agent = HROAgent(SMALL, None, env.sensor_spec)
+    agent.reset("couch")
+    assert agent.target_name == "sofa"
+    agent.reset(5)
+    assert agent.target_name == "tv"
+    with pytest.raises(ValueError, match="objectgoal 9"):
+        agent.reset(9)
+    with pytest.raises(KeyError, match="unknown object category"):
+        agent.reset("spaceship")
+    with pytest.raises(KeyError, match="depth"):
+        agent.act({"gps": np.zeros(2), "compass": np.zeros(1)})
+    with pytest.raises(ConfigError, match="sensor_spec"):
+        HROAgent(SMALL, None, None)
+
+
+def test_config_from_dict_names_the_bad_field():
+    cfg = AgentConfig.from_dict({"policy": {"name": "rt", "affinity_weight": 0.3}})
+    assert cfg.policy.name == "rt" and cfg.policy.affinity_weight == 0.3
+    assert AgentConfig.from_dict(cfg.to_dict()) == cfg
+    with pytest.raises(ConfigError, match=r"config.policy.name: 'best'"):
+        AgentConfig.from_dict({"policy": {"name": "best"}})
+    with pytest.raises(ConfigError, match=r"config.frontiers: unknown field\(s\) \['windw_m'\]"):
+        AgentConfig.from_dict({"frontiers": {"windw_m": 3}})
+    with pytest.raises(ConfigError, match=r"config\.planner\.downsample: expected an integer"):
+        AgentConfig.from_dict({"planner": {"downsample": 1.5}})
+    with pytest.raises(ConfigError, match=r"config.policy.affinity_weight: must be in \[0, 1\]"):
+        AgentConfig.from_dict({"policy": {"affinity_weight": 2.0}})
