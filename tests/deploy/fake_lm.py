@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 import zlib
 from collections.abc import Sequence
 
@@ -9,10 +10,14 @@ from room_reasoner.backends.base import ScoringBackend
 from room_reasoner.prompts import Prompt
 from room_reasoner.scoring import PromptScore
 
+# Seconds one scoring call takes (a small model's forward pass on a CPU is of this order).
+SCORE_DELAY_S = 0.05
+
 
 class FakeBackend(ScoringBackend):
     """A tiny deterministic LM: scores depend only on the prompt's text (crc32, not hash(),
-    so every replica process gives the same numbers)."""
+    so every replica process gives the same numbers). Each call takes SCORE_DELAY_S, like a
+    forward pass, so that concurrent requests queue up and the micro-batcher can merge them."""
 
     name = "fake"
 
@@ -30,6 +35,7 @@ class FakeBackend(ScoringBackend):
         self.loaded = True
 
     def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
+        time.sleep(SCORE_DELAY_S)
         out = []
         for p in prompts:
             words = p.text.split()

@@ -109,3 +109,27 @@ def test_cli_rejects_bad_flags_before_starting_ray(capsys: pytest.CaptureFixture
         ray_serve.main(["--backend", "gpt"])
     assert exc.value.code == 2
     assert "invalid choice: 'gpt'" in capsys.readouterr().err
+
+
+def _merged_batches(metrics_text: str) -> float:
+    """Batched backend calls that served more than one request (from /metrics)."""
+    count = single = 0.0
+    for line in metrics_text.splitlines():
+        if line.startswith("hro_batch_requests_count"):
+            count = float(line.split()[-1])
+        elif line.startswith('hro_batch_requests_bucket{le="1.0"}'):
+            single = float(line.split()[-1])
+    return count - single
+
+
+def test_replicas_micro_batch_concurrent_requests(served: str) -> None:
+    def ask(i: int) -> int:
+        # Distinct objects: every request misses the cache and reaches the batcher.
+        body = {"frontiers": [{"objects": [f"crate {i}", f"box {i}"]}]}
+        return httpx.post(f"{served}/room-distribution", json=body, timeout=60).status_code
+
+    with ThreadPoolExecutor(max_workers=16) as pool:
+        assert set(pool.map(ask, range(48))) == {200}
+    # /metrics is answered by either replica; at least one merged requests into one call.
+    merged = [_merged_batches(httpx.get(f"{served}/metrics", timeout=10).text) for _ in range(6)]
+    assert max(merged) > 0, merged
