@@ -22,8 +22,9 @@ WORKDIR /opt/hro
 COPY requirements/constraints.txt requirements/offline-models.txt requirements/
 
 # torch 2.13.0 CPU build from the PyTorch CPU index (the PyPI wheel would pull CUDA libraries);
-# constraints.txt pins torch==2.13.0, which the local "+cpu" build satisfies.
-RUN pip install --index-url https://download.pytorch.org/whl/cpu torch==2.13.0
+# constraints.txt pins torch==2.13.0, which the local "+cpu" build satisfies. --no-deps: torch's
+# own dependencies come from PyPI in the next step, pinned by constraints.txt.
+RUN pip install --no-deps --index-url https://download.pytorch.org/whl/cpu torch==2.13.0
 
 COPY services/room_reasoner/ services/room_reasoner/
 RUN pip install -c requirements/constraints.txt ./services/room_reasoner \

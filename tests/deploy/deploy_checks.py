@@ -417,6 +417,8 @@ def dockerfile_problems(
                     problems.append(
                         f"torch install {torch_specs} differs from constraints ({want})"
                     )
+                if "--no-deps" not in flags:
+                    problems.append("torch from the CPU index without --no-deps: unpinned deps")
                 continue
             for i, a in enumerate(args):
                 if a in ("-c", "-r", "--constraint", "--requirement") and i + 1 < len(args):
