@@ -95,6 +95,10 @@ def test_real_model_end_to_end(packaged_backend) -> None:
         kitchen = data["distributions"][1]
         assert rooms[max(range(7), key=kitchen.__getitem__)] == "kitchen"
         assert data["normalized"][0] == 1.0  # the bathroom frontier wins for a toilet
+        # the paper's sentence-mean puts "dining room" first here; the default mode does not
+        bed = client.post("/room-distribution", json={"frontiers": [{"objects": ["bed", "lamp"]}]})
+        dist = bed.json()["distributions"][0]
+        assert rooms[max(range(7), key=dist.__getitem__)] == "bedroom"
         assert data["model"] == "SmolLM2-135M-Instruct" and data["backend"] == "packaged"
         info = client.get("/info").json()
         assert info["model"] == "SmolLM2-135M-Instruct" and info["revision"]
