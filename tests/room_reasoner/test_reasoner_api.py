@@ -155,6 +155,13 @@ def test_bad_room_requests_get_422_naming_the_field(client, body, field) -> None
         {"target": 5, "frontiers": [{"objects": ["bed"]}]},
         {"frontiers": [{"objects": ["bed"]}]},
         {"target": "bed", "frontiers": [{"objects": ["bed"]}], "method": "flat"},
+        {"target": "bed", "frontiers": [{"objects": ["bed"]}], "goals": ["bed", "sofa"]},
+        {
+            "target": "bed",
+            "frontiers": [{"objects": ["bed"]}],
+            "method": "object",
+            "rooms": ["a", "b"],
+        },
     ],
 )
 def test_bad_affinity_requests_get_422(client, body) -> None:
@@ -173,6 +180,17 @@ def test_huge_body_gets_413(client) -> None:
     big = b'{"frontiers": [{"objects": ["' + b"a" * (MAX_BODY_BYTES + 10) + b'"]}]}'
     resp = client.post(
         "/room-distribution", content=big, headers={"content-type": "application/json"}
+    )
+    assert_envelope(resp, 413, "body_too_large")
+
+    def chunks():  # streamed without Content-Length
+        yield b'{"frontiers": [{"objects": ["'
+        for _ in range(MAX_BODY_BYTES // 10_000 + 2):
+            yield b"a" * 10_000
+        yield b'"]}]}'
+
+    resp = client.post(
+        "/room-distribution", content=chunks(), headers={"content-type": "application/json"}
     )
     assert_envelope(resp, 413, "body_too_large")
 

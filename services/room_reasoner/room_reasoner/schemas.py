@@ -5,7 +5,14 @@ from __future__ import annotations
 import unicodedata
 from typing import Annotated, Literal
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StringConstraints
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    StringConstraints,
+    model_validator,
+)
 
 from room_reasoner.labels import normalize_label
 
@@ -87,6 +94,14 @@ class AffinityRequest(_Strict):
     method: Literal["room", "object"] = "room"
     rooms: RoomList = None
     goals: GoalList = None
+
+    @model_validator(mode="after")
+    def _override_fits_method(self) -> AffinityRequest:
+        if self.method == "room" and self.goals is not None:
+            raise ValueError('"goals" applies to method "object" only; use "rooms"')
+        if self.method == "object" and self.rooms is not None:
+            raise ValueError('"rooms" applies to method "room" only; use "goals"')
+        return self
 
 
 class _Served(BaseModel):
