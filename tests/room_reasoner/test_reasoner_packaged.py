@@ -102,3 +102,51 @@ def test_real_model_end_to_end(packaged_backend) -> None:
         assert data["model"] == "SmolLM2-135M-Instruct" and data["backend"] == "packaged"
         info = client.get("/info").json()
         assert info["model"] == "SmolLM2-135M-Instruct" and info["revision"]
+
+
+@pytest.mark.slow
+def test_cli_serves_offline_with_the_packaged_model(packaged_backend, tmp_path) -> None:
+    """`python -m room_reasoner serve` starts with the packaged model and answers both
+    endpoints (the fixture made sure the converted copy exists)."""
+    import os
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    import httpx
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    env = {**os.environ, "HRO_TORCH_THREADS": "1", "HF_HUB_OFFLINE": "1"}
+    cmd = [sys.executable, "-m", "room_reasoner", "serve", "--backend", "packaged"]
+    proc = subprocess.Popen(
+        [*cmd, "--port", str(port), "--log-level", "warning"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=open(tmp_path / "serve.log", "w"),  # noqa: SIM115
+    )
+    base = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline:
+            try:
+                if httpx.get(f"{base}/readyz", timeout=2).status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            assert proc.poll() is None, (tmp_path / "serve.log").read_text()
+            time.sleep(0.5)
+        else:
+            pytest.fail("server did not become ready: " + (tmp_path / "serve.log").read_text())
+        frontiers = [{"objects": ["toilet", "sink", "bathtub"]}]
+        rd = httpx.post(f"{base}/room-distribution", json={"frontiers": frontiers}, timeout=30)
+        assert rd.status_code == 200 and rd.json()["backend"] == "packaged"
+        aff = httpx.post(
+            f"{base}/affinity", json={"target": "toilet", "frontiers": frontiers}, timeout=30
+        )
+        assert aff.status_code == 200 and aff.json()["target_rooms"] == ["bathroom"]
+    finally:
+        proc.terminate()
+        proc.wait(10)
