@@ -5,6 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.hro-installed
 SETUP_INPUTS := requirements/constraints.txt requirements/dev.txt requirements/offline-models.txt \
+	requirements/schemas.txt \
 	services/room_reasoner/pyproject.toml services/nav_agent/pyproject.toml
 
 .PHONY: setup test lint format demo serve openapi bench clean

@@ -121,3 +121,11 @@ def validate(args: argparse.Namespace) -> None:
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out: {args.out} exists and is not a folder")
     parse_resolution(args.resolution)
+    lm_policies = {"hro", "object", "rt"}
+    wanted = {getattr(args, "policy", None), *str(getattr(args, "policies", "")).split(",")}
+    remote_ray = args.ray is not None and args.ray != "local"
+    if remote_ray and args.reasoner_url is None and wanted & lm_policies:
+        raise UsageError(
+            "--ray ADDRESS runs episodes on other machines: give --reasoner-url of a reasoner "
+            "they can reach (a loopback service started here would not be)"
+        )

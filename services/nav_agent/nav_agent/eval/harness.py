@@ -188,7 +188,12 @@ def _executor(spec: RunSpec) -> Executor:
         from nav_agent.eval.ray_executor import RayExecutor
 
         address = None if spec.ray_address == "local" else spec.ray_address
-        return RayExecutor(address, initializer=_worker_init, initargs=(spec,))
+        return RayExecutor(
+            address,
+            num_cpus=spec.workers if address is None else None,
+            initializer=_worker_init,
+            initargs=(spec,),
+        )
     if spec.workers == 1:
         _worker_init(spec)
         return SerialExecutor()
