@@ -111,3 +111,17 @@ def test_bad_depth_shape_is_a_clear_error():
     m = make_map()
     with pytest.raises(ValueError, match="does not match sensor"):
         m.update(np.zeros((10, 10, 1), np.float32), None, AgentPose(0, 0, 0))
+
+
+def test_target_cells_count_the_frames_that_saw_them():
+    m = make_map()
+    m.counted_category = 3
+    sem = np.zeros((CAM.height, CAM.width), np.int32)
+    sem[30:60, 70:90] = 3
+    sem[30:60, 10:30] = 2
+    m.update(wall_depth(2.0), sem, AgentPose(0, 0, 0))
+    assert m.hit_frames.max() == 1
+    assert not m.hit_frames[m.category(2).astype(bool)].any()  # only the target is counted
+    m.update(wall_depth(2.0), sem, AgentPose(0, 0, 0))
+    seen_twice = m.hit_frames >= 2
+    assert seen_twice.any() and np.array_equal(seen_twice, m.category(3).astype(bool))

@@ -124,6 +124,7 @@ class HROAgent:
         if self.detector is not None:
             self.detector.reset(seed)
         self._set_target(target)
+        self.semantic_map.counted_category = self.target_id
         self.steps = 0
         self.decisions = 0
         self.collisions = 0
@@ -206,6 +207,7 @@ class HROAgent:
             if "objectgoal" not in obs:
                 raise KeyError("no target: call reset(target) or give obs['objectgoal']")
             self._set_target(int(np.asarray(obs["objectgoal"]).reshape(-1)[0]))
+            self.semantic_map.counted_category = self.target_id
         self.pose = AgentPose.from_obs(obs["gps"], obs["compass"])
         self.heading_rad = self.pose.heading_rad
         self._check_collision()
@@ -357,7 +359,8 @@ class HROAgent:
         if self.target_id is None or self.target_id not in m.mapped_categories or m.bbox is None:
             return np.zeros((0, 2), dtype=np.int64)
         r0, r1, c0, c1 = m.bbox
-        ch = m.category(self.target_id)[r0:r1, c0:c1].astype(bool)
+        frames = self.config.planner.target_min_frames
+        ch = m.hit_frames[r0:r1, c0:c1] >= frames
         if self._rejected_target.shape[0]:
             rej = self._rejected_target
             ch[rej[:, 0] - r0, rej[:, 1] - c0] = False

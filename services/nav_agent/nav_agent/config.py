@@ -106,6 +106,7 @@ class PlannerConfig:
     frontier_reached_m: float = 0.5  # a frontier goal counts as reached within this
     stop_distance_m: float = 0.7  # stop within this of a mapped target cell (success: 1.0 m)
     target_min_cells: int = 2  # mapped target cells needed before going to the target
+    target_min_frames: int = 2  # ... each labelled in at least this many frames
     target_give_up_steps: int = 25  # steps at the approach goal without a stop -> reject it
     collision_displacement_m: float = 0.05  # forward moved less than this -> collision
     blocked_start_m: float = 0.2  # after a collision, cells from this far ahead of the centre
@@ -247,6 +248,7 @@ def validate(cfg: AgentConfig) -> None:
     need(0 < p.turn_threshold_deg < 180, "planner.turn_threshold_deg", "must be in (0, 180)")
     need(p.stop_distance_m > 0, "planner.stop_distance_m", "must be > 0")
     need(p.target_min_cells >= 1, "planner.target_min_cells", "must be >= 1")
+    need(1 <= p.target_min_frames <= 255, "planner.target_min_frames", "must be in 1..255")
     need(0.0 <= pol.affinity_weight <= 1.0, "policy.affinity_weight", "must be in [0, 1]")
     need(pol.decision_interval_steps >= 1, "policy.decision_interval_steps", "must be >= 1")
     need(pol.initial_spin_turns >= 0, "policy.initial_spin_turns", "must be >= 0")

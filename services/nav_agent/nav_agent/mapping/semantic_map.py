@@ -51,6 +51,10 @@ class SemanticMap:
         self.bbox: tuple[int, int, int, int] | None = None  # explored rows/cols [r0, r1, c0, c1)
         self.mapped_categories: set[int] = set()
         self.last_window: tuple[int, int, int, int] | None = None  # cells the last change touched
+        # frames in which each cell was labelled `counted_category` (the agent's target), so
+        # a one-frame false detection can be told from a repeatedly seen object
+        self.counted_category: int | None = None
+        self.hit_frames = np.zeros((self.cells, self.cells), dtype=np.uint8)
 
     # ----------------------------------------------------------------- coordinates
     def reset(self) -> None:
@@ -59,6 +63,7 @@ class SemanticMap:
         self.bbox = None
         self.mapped_categories.clear()
         self.last_window = None
+        self.hit_frames[:] = 0
 
     @property
     def obstacles(self) -> np.ndarray:
@@ -183,6 +188,9 @@ class SemanticMap:
                 ch = self.grid[int(cid) + CATEGORY_OFFSET]
                 np.bitwise_or(ch[r0:r1, c0:c1], hit, out=ch[r0:r1, c0:c1])
                 self.mapped_categories.add(int(cid))
+                if int(cid) == self.counted_category:
+                    frames = self.hit_frames[r0:r1, c0:c1]
+                    frames[hit & (frames < 255)] += 1
 
     def _free_rays(
         self,

@@ -21,7 +21,8 @@ def stop_check(
     cell_size_m: float,
     stop_distance_m: float,
 ) -> tuple[bool, float]:
-    """(stop?, distance in metres to the nearest target cell in sight; inf if none)."""
+    """(stop?, distance in metres to the nearest target cell in sight, or else to the
+    nearest target cell within reach; inf when there is none)."""
     rad = math.ceil(stop_distance_m / cell_size_m)
     r, c = agent
     h, w = target.shape
