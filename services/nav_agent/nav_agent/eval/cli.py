@@ -38,6 +38,7 @@ def spec_from_args(args: argparse.Namespace, policy: str) -> RunSpec:
         houses=args.houses,
         episodes_per_house=args.episodes_per_house,
         seed=args.seed,
+        min_geodesic_m=args.min_geodesic,
         gibson_maps=args.gibson_maps,
         gibson_episodes=args.gibson_episodes,
         max_episodes=args.max_episodes,

@@ -8,6 +8,8 @@ from pathlib import Path
 POLICIES = ("hro", "object", "rt", "nearest", "random")
 DEFAULT_EPISODES_PER_HOUSE = 3
 DEFAULT_SEED = 0
+DEFAULT_MIN_GEODESIC_M = 1.0  # the generator's lower bound (issue 3: 1 m to 30 m)
+MAX_MIN_GEODESIC_M = 25.0  # leaves a 5 m band below the generator's 30 m upper bound
 
 
 class UsageError(Exception):
@@ -21,6 +23,12 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     )
     src.add_argument("--episodes-per-house", type=int, default=DEFAULT_EPISODES_PER_HOUSE)
     src.add_argument("--seed", type=int, default=DEFAULT_SEED, help="episode generator seed")
+    src.add_argument(
+        "--min-geodesic",
+        type=float,
+        default=DEFAULT_MIN_GEODESIC_M,
+        help="generated episodes: shortest start-to-goal geodesic in metres",
+    )
     src.add_argument("--gibson-maps", type=Path, help="SemExp {split}_info.pbz2 map file")
     src.add_argument(
         "--gibson-episodes", type=Path, help="folder holding content/{scene}_episodes.json.gz"
@@ -116,6 +124,11 @@ def validate(args: argparse.Namespace) -> None:
     ):
         if value < low:
             raise UsageError(f"{flag} must be >= {low}, got {value}")
+    if not DEFAULT_MIN_GEODESIC_M <= args.min_geodesic <= MAX_MIN_GEODESIC_M:
+        raise UsageError(
+            f"--min-geodesic must lie in [{DEFAULT_MIN_GEODESIC_M}, {MAX_MIN_GEODESIC_M}] m, "
+            f"got {args.min_geodesic}"
+        )
     if args.max_episodes is not None and args.max_episodes < 1:
         raise UsageError(f"--max-episodes must be >= 1, got {args.max_episodes}")
     if args.out.exists() and not args.out.is_dir():

@@ -58,6 +58,7 @@ class RunSpec:
     houses: Path | None = None
     episodes_per_house: int = 3
     seed: int = 0
+    min_geodesic_m: float = 1.0  # generated episodes: shortest start-to-goal geodesic
     gibson_maps: Path | None = None
     gibson_episodes: Path | None = None
     max_episodes: int | None = None
@@ -93,7 +94,9 @@ def load_source(spec: RunSpec) -> tuple[dict[tuple[str, int], Scene], list[Episo
         if stored.exists():
             episodes = load_episodes(stored)
         else:
-            generated = generate_episodes(scenes, per_goal=spec.episodes_per_house, seed=spec.seed)
+            generated = generate_episodes(
+                scenes, spec.episodes_per_house, spec.seed, min_geodesic_m=spec.min_geodesic_m
+            )
             episodes = select_per_scene(generated, spec.episodes_per_house, spec.seed)
             spec.out_dir.mkdir(parents=True, exist_ok=True)
             save_episodes(stored, episodes)

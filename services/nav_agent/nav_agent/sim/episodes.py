@@ -170,9 +170,10 @@ def generate_scene_episodes(
     seed: int,
     goals: Sequence[int] | None = None,
     scene_id: str | None = None,
+    min_geodesic_m: float = MIN_GEODESIC_M,
 ) -> list[Episode]:
     """Seeded starts for each goal category present: start cells reachable with geodesic
-    distance to the goal instances in (MIN_GEODESIC_M, MAX_GEODESIC_M]."""
+    distance to the goal instances in (min_geodesic_m, MAX_GEODESIC_M]."""
     rng = _scene_rng(seed, scene)
     geo = scene.geometry
     present = scene.goals_present()
@@ -183,7 +184,7 @@ def generate_scene_episodes(
         # distance to the success region + the success distance = geodesic to the instances
         geodesic = dist + SUCCESS_DISTANCE_M
         ok = geo.start_cells & (dist > 0) & np.isfinite(dist)
-        ok &= (geodesic > MIN_GEODESIC_M) & (geodesic <= MAX_GEODESIC_M)
+        ok &= (geodesic > min_geodesic_m) & (geodesic <= MAX_GEODESIC_M)
         cells = np.argwhere(ok)
         if len(cells) == 0:
             continue
@@ -208,15 +209,22 @@ def generate_scene_episodes(
 
 
 def generate_episodes(
-    scenes: Iterable[Scene], per_goal: int = 1, seed: int = 0, goals: Sequence[int] | None = None
+    scenes: Iterable[Scene],
+    per_goal: int = 1,
+    seed: int = 0,
+    goals: Sequence[int] | None = None,
+    min_geodesic_m: float = MIN_GEODESIC_M,
 ) -> list[Episode]:
-    """Episodes for every scene and every goal category present in it (``per_goal`` each)."""
+    """Episodes for every scene and every goal category present in it (``per_goal`` each);
+    ``min_geodesic_m`` above the default 1 m keeps only harder starts."""
     if per_goal < 1:
         raise ValueError("per_goal must be at least 1")
+    if not MIN_GEODESIC_M <= min_geodesic_m < MAX_GEODESIC_M:
+        raise ValueError(f"min_geodesic_m must lie in [{MIN_GEODESIC_M}, {MAX_GEODESIC_M})")
     out: list[Episode] = []
     for scene in scenes:
         scene_id = f"gibson_semantic/{scene.name}.glb" if scene.kind == "gibson" else None
-        out.extend(generate_scene_episodes(scene, per_goal, seed, goals, scene_id))
+        out.extend(generate_scene_episodes(scene, per_goal, seed, goals, scene_id, min_geodesic_m))
     return out
 
 
@@ -257,10 +265,13 @@ def write_gibson_episodes(
     per_goal: int,
     seed: int,
     per_scene: int | None = None,
+    min_geodesic_m: float = MIN_GEODESIC_M,
 ) -> list[Path]:
     """Generate SemExp-format episode files ``out_dir/content/{scene}_episodes.json.gz``
     (at most ``per_scene`` episodes a scene when given, spread over its goals)."""
-    episodes = generate_episodes(load_gibson_maps(maps_file), per_goal, seed)
+    episodes = generate_episodes(
+        load_gibson_maps(maps_file), per_goal, seed, min_geodesic_m=min_geodesic_m
+    )
     if per_scene is not None:
         episodes = select_per_scene(episodes, per_scene, seed)
     by_scene: dict[str, list[Episode]] = {}

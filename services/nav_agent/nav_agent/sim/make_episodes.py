@@ -29,6 +29,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--per-goal", type=int, default=DEFAULT_PER_GOAL)
     parser.add_argument("--seed", type=int, default=DEFAULT_SEED)
     parser.add_argument(
+        "--min-geodesic", type=float, default=1.0, help="shortest start-to-goal geodesic (m)"
+    )
+    parser.add_argument(
         "--per-scene", type=int, default=None, help="keep at most N episodes per scene"
     )
     args = parser.parse_args(argv)
@@ -36,17 +39,19 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--per-goal must be at least 1")
     try:
         if args.source == "procthor":
-            episodes = generate_episodes(load_houses(args.input), args.per_goal, args.seed)
+            episodes = generate_episodes(
+                load_houses(args.input), args.per_goal, args.seed, min_geodesic_m=args.min_geodesic
+            )
             if args.per_scene is not None:
                 episodes = select_per_scene(episodes, args.per_scene, args.seed)
             save_episodes(args.out, episodes)
             print(f"{args.out}: {len(episodes)} episodes")
         else:
             files = write_gibson_episodes(
-                args.input, args.out, args.per_goal, args.seed, args.per_scene
+                args.input, args.out, args.per_goal, args.seed, args.per_scene, args.min_geodesic
             )
             print(f"{args.out}: {len(files)} episode files")
-    except SceneError as exc:
+    except (SceneError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     return 0
