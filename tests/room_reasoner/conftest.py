@@ -4,24 +4,19 @@ tests) and the real packaged SmolLM2 model (loaded at most once per session, slo
 from __future__ import annotations
 
 import importlib.util
-from collections.abc import Sequence
 from pathlib import Path
 
 import pytest
 import torch
+from reasoner_fakes import TEST_TORCH_THREADS, CountingBackend
 from transformers import GPT2Config, GPT2LMHeadModel, GPT2TokenizerFast
 
 from room_reasoner.backends.hf import HFBackend
-from room_reasoner.prompts import Prompt
-from room_reasoner.scoring import PromptScore
 
 REPO = Path(__file__).resolve().parents[2]
 SHARED = REPO / ".." / "shared"
 # Seed of the tiny GPT-2's random weights (deterministic tests).
 TINY_SEED = 1234
-# One torch thread in tests: on the shared 2-core CI machine more threads oversubscribe the
-# CPU and make small forward passes several times slower.
-TEST_TORCH_THREADS = 1
 torch.set_num_threads(TEST_TORCH_THREADS)
 
 
@@ -40,22 +35,6 @@ def tiny_gpt2() -> tuple[GPT2LMHeadModel, GPT2TokenizerFast]:
     config = GPT2Config(n_layer=2, n_head=2, n_embd=32, n_positions=128)
     model = GPT2LMHeadModel(config).eval()
     return model, tokenizer
-
-
-class CountingBackend(HFBackend):
-    """The tiny GPT-2 backend, counting calls and scored prompts."""
-
-    def __init__(self, model: GPT2LMHeadModel, tokenizer: GPT2TokenizerFast) -> None:
-        super().__init__(
-            "tiny-gpt2", model=model, tokenizer=tokenizer, torch_threads=TEST_TORCH_THREADS
-        )
-        self.calls = 0
-        self.prompts_scored = 0
-
-    def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
-        self.calls += 1
-        self.prompts_scored += len(prompts)
-        return super().score(prompts)
 
 
 @pytest.fixture

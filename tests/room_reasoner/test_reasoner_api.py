@@ -246,7 +246,7 @@ def test_load_error_is_reported(tiny_backend) -> None:
 
 
 def test_inprocess_matches_http(client, tiny_gpt2) -> None:
-    from conftest import CountingBackend
+    from reasoner_fakes import CountingBackend
 
     reasoner = InProcessReasoner(Settings(backend="hf"), backend=CountingBackend(*tiny_gpt2))
     try:
@@ -267,7 +267,7 @@ def test_inprocess_matches_http(client, tiny_gpt2) -> None:
 
 @pytest.mark.parametrize("mode", ["sentence_mean", "room_loglik", "room_mean", "calibrated"])
 def test_every_mode_matches_its_formula(tiny_gpt2, mode) -> None:
-    from conftest import CountingBackend
+    from reasoner_fakes import CountingBackend
 
     from room_reasoner.prompts import room_prompt, room_prompt_content_free
     from room_reasoner.scoring import softmax

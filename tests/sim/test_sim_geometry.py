@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import box_room, first_asset, placed
+from sim_builders import box_room, first_asset, placed
 
 from nav_agent.categories import load_categories
 from nav_agent.sim import Episode, ObjectNavEnv, SimConfig, scene_from_house

@@ -10,7 +10,7 @@ import pickle
 
 import numpy as np
 import pytest
-from conftest import box_room, first_asset, placed, shared_path
+from sim_builders import box_room, first_asset, placed, shared_path
 
 from nav_agent.categories import load_categories
 from nav_agent.sim import (
