@@ -36,7 +36,14 @@ from room_reasoner.schemas import (
     RoomDistributionRequest,
     RoomDistributionResponse,
 )
-from room_reasoner.scoring import PromptScore, mode_value, needs_content_free, softmax, uniform
+from room_reasoner.scoring import (
+    PromptScore,
+    mode_value,
+    needs_content_free,
+    needs_totals,
+    softmax,
+    uniform,
+)
 
 log = logging.getLogger(__name__)
 
@@ -81,6 +88,7 @@ class ReasonerEngine:
         self.kb = kb or load_default_kb()
         self.metrics = metrics or Metrics()
         self.mode = settings.scoring
+        backend.need_totals = needs_totals(self.mode)
         self.batcher = MicroBatcher(
             backend.score,
             max_sentences=settings.max_batch_sentences,

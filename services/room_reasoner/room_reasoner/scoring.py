@@ -25,6 +25,7 @@ class PromptScore:
 
     total_*: every predicted token of the sentence (all but the first, as in the HF loss).
     cont_*: only the continuation tokens (those that overlap the continuation's characters).
+    total_logprob is NaN when the prompt was scored with totals=False (continuation only).
     """
 
     total_logprob: float
@@ -42,14 +43,87 @@ def _chunks(order: list[int], size: int) -> list[list[int]]:
     return [order[i : i + size] for i in range(0, len(order), size)]
 
 
+# Logit post-processing that makes a model's logits differ from lm_head(last hidden state);
+# models configured with any of these are scored through their full forward pass instead.
+LOGIT_POSTPROCESSING_FIELDS = ("final_logit_softcapping", "logit_scale", "output_multiplier")
+
+
+@dataclass(frozen=True)
+class LMParts:
+    """A causal LM split at its output layer: `body` gives the last hidden states (after the
+    final norm), `head` maps hidden states to vocabulary logits."""
+
+    body: Any
+    head: Any
+
+
+def split_lm(model: Any) -> LMParts | None:
+    """Body and LM head of a Hugging Face causal LM, or None when its logits are not simply
+    head(last hidden state) (logit soft-capping or scaling) or the split is unknown."""
+    config = getattr(model, "config", None)
+    if any(getattr(config, name, None) is not None for name in LOGIT_POSTPROCESSING_FIELDS):
+        return None
+    get_head = getattr(model, "get_output_embeddings", None)
+    head = get_head() if callable(get_head) else None
+    body = getattr(model, "base_model", None)
+    if head is None or body is None or body is model:
+        return None
+    return LMParts(body, head)
+
+
+def _pick_logprobs(
+    model: Any,
+    inputs: dict[str, torch.Tensor],
+    picks: Sequence[tuple[int, int, int]],
+    gather_head: bool,
+) -> list[float]:
+    """log P(token | context up to (row, position)) for each (row, position, token) pick.
+
+    With `gather_head` (and a model that splits, see split_lm) only the hidden states of the
+    distinct picked positions go through the LM head: the head (vocabulary x hidden) is the
+    largest matrix of a small LM, and most positions of a packed batch are never scored. The
+    logits are computed in fp32 and the log-softmax by hand (logit minus logsumexp)."""
+    if not picks:
+        return []
+    device = inputs["input_ids"].device
+    rows = torch.tensor([p[0] for p in picks], device=device)
+    cols = torch.tensor([p[1] for p in picks], device=device)
+    tokens = torch.tensor([p[2] for p in picks], device=device)
+    parts = split_lm(model) if gather_head else None
+    if parts is None:
+        states = model(**inputs, use_cache=False).logits
+    else:
+        states = parts.body(**inputs, use_cache=False).last_hidden_state
+    width = states.shape[1]
+    unique, inverse = torch.unique(rows * width + cols, return_inverse=True)
+    chosen = states.reshape(-1, states.shape[-1])[unique]
+    logits = (chosen if parts is None else parts.head(chosen)).float()
+    lse = torch.logsumexp(logits, dim=-1)
+    lp = logits[inverse, tokens] - lse[inverse]
+    return lp.double().cpu().tolist()
+
+
+def _pad_id(tokenizer: Any) -> int:
+    pad_id = tokenizer.pad_token_id
+    if pad_id is None:
+        pad_id = tokenizer.eos_token_id if tokenizer.eos_token_id is not None else 0
+    return int(pad_id)
+
+
 def score_prompts(
     model: Any,
     tokenizer: Any,
     prompts: Sequence[Prompt],
     max_batch: int,
     device: str = "cpu",
+    *,
+    totals: bool = True,
+    gather_head: bool = True,
 ) -> list[PromptScore]:
-    """Score prompts in right-padded batches of at most `max_batch` sentences."""
+    """Score prompts in right-padded batches of at most `max_batch` sentences.
+
+    `totals=False` scores only the continuation tokens (total_logprob is then NaN): the
+    conditional modes need nothing else. `gather_head` see _pick_logprobs."""
     if not prompts:
         return []
     enc = tokenizer([p.text for p in prompts], return_offsets_mapping=True)
@@ -60,9 +134,7 @@ def score_prompts(
     ]
     if any(len(ids) < 2 for ids in ids_list):
         raise ValueError("a prompt tokenised to fewer than 2 tokens; is the tokenizer empty?")
-    pad_id = tokenizer.pad_token_id
-    if pad_id is None:
-        pad_id = tokenizer.eos_token_id if tokenizer.eos_token_id is not None else 0
+    pad_id = _pad_id(tokenizer)
     # Sort by length so each batch pads little; results go back in the original order.
     order = sorted(range(len(prompts)), key=lambda i: len(ids_list[i]))
     results: list[PromptScore | None] = [None] * len(prompts)
@@ -71,30 +143,31 @@ def score_prompts(
             width = max(len(ids_list[i]) for i in chunk)
             ids = torch.full((len(chunk), width), pad_id, dtype=torch.long)
             attn = torch.zeros((len(chunk), width), dtype=torch.long)
-            cont = torch.zeros((len(chunk), width), dtype=torch.bool)
+            # (row, source position, target token, prompt index, is continuation)
+            picks: list[tuple[int, int, int, int, bool]] = []
             for row, i in enumerate(chunk):
-                n = len(ids_list[i])
-                ids[row, :n] = torch.tensor(ids_list[i], dtype=torch.long)
-                attn[row, :n] = 1
-                cont[row, :n] = torch.tensor(cont_list[i], dtype=torch.bool)
-            ids, attn, cont = ids.to(device), attn.to(device), cont.to(device)
-            logits = model(input_ids=ids, attention_mask=attn).logits[:, :-1].float()
-            targets = ids[:, 1:]
-            target_logit = logits.gather(-1, targets.unsqueeze(-1)).squeeze(-1)
-            token_lp = target_logit - torch.logsumexp(logits, dim=-1)
-            valid = attn[:, 1:].bool()
-            cont_valid = valid & cont[:, 1:]
-            zero = torch.zeros_like(token_lp)
-            total = torch.where(valid, token_lp, zero).sum(-1).double().cpu()
-            total_n = valid.sum(-1).cpu()
-            cont_sum = torch.where(cont_valid, token_lp, zero).sum(-1).double().cpu()
-            cont_n = cont_valid.sum(-1).cpu()
-            for row, i in enumerate(chunk):
+                seq, cont = ids_list[i], cont_list[i]
+                ids[row, : len(seq)] = torch.tensor(seq, dtype=torch.long)
+                attn[row, : len(seq)] = 1
+                picks += [
+                    (row, t - 1, seq[t], i, cont[t])
+                    for t in range(1, len(seq))
+                    if totals or cont[t]
+                ]
+            inputs = {"input_ids": ids.to(device), "attention_mask": attn.to(device)}
+            lp = _pick_logprobs(model, inputs, [p[:3] for p in picks], gather_head)
+            total = dict.fromkeys(chunk, 0.0)
+            cont_sum = dict.fromkeys(chunk, 0.0)
+            for (_, _, _, i, is_cont), value in zip(picks, lp, strict=True):
+                total[i] += value
+                if is_cont:
+                    cont_sum[i] += value
+            for i in chunk:
                 results[i] = PromptScore(
-                    total_logprob=float(total[row]),
-                    total_tokens=int(total_n[row]),
-                    cont_logprob=float(cont_sum[row]),
-                    cont_tokens=int(cont_n[row]),
+                    total_logprob=total[i] if totals else math.nan,
+                    total_tokens=len(ids_list[i]) - 1,
+                    cont_logprob=cont_sum[i],
+                    cont_tokens=sum(cont_list[i][1:]),
                 )
     return [r for r in results if r is not None]
 
@@ -148,18 +221,28 @@ def score_prompts_packed(
     prompts: Sequence[Prompt],
     max_batch: int,
     device: str = "cpu",
+    *,
+    totals: bool = True,
+    gather_head: bool = True,
 ) -> list[PromptScore]:
     """Like score_prompts, but each shared prefix is run once: a row holds the prefix followed
     by all its continuations, a 4-D attention mask lets each continuation see only the prefix
     and itself, and position ids restart after the prefix. Equal to score_prompts up to float
-    rounding; `max_batch` bounds the sentences per forward pass."""
+    rounding; `max_batch` bounds the sentences per forward pass. `totals` and `gather_head`
+    as in score_prompts (without totals the prefix's own tokens are not scored at all)."""
     if not prompts:
         return []
     rows, unpacked = _pack(prompts, tokenizer)
     results: list[PromptScore | None] = [None] * len(prompts)
     if unpacked:
         fallback = score_prompts(
-            model, tokenizer, [prompts[i] for i in unpacked], max_batch, device
+            model,
+            tokenizer,
+            [prompts[i] for i in unpacked],
+            max_batch,
+            device,
+            totals=totals,
+            gather_head=gather_head,
         )
         for i, sc in zip(unpacked, fallback, strict=True):
             results[i] = sc
@@ -177,15 +260,15 @@ def score_prompts_packed(
             ids = torch.full((len(chunk), width), pad_id, dtype=torch.long)
             pos = torch.zeros((len(chunk), width), dtype=torch.long)
             allow = torch.eye(width, dtype=torch.bool).repeat(len(chunk), 1, 1)
-            # (row, source position, target token, prompt index, is continuation)
-            picks: list[tuple[int, int, int, int, bool]] = []
-            prefix_picks: list[tuple[int, int, int, int]] = []  # (row, src, token, row id)
+            # (row, source position, target token, prompt index or -1 for the row's prefix)
+            picks: list[tuple[int, int, int, int]] = []
             for b, row in enumerate(chunk):
                 k = len(row.prefix_ids)
                 ids[b, :k] = torch.tensor(row.prefix_ids)
                 pos[b, :k] = torch.arange(k)
                 allow[b, :k, :k] = torch.tril(torch.ones(k, k, dtype=torch.bool))
-                prefix_picks += [(b, t - 1, row.prefix_ids[t], b) for t in range(1, k)]
+                if totals:
+                    picks += [(b, t - 1, row.prefix_ids[t], -1) for t in range(1, k)]
                 start = k
                 for i, cont in row.members:
                     n = len(cont)
@@ -195,35 +278,26 @@ def score_prompts_packed(
                     allow[b, start:end, :k] = True
                     allow[b, start:end, start:end] = torch.tril(torch.ones(n, n, dtype=torch.bool))
                     sources = [k - 1, *range(start, end - 1)]
-                    picks += [
-                        (b, src, tok, i, True) for src, tok in zip(sources, cont, strict=True)
-                    ]
+                    picks += [(b, src, tok, i) for src, tok in zip(sources, cont, strict=True)]
                     start = end
-            logits = model(
-                input_ids=ids.to(device),
-                attention_mask=allow[:, None].to(device),
-                position_ids=pos.to(device),
-            ).logits
-            every = [(b, src, tok) for b, src, tok, _, _ in picks] + [
-                (b, src, tok) for b, src, tok, _ in prefix_picks
-            ]
-            bi = torch.tensor([e[0] for e in every], device=device)
-            si = torch.tensor([e[1] for e in every], device=device)
-            ti = torch.tensor([e[2] for e in every], device=device)
-            chosen = logits[bi, si].float()
-            lp = chosen.gather(-1, ti[:, None]).squeeze(-1) - torch.logsumexp(chosen, -1)
-            lp = lp.double().cpu().tolist()
+            inputs = {
+                "input_ids": ids.to(device),
+                "attention_mask": allow[:, None].to(device),
+                "position_ids": pos.to(device),
+            }
+            lp = _pick_logprobs(model, inputs, [p[:3] for p in picks], gather_head)
             prefix_sum = [0.0] * len(chunk)
-            for (b, _, _, _), v in zip(prefix_picks, lp[len(picks) :], strict=True):
-                prefix_sum[b] += v
             cont_sum: dict[int, float] = {}
-            for (_, _, _, i, _), v in zip(picks, lp[: len(picks)], strict=True):
-                cont_sum[i] = cont_sum.get(i, 0.0) + v
+            for (b, _, _, i), v in zip(picks, lp, strict=True):
+                if i < 0:
+                    prefix_sum[b] += v
+                else:
+                    cont_sum[i] = cont_sum.get(i, 0.0) + v
             for b, row in enumerate(chunk):
                 k = len(row.prefix_ids)
                 for i, cont in row.members:
                     results[i] = PromptScore(
-                        total_logprob=prefix_sum[b] + cont_sum[i],
+                        total_logprob=prefix_sum[b] + cont_sum[i] if totals else math.nan,
                         total_tokens=k - 1 + len(cont),
                         cont_logprob=cont_sum[i],
                         cont_tokens=len(cont),
@@ -234,11 +308,18 @@ def score_prompts_packed(
 def mode_value(score: PromptScore, mode: ScoringMode) -> float:
     """The per-label score of a prompt under a mode (calibration is applied by the caller)."""
     if mode == "sentence_mean":
+        if math.isnan(score.total_logprob):
+            raise ValueError("sentence_mean needs whole-sentence scores (scored with totals=False)")
         return score.total_logprob / max(score.total_tokens, 1)
     if mode == "room_mean":
         return score.cont_logprob / max(score.cont_tokens, 1)
     # room_loglik and calibrated both start from the continuation log-likelihood.
     return score.cont_logprob
+
+
+def needs_totals(mode: ScoringMode) -> bool:
+    """Only the paper's sentence mean scores the prefix tokens; the others the room's only."""
+    return mode == "sentence_mean"
 
 
 def needs_content_free(mode: ScoringMode) -> bool:

@@ -18,6 +18,10 @@ class ScoringBackend(ABC):
     """
 
     name: str = "base"  # "hf", "packaged" or "openai"
+    # Whether scores need whole-sentence sums (PromptScore.total_*). The engine sets it from
+    # the scoring mode (only sentence_mean needs them); a backend may then skip the prefix
+    # tokens and leave total_logprob NaN.
+    need_totals: bool = True
 
     @property
     @abstractmethod

@@ -14,7 +14,7 @@ from room_reasoner.backends.base import ScoringBackend
 from room_reasoner.config import DEFAULT_MAX_BATCH_SENTENCES
 from room_reasoner.errors import BackendConfigError
 from room_reasoner.prompts import Prompt
-from room_reasoner.scoring import PromptScore, score_prompts, score_prompts_packed
+from room_reasoner.scoring import PromptScore, score_prompts, score_prompts_packed, split_lm
 
 log = logging.getLogger(__name__)
 
@@ -30,6 +30,32 @@ def in_local_hf_cache(model_id: str) -> bool:
     except Exception:  # invalid repo id and the like
         return False
     return isinstance(found, str)
+
+
+# Largest difference allowed between lm_head(hidden states) and the model's own logits for the
+# head-on-scored-positions path to be used (fp32 rounding is ~1e-5 on these logits).
+HEAD_SPLIT_TOLERANCE = 1e-3
+# Token ids of the split check (any valid ids below every vocabulary size).
+HEAD_SPLIT_PROBE_IDS = (10, 20, 30, 40, 50, 60)
+
+
+def head_split_matches(model: Any, device: str = "cpu") -> bool:
+    """True when the model's logits equal its LM head applied to its last hidden states
+    (checked once on a short probe), so the head may run on the scored positions only."""
+    parts = split_lm(model)
+    if parts is None:
+        return False
+    ids = torch.tensor([HEAD_SPLIT_PROBE_IDS], device=device)
+    try:
+        with torch.inference_mode():
+            full = model(input_ids=ids, use_cache=False).logits.float()
+            split = parts.head(parts.body(input_ids=ids, use_cache=False).last_hidden_state)
+    except Exception as exc:  # an architecture whose body does not take these inputs
+        log.info("LM head split check failed (%s); scoring with full logits", exc)
+        return False
+    return full.shape == split.shape and bool(
+        (full - split.float()).abs().max() <= HEAD_SPLIT_TOLERANCE
+    )
 
 
 def set_torch_threads(threads: int) -> None:
@@ -65,6 +91,9 @@ class HFBackend(ScoringBackend):
         self.revision = revision
         # packed: shared prefixes run once (scoring.score_prompts_packed); else one row each.
         self.packed = packed
+        # gather_head: the LM head runs only on the scored positions (scoring.split_lm); set
+        # at load() after a check that it reproduces the model's own logits.
+        self.gather_head = False
         self._lock = threading.Lock()
 
     @property
@@ -80,6 +109,9 @@ class HFBackend(ScoringBackend):
             self.model.eval()
             if self.revision is None:
                 self.revision = getattr(self.model.config, "_commit_hash", None)
+            self.gather_head = head_split_matches(self.model, self.device)
+            if not self.gather_head:
+                log.info("model %s: LM head on every position (no exact split)", self._model_id)
 
     def _load_pretrained(self) -> None:
         from transformers import AutoModelForCausalLM, AutoTokenizer
@@ -106,7 +138,15 @@ class HFBackend(ScoringBackend):
         if self.model is None:
             raise RuntimeError("HFBackend.score called before load()")
         fn = score_prompts_packed if self.packed else score_prompts
-        return fn(self.model, self.tokenizer, prompts, self.max_batch, self.device)
+        return fn(
+            self.model,
+            self.tokenizer,
+            prompts,
+            self.max_batch,
+            self.device,
+            totals=self.need_totals,
+            gather_head=self.gather_head,
+        )
 
     def info(self) -> dict[str, Any]:
         dtype = str(next(self.model.parameters()).dtype) if self.model is not None else None
