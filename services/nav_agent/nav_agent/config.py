@@ -160,6 +160,8 @@ class ReasonerClientConfig:
     retry_after_cap_s: float = 10.0  # longest Retry-After honoured within a call
     cooldown_s: float = 5.0  # after a failed call, calls are skipped (degraded) this long
     max_connections: int = 4
+    # Key of a service started with HRO_API_KEY / --api-key (sent as X-API-Key); kept out of repr.
+    api_key: str | None = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ endpoint, so the agent's decisions do not depend on the transport.
   raises `ReasonerUnavailable` and refuses further calls for `cooldown_s` (or the
   Retry-After) without touching the network, so an absent service costs an episode little;
   after the cooldown it tries again. Other 4xx/5xx raise `ReasonerRequestError` with the
-  server's message.
+  server's message. `api_key` (config) is sent as `X-API-Key` on every request.
 - `InProcessReasonerClient`: wraps `room_reasoner.inprocess.InProcessReasoner` (imported
   lazily; optional extra `inprocess`).
 
@@ -97,6 +97,7 @@ class HTTPReasonerClient:
                 max_connections=cfg.max_connections, max_keepalive_connections=cfg.max_connections
             ),
             transport=transport,
+            headers={"X-API-Key": cfg.api_key} if cfg.api_key else None,
         )
         self._sleep = sleep
         self._clock = clock

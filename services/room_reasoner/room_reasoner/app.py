@@ -29,6 +29,7 @@ from room_reasoner.schemas import (
     RoomDistributionRequest,
     RoomDistributionResponse,
 )
+from room_reasoner.security import OPEN_PATHS, ApiKeyAuth, RateLimit
 from room_reasoner.service import ReasonerService
 
 log = logging.getLogger(__name__)
@@ -36,11 +37,22 @@ log = logging.getLogger(__name__)
 _ERRORS: dict[int | str, dict[str, Any]] = {
     code: {"model": ErrorResponse, "description": desc}
     for code, desc in {
+        401: "API key missing or invalid (only when the service runs with an API key)",
         413: "Request body too large",
         422: "Invalid request (message names the field)",
-        429: "Scoring queue full; retry after Retry-After seconds",
+        429: "Scoring queue full or per-client rate limit hit; retry after Retry-After seconds",
+        500: "Unexpected internal error (no details in the response; see the service log)",
         503: "Model loading or remote engine unavailable; retry after Retry-After seconds",
     }.items()
+}
+# Errors of the GET endpoints that are neither probes nor scoring.
+_GET_ERRORS = {code: _ERRORS[code] for code in (401, 429, 500)}
+# Probes are open (no key, no rate limit).
+_PROBE_ERRORS = {code: _ERRORS[code] for code in (500,)}
+# OpenAPI security schemes of the optional API key (either header works).
+SECURITY_SCHEMES = {
+    "ApiKeyHeader": {"type": "apiKey", "in": "header", "name": "X-API-Key"},
+    "BearerAuth": {"type": "http", "scheme": "bearer"},
 }
 
 
@@ -142,7 +154,12 @@ def create_app(
         lifespan=lifespan,
     )
     app.state.service = svc
+    # Outermost last: rate limit, then the API key, then the body size (read last).
     app.add_middleware(BodySizeLimit, limit=MAX_BODY_BYTES)
+    if settings.api_key:
+        app.add_middleware(ApiKeyAuth, api_key=settings.api_key)
+    if settings.rate_limit_rps > 0:
+        app.add_middleware(RateLimit, rate=settings.rate_limit_rps, burst=settings.rate_limit_burst)
 
     @app.exception_handler(ReasonerError)
     async def _reasoner_error(_: Request, exc: ReasonerError) -> JSONResponse:
@@ -203,25 +220,58 @@ def create_app(
     def affinity(body: AffinityRequest = Body(...)) -> dict[str, Any]:  # noqa: B008
         return timed("affinity", lambda: svc.affinity(body.model_dump(exclude_none=True)))
 
-    @app.get("/healthz", summary="Liveness")
+    @app.get("/healthz", summary="Liveness", responses=_PROBE_ERRORS)
     def healthz() -> dict[str, str]:
         return {"status": "alive"}
 
     @app.get(
         "/readyz",
         summary="Readiness: 503 with Retry-After until the model is warmed",
-        responses={503: _ERRORS[503]},
+        responses={503: _ERRORS[503], **_PROBE_ERRORS},
     )
     def readyz() -> Any:
         svc.require_engine()
         return {"status": "ready"}
 
-    @app.get("/info", response_model=InfoResponse, summary="Backend, model, scoring mode")
+    @app.get(
+        "/info",
+        response_model=InfoResponse,
+        responses=_GET_ERRORS,
+        summary="Backend, model, scoring mode",
+    )
     def info() -> dict[str, Any]:
         return svc.info()
 
-    @app.get("/metrics", summary="Prometheus metrics", response_class=Response)
+    @app.get(
+        "/metrics",
+        summary="Prometheus metrics",
+        response_class=Response,
+        responses={
+            200: {
+                "description": "Prometheus text exposition format",
+                "content": {"text/plain": {"schema": {"type": "string"}}},
+            },
+            **_GET_ERRORS,
+        },
+    )
     def metrics() -> Response:
         return Response(svc.metrics.render(), media_type=CONTENT_TYPE_LATEST)
 
+    generate = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        """The generated spec plus the optional API key's security schemes (an empty
+        requirement `{}` keeps the key optional, as it is when none is configured)."""
+        if app.openapi_schema is None:
+            spec = generate()
+            spec.setdefault("components", {})["securitySchemes"] = SECURITY_SCHEMES
+            for path, ops in spec["paths"].items():
+                if path in OPEN_PATHS:
+                    continue
+                for op in ops.values():
+                    op["security"] = [{name: []} for name in SECURITY_SCHEMES] + [{}]
+            app.openapi_schema = spec
+        return app.openapi_schema
+
+    app.openapi = openapi  # type: ignore[method-assign]
     return app

@@ -12,6 +12,8 @@ from room_reasoner.errors import BackendConfigError, BackendUnavailable
 # Defaults of `serve`: loopback only unless the user asks for another interface.
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8000
+# Bind addresses only this machine can reach (no warning about a missing API key).
+LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "::1"})
 
 log = logging.getLogger("room_reasoner")
 
@@ -29,6 +31,16 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--scoring", choices=SCORING_MODES, help="scoring mode")
     serve.add_argument("--openai-base-url", help="openai backend: engine URL (vLLM)")
     serve.add_argument("--device", help="torch device for hf/packaged (default cpu)")
+    serve.add_argument(
+        "--api-key",
+        help="require this key (X-API-Key or Authorization: Bearer) on every endpoint but "
+        "/healthz and /readyz; prefer the HRO_API_KEY variable (argv is visible to `ps`)",
+    )
+    serve.add_argument(
+        "--rate-limit",
+        type=float,
+        help="requests per second per client IP (default 50; 0 = off; HRO_RATE_LIMIT_RPS)",
+    )
     serve.add_argument("--log-level", default="info", choices=["debug", "info", "warning"])
     return parser
 
@@ -48,6 +60,8 @@ def main(argv: list[str] | None = None) -> int:
             scoring=args.scoring,
             openai_base_url=args.openai_base_url,
             device=args.device,
+            api_key=args.api_key,
+            rate_limit_rps=args.rate_limit,
         )
     except SettingsError as exc:
         print(f"hro-reasoner: {exc}", file=sys.stderr)
@@ -70,6 +84,12 @@ def main(argv: list[str] | None = None) -> int:
     except (BackendConfigError, SettingsError, OSError, ValueError) as exc:
         print(f"hro-reasoner: cannot start backend {settings.backend!r}: {exc}", file=sys.stderr)
         return 2
+    if args.host not in LOOPBACK_HOSTS and not settings.api_key:
+        log.warning(
+            "serving on %s without an API key: anyone who can reach it may use it "
+            "(set HRO_API_KEY)",
+            args.host,
+        )
     info = service.info()
     log.info(
         "serving model %s via backend %s (scoring %s) on http://%s:%d",

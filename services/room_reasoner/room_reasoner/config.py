@@ -47,6 +47,11 @@ DEFAULT_OPENAI_TIMEOUT_S = 10.0
 DEFAULT_OPENAI_RETRIES = 2
 # Seconds a client is told to wait (Retry-After) when the model is loading or the queue is full.
 DEFAULT_RETRY_AFTER_S = 2
+# Per-client rate limit (token bucket per client IP): sustained requests per second and the
+# burst a client may save up; 0 rps disables it. An agent sends about one request per
+# decision (a few per second at most), so 50/s only stops a runaway or hostile client.
+DEFAULT_RATE_LIMIT_RPS = 50.0
+DEFAULT_RATE_LIMIT_BURST = 100
 
 
 def default_cache_dir() -> Path:
@@ -74,11 +79,16 @@ class Settings:
     retry_after_s: int = DEFAULT_RETRY_AFTER_S
     cache_dir: Path = field(default_factory=default_cache_dir)
     openai_base_url: str = "http://127.0.0.1:8001"
-    openai_api_key: str | None = None
+    openai_api_key: str | None = field(default=None, repr=False)
     openai_timeout_s: float = DEFAULT_OPENAI_TIMEOUT_S
     openai_retries: int = DEFAULT_OPENAI_RETRIES
     # Allow downloading a hub model (only when the user names one with backend "hf").
     allow_download: bool = True
+    # When set (HRO_API_KEY / --api-key), every endpoint except /healthz and /readyz needs
+    # X-API-Key or Authorization: Bearer with this key (401 otherwise). Kept out of repr.
+    api_key: str | None = field(default=None, repr=False)
+    rate_limit_rps: float = DEFAULT_RATE_LIMIT_RPS
+    rate_limit_burst: int = DEFAULT_RATE_LIMIT_BURST
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -92,6 +102,13 @@ class Settings:
                 raise SettingsError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.torch_threads < 0:
             raise SettingsError(f"torch_threads must be >= 0, got {self.torch_threads}")
+        if self.rate_limit_rps < 0 or self.rate_limit_burst < 1:
+            raise SettingsError(
+                "rate_limit_rps must be >= 0 (0 = off) and rate_limit_burst >= 1, got "
+                f"{self.rate_limit_rps}, {self.rate_limit_burst}"
+            )
+        if self.api_key is not None and not self.api_key.strip():
+            raise SettingsError("api_key must not be empty (unset HRO_API_KEY to disable it)")
         if self.batch_window_ms < 0 or self.openai_timeout_s <= 0 or self.openai_retries < 0:
             raise SettingsError("batch_window_ms, openai_timeout_s, openai_retries out of range")
 

@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import json
 import logging
+import os
 import sys
 from collections.abc import Iterator
 from dataclasses import replace
@@ -20,7 +21,13 @@ from nav_agent.eval.cli_args import (
     parse_resolution,
     validate,
 )
-from nav_agent.eval.harness import EPISODES_SPEC, RunSpec, load_source, run_evaluation
+from nav_agent.eval.harness import (
+    API_KEY_ENV,
+    EPISODES_SPEC,
+    RunSpec,
+    load_source,
+    run_evaluation,
+)
 from nav_agent.eval.local_service import LocalReasonerService
 from nav_agent.eval.summary import plot_per_category
 from nav_agent.policies import LM_POLICIES
@@ -43,6 +50,7 @@ def spec_from_args(args: argparse.Namespace, policy: str) -> RunSpec:
         gibson_episodes=args.gibson_episodes,
         max_episodes=args.max_episodes,
         reasoner_url=args.reasoner_url,
+        reasoner_api_key=args.reasoner_api_key or os.environ.get(API_KEY_ENV) or None,
         reasoner_settings={k: v for k, v in settings.items() if v is not None},
         workers=args.workers,
         ray_address=args.ray,

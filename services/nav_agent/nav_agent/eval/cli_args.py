@@ -44,6 +44,11 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="load the LM in this process (the default when no URL is given)",
     )
+    parser.add_argument(
+        "--reasoner-api-key",
+        default=None,
+        help="API key of the reasoner service (default: $HRO_API_KEY), sent as X-API-Key",
+    )
     parser.add_argument("--backend", default=None, help="reasoner backend when started here")
     parser.add_argument("--model", default=None, help="reasoner model when started here")
     parser.add_argument("--scoring", default=None, help="reasoner scoring mode when started here")

@@ -47,6 +47,8 @@ RESULTS = "episodes.jsonl"
 VIDEO_DIR = "videos"
 # `--semantic noisy`: detector error rates (per detection; invent = phantoms per frame).
 NOISY_SEMANTIC_RATES = {"drop_rate": 0.2, "confuse_rate": 0.1, "invent_rate": 0.2}
+# Environment variable holding the reasoner's API key (the service reads the same one).
+API_KEY_ENV = "HRO_API_KEY"
 
 
 @dataclass(frozen=True)
@@ -64,6 +66,7 @@ class RunSpec:
     max_episodes: int | None = None
     episodes_file: Path | None = None  # a stored episode list to use instead of generating
     reasoner_url: str | None = None  # None: in-process reasoner (LM policies only)
+    reasoner_api_key: str | None = field(default=None, repr=False)  # never written to run.json
     reasoner_settings: dict[str, Any] = field(default_factory=dict)  # backend/model/scoring
     workers: int = 1
     ray_address: str | None = None  # "local" or a cluster address
@@ -137,7 +140,9 @@ def _make_reasoner(spec: RunSpec) -> Any:
     if not spec.uses_reasoner:
         return None
     if spec.reasoner_url is not None:
-        return HTTPReasonerClient(ReasonerClientConfig(base_url=spec.reasoner_url))
+        return HTTPReasonerClient(
+            ReasonerClientConfig(base_url=spec.reasoner_url, api_key=spec.reasoner_api_key)
+        )
     from room_reasoner.config import Settings
     from room_reasoner.inprocess import InProcessReasoner
 
@@ -211,7 +216,9 @@ def _reasoner_info(spec: RunSpec) -> dict[str, str]:
         import httpx
 
         try:
-            info = httpx.get(f"{spec.reasoner_url.rstrip('/')}/info", timeout=10.0).json()
+            headers = {"X-API-Key": spec.reasoner_api_key} if spec.reasoner_api_key else {}
+            url = f"{spec.reasoner_url.rstrip('/')}/info"
+            info = httpx.get(url, timeout=10.0, headers=headers).json()
             return {"model": str(info.get("model")), "backend": str(info.get("backend"))}
         except (httpx.HTTPError, ValueError):
             return {"model": "unknown (reasoner unreachable)", "backend": "unknown"}
@@ -242,7 +249,9 @@ def run_evaluation(spec: RunSpec) -> dict[str, Any]:
     }
     records: dict[tuple[str, str], EpisodeRecord] = {r.key: r for r in finished if r.key in wanted}
     errors: list[str] = []
-    (spec.out_dir / "run.json").write_text(json.dumps(_jsonable(asdict(spec)), indent=2) + "\n")
+    settings = asdict(spec)
+    settings["reasoner_api_key"] = "(set)" if spec.reasoner_api_key else None  # no secrets
+    (spec.out_dir / "run.json").write_text(json.dumps(_jsonable(settings), indent=2) + "\n")
     bar = tqdm(total=len(episodes), initial=len(records), disable=spec.quiet, unit="ep")
     _show(bar, records.values())
     executor = _executor(spec) if len(records) < len(episodes) else SerialExecutor()
