@@ -172,6 +172,16 @@ def create_app(
 
     @app.exception_handler(StarletteHTTPException)
     async def _http_error(_: Request, exc: StarletteHTTPException) -> JSONResponse:
+        if exc.status_code == 400:  # FastAPI could not decode the body (e.g. not UTF-8)
+            return JSONResponse(
+                envelope(
+                    422,
+                    "validation_error",
+                    "invalid request: body: could not be decoded as UTF-8 JSON",
+                    [{"field": "body", "message": str(exc.detail), "type": "json_invalid"}],
+                ),
+                status_code=422,
+            )
         code = {404: "not_found", 405: "method_not_allowed"}.get(exc.status_code, "http_error")
         return JSONResponse(
             envelope(exc.status_code, code, str(exc.detail)),

@@ -16,7 +16,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 
-from room_reasoner.errors import QueueFull
+from room_reasoner.errors import NotReady, QueueFull
 from room_reasoner.metrics import Metrics
 from room_reasoner.prompts import Prompt
 from room_reasoner.scoring import PromptScore
@@ -58,8 +58,10 @@ class MicroBatcher:
     def submit(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
         if not prompts:
             return []
-        if self._stopped:
-            raise RuntimeError("batcher is stopped")
+        if self._stopped:  # shutting down: a retryable 503, not an internal error
+            raise NotReady(
+                "the service is shutting down; retry later", retry_after_s=self.retry_after_s
+            )
         job = _Job(list(prompts))
         try:
             self._queue.put_nowait(job)
