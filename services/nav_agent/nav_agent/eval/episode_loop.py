@@ -76,6 +76,7 @@ def run_episode(
         degraded=bool(agent.degraded),
         failure=classify_failure(success=success, called_stop=called_stop, stuck=agent.stuck),
         collisions=int(metrics["collisions"]),
+        stop_reason=str(agent.stop_reason or "") if called_stop else "",
         policy=policy,
         wall_s=round(time.perf_counter() - started, 3),
     )

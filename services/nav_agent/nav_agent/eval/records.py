@@ -24,6 +24,7 @@ class EpisodeRecord:
     degraded: bool  # the reasoner was unreachable for at least one decision
     failure: Failure
     collisions: int = 0
+    stop_reason: str = ""  # the agent's reason to stop: "target", "no_frontiers" or "" (none)
     policy: str = ""
     wall_s: float = 0.0
 
