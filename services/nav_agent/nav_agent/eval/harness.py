@@ -39,6 +39,7 @@ from nav_agent.sim import (
     scene_index,
     select_per_scene,
 )
+from nav_agent.sim.procthor import house_files
 
 log = logging.getLogger(__name__)
 
@@ -85,27 +86,80 @@ class RunSpec:
 
 
 # --------------------------------------------------------------------------- episodes
-def load_source(spec: RunSpec) -> tuple[dict[tuple[str, int], Scene], list[Episode]]:
-    """Scenes and the ordered episode list; ProcTHOR episodes are generated once and stored."""
+def load_source(
+    spec: RunSpec, problems: list[str] | None = None
+) -> tuple[dict[tuple[str, int], Scene], list[Episode]]:
+    """Scenes and the ordered episode list; ProcTHOR episodes are generated once and stored.
+
+    A house file that cannot be read or built is left out, its problem (naming the file)
+    appended to `problems` and logged, and the other houses go on; SceneError only when no
+    house is usable."""
+    quiet = problems is None  # workers re-load the source: the run itself has logged it
+    problems = [] if problems is None else problems
     if spec.gibson_maps is not None:
         assert spec.gibson_episodes is not None
         scenes, episodes = load_gibson(spec.gibson_maps, spec.gibson_episodes)
     else:
         assert spec.houses is not None
-        scenes = load_houses(spec.houses)
+        scenes = _load_houses_reporting(spec.houses, problems, quiet)
         stored = spec.episodes_file or spec.out_dir / EPISODES_SPEC
         if stored.exists():
             episodes = load_episodes(stored)
         else:
-            generated = generate_episodes(
-                scenes, spec.episodes_per_house, spec.seed, min_geodesic_m=spec.min_geodesic_m
-            )
+            generated = _generate_reporting(scenes, spec, problems, quiet)
             episodes = select_per_scene(generated, spec.episodes_per_house, spec.seed)
             spec.out_dir.mkdir(parents=True, exist_ok=True)
             save_episodes(stored, episodes)
     if spec.max_episodes is not None:
         episodes = episodes[: spec.max_episodes]
     return scene_index(scenes), episodes
+
+
+def _load_houses_reporting(path: Path, problems: list[str], quiet: bool) -> list[Scene]:
+    """load_houses file by file: a corrupt or truncated file is reported, not fatal."""
+    scenes: list[Scene] = []
+    found: list[str] = []
+    for file in house_files(path):
+        try:
+            scenes.extend(load_houses(file))
+        except SceneError as exc:
+            found.append(f"house file skipped: {exc}")
+            if not quiet:
+                log.error("house file skipped: %s", exc)
+    problems.extend(found)
+    if not scenes:
+        raise SceneError(path, "no usable house: " + "; ".join(found))
+    return scenes
+
+
+def _generate_reporting(
+    scenes: list[Scene], spec: RunSpec, problems: list[str], quiet: bool
+) -> list[Episode]:
+    """Episodes per scene; a scene whose geometry cannot be built (no navigable cell, bad
+    layout) or that yields no episode is reported and left out."""
+    out: list[Episode] = []
+    for scene in scenes:
+        try:
+            found = generate_episodes(
+                [scene], spec.episodes_per_house, spec.seed, min_geodesic_m=spec.min_geodesic_m
+            )
+        except SceneError as exc:
+            problems.append(f"house skipped: {exc}")
+            if not quiet:
+                log.error("house skipped: %s", exc)
+            continue
+        if not found:
+            report = getattr(scene, "report", None)
+            skipped = len(getattr(report, "skipped", []) or [])
+            message = (
+                f"house skipped: {scene.source}: scene {scene.name!r} has no reachable goal "
+                f"object ({skipped} objects skipped as unknown assets)"
+            )
+            problems.append(message)
+            if not quiet:
+                log.warning(message)
+        out.extend(found)
+    return out
 
 
 # --------------------------------------------------------------------------- workers
@@ -239,7 +293,8 @@ def _pending_jobs(episodes: list[Episode], done: set[tuple[str, str]]) -> Iterat
 def run_evaluation(spec: RunSpec) -> dict[str, Any]:
     """Run (or resume) every episode of the spec; returns the summary dict."""
     spec.out_dir.mkdir(parents=True, exist_ok=True)
-    _, episodes = load_source(spec)
+    problems: list[str] = []
+    _, episodes = load_source(spec, problems)
     results_path = spec.out_dir / RESULTS
     finished = read_records(results_path)
     done_keys = {r.key for r in finished}
@@ -248,7 +303,7 @@ def run_evaluation(spec: RunSpec) -> dict[str, Any]:
         for e in episodes
     }
     records: dict[tuple[str, str], EpisodeRecord] = {r.key: r for r in finished if r.key in wanted}
-    errors: list[str] = []
+    errors: list[str] = list(problems)
     settings = asdict(spec)
     settings["reasoner_api_key"] = "(set)" if spec.reasoner_api_key else None  # no secrets
     (spec.out_dir / "run.json").write_text(json.dumps(_jsonable(settings), indent=2) + "\n")

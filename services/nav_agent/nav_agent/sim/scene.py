@@ -90,7 +90,15 @@ class Scene:
         if self._geometry is None:
             with self._lock:
                 if self._geometry is None:
-                    geo = self._build()
+                    try:
+                        geo = self._build()
+                    except (IndexError, KeyError, TypeError, ValueError) as exc:
+                        # a malformed file (e.g. walls or objects outside every floor)
+                        raise SceneError(
+                            self.source,
+                            f"scene {self.name!r}: cannot build its geometry "
+                            f"({type(exc).__name__}: {exc}); is the file malformed?",
+                        ) from exc
                     if not geo.navigable.any():
                         raise SceneError(self.source, f"scene {self.name!r} has no navigable cell")
                     self._geometry = geo
