@@ -13,8 +13,11 @@ ScoringMode = Literal["sentence_mean", "room_loglik", "room_mean", "calibrated"]
 BACKENDS: tuple[str, ...] = get_args(BackendName)
 SCORING_MODES: tuple[str, ...] = get_args(ScoringMode)
 
-# Default scoring mode, chosen by bench/eval_scoring_modes.py (table in README.md).
-DEFAULT_SCORING: ScoringMode = "room_loglik"
+# Default scoring mode. bench/eval_scoring_modes.py ranks room_loglik and calibrated first on
+# room classification (tied top-1 on the dev rooms); on navigation (hro-compare, README)
+# calibrated wins: it divides out the LM's prior over rooms, so a frontier with no objects
+# (uniform distribution) and one with weak evidence are compared fairly.
+DEFAULT_SCORING: ScoringMode = "calibrated"
 # The reference model of the paper; used by backend "auto" when it is in the local HF cache.
 REFERENCE_MODEL = "gpt2"
 # Seven room types of the paper (candidate set R).
