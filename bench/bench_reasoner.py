@@ -68,29 +68,26 @@ def timed(fn) -> float:
     return time.perf_counter() - start
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--backend", default="packaged")
-    parser.add_argument("--model", default=None)
-    parser.add_argument("--scoring", default=None)
-    args = parser.parse_args()
-    settings = Settings.from_env().with_overrides(
-        backend=args.backend, model=args.model, scoring=args.scoring
-    )
+def prompts_of(body: dict) -> list:
+    """The service's sentences of a /room-distribution body (frontiers x default rooms)."""
+    return [
+        ROOM.make(canonical_objects(f["objects"]).kept, room)
+        for f in body["frontiers"]
+        for room in DEFAULT_ROOMS
+    ]
+
+
+def start_service(settings: Settings) -> tuple[ReasonerService, float]:
+    """A loaded and warmed ReasonerService and its load time (s)."""
     svc = ReasonerService(settings)
     load_s = timed(lambda: svc.start(background=False))
-    engine = svc.require_engine()
-    backend = engine.backend
-    print(f"backend={backend.name} model={backend.model_id} scoring={settings.scoring}")
-    print(f"threads={settings.resolved_torch_threads()} load+warm-up {load_s:.1f} s")
-    reqs = Requests()
+    return svc, load_s
 
-    def prompts_of(body: dict) -> list:
-        return [
-            ROOM.make(canonical_objects(f["objects"]).kept, room)
-            for f in body["frontiers"]
-            for room in DEFAULT_ROOMS
-        ]
+
+def measure(svc: ReasonerService, reqs: Requests, rounds: int = ROUNDS) -> dict[str, float]:
+    """Medians (s) of: the service's packed request, the same sentences batched unpacked and
+    one at a time, a cache hit; throughputs (req/s) with 1 and CLIENTS clients."""
+    backend = svc.require_engine().backend
 
     def unpacked() -> None:
         score_prompts(backend.model, backend.tokenizer, prompts_of(reqs.body()), 256)
@@ -102,7 +99,7 @@ def main() -> int:
     packed: list[float] = []
     plain: list[float] = []
     sequential: list[float] = []
-    for _ in range(ROUNDS):
+    for _ in range(rounds):
         packed.append(timed(lambda: svc.room_distribution(reqs.body())))
         plain.append(timed(unpacked))
         sequential.append(timed(one_at_a_time))
@@ -117,14 +114,34 @@ def main() -> int:
             wall = timed(lambda: list(pool.map(svc.room_distribution, bodies)))
         return THROUGHPUT_REQUESTS / wall
 
-    tp1 = throughput(1)
-    tp8 = throughput(CLIENTS)
+    return {
+        "packed_s": statistics.median(packed),
+        "unpacked_s": statistics.median(plain),
+        "sequential_s": statistics.median(sequential),
+        "cache_hit_s": statistics.median(cache_hit),
+        "throughput_1": throughput(1),
+        "throughput_n": throughput(CLIENTS),
+    }
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--backend", default="packaged")
+    parser.add_argument("--model", default=None)
+    parser.add_argument("--scoring", default=None)
+    args = parser.parse_args()
+    settings = Settings.from_env().with_overrides(
+        backend=args.backend, model=args.model, scoring=args.scoring
+    )
+    svc, load_s = start_service(settings)
+    backend = svc.require_engine().backend
+    print(f"backend={backend.name} model={backend.model_id} scoring={settings.scoring}")
+    print(f"threads={settings.resolved_torch_threads()} load+warm-up {load_s:.1f} s")
+    m = measure(svc, Requests())
     svc.close()
 
-    b = statistics.median(packed)
-    u = statistics.median(plain)
-    s = statistics.median(sequential)
-    c = statistics.median(cache_hit)
+    b, u, s, c = m["packed_s"], m["unpacked_s"], m["sequential_s"], m["cache_hit_s"]
+    tp1, tp8 = m["throughput_1"], m["throughput_n"]
     print(f"\n{FRONTIERS}-frontier request ({FRONTIERS * 7} sentences), medians of {ROUNDS}:")
     print(f"  service (packed, 1 pass)     {b * 1000:9.1f} ms")
     print(f"  batched, not packed          {u * 1000:9.1f} ms   -> packed is {u / b:.2f}x faster")

@@ -1,0 +1,265 @@
+"""All benchmarks in one run, printed as one table of side-by-side ratios (`make bench`).
+
+    .venv/bin/python bench/run_all.py [--rounds 5] [--agent-steps 150] [--e2e-steps 150]
+
+Rows (each measured in this run, on this machine):
+- reasoner (bench_reasoner.measure, packaged SmolLM2 in-process through ReasonerService):
+  the service's packed request vs the same sentences batched unpacked and one at a time,
+  cache hit vs cold, 8 concurrent clients (micro-batched) vs 1;
+- scoring before/after the speed-ups: LM head on every position and whole-sentence scores
+  (the code before issue 7) vs head on the scored positions and continuation-only scores;
+- the LM scoring time vs its arithmetic lower bound 2 x parameters x tokens FLOPs at the
+  matrix-multiply rate measured here with torch.matmul (same thread count as the service);
+- agent time per step by component (bench_agent.run, policy nearest, no LM);
+- simulator frames per second (bench_sim.fps);
+- end to end: agent + simulator + in-process reasoner (policy hro) steps per second, vs the
+  nearest policy (no LM).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+# sibling benchmark scripts, reused (bench/ is not a package)
+import bench_agent
+import bench_reasoner
+import bench_sim
+
+from nav_agent.agent import HROAgent
+from nav_agent.config import AgentConfig
+from nav_agent.reasoner_client import InProcessReasonerClient
+from room_reasoner.config import Settings
+from room_reasoner.scoring import _pack, score_prompts_packed
+
+# Square matmul used to measure the machine's fp32 rate (n x n @ n x n), best of MATMUL_REPS.
+MATMUL_N = 1024
+MATMUL_REPS = 10
+# Rounds of the before/after scoring comparison (interleaved, medians).
+SCORING_ROUNDS = 7
+# Simulator frames timed (160 x 120).
+SIM_FRAMES = 200
+SIM_RESOLUTION = (160, 120)
+
+
+def matmul_gflops(n: int = MATMUL_N, reps: int = MATMUL_REPS) -> float:
+    a = torch.randn(n, n)
+    b = torch.randn(n, n)
+    torch.matmul(a, b)  # warm-up
+    best = min(bench_reasoner.timed(lambda: torch.matmul(a, b)) for _ in range(reps))
+    return 2 * n**3 / best / 1e9
+
+
+def scoring_before_after(svc: Any, reqs: Any, rounds: int) -> dict[str, float]:
+    """Medians (s) of one 4-frontier request's sentences scored the old way and the new."""
+    backend = svc.require_engine().backend
+    model, tok = backend.model, backend.tokenizer
+    before: list[float] = []
+    after: list[float] = []
+    for _ in range(rounds):
+        prompts = bench_reasoner.prompts_of(reqs.body())
+        before.append(
+            bench_reasoner.timed(
+                lambda p=prompts: score_prompts_packed(
+                    model, tok, p, 256, totals=True, gather_head=False
+                )
+            )
+        )
+        prompts = bench_reasoner.prompts_of(reqs.body())
+        after.append(
+            bench_reasoner.timed(
+                lambda p=prompts: score_prompts_packed(
+                    model, tok, p, 256, totals=backend.need_totals, gather_head=backend.gather_head
+                )
+            )
+        )
+    rows, unpacked = _pack(bench_reasoner.prompts_of(reqs.body()), tok)
+    tokens = sum(r.length for r in rows)
+    return {
+        "before_s": statistics.median(before),
+        "after_s": statistics.median(after),
+        "tokens": float(tokens),
+        "unpacked": float(len(unpacked)),
+        "params": float(sum(p.numel() for p in model.parameters())),
+    }
+
+
+def end_to_end(policy: str, reasoner: Any, steps: int) -> dict[str, float]:
+    """Steps per second of the whole loop (simulator + agent + reasoner) on bench_agent's
+    house and goal, with the time split by component."""
+    env = bench_agent.sim_env(*SIM_RESOLUTION)
+    agent = HROAgent(AgentConfig().with_policy(policy), reasoner, env.sensor_spec)
+    obs = env.reset()
+    agent.reset(int(obs["objectgoal"][0]))
+    parts = dict.fromkeys(("mapping", "frontiers", "reasoner", "planning", "simulator"), 0.0)
+    n = 0
+    start = time.perf_counter()
+    for _ in range(steps):
+        action = agent.act(obs)
+        for key, value in agent.timings.items():
+            parts[key] = parts.get(key, 0.0) + value
+        n += 1
+        if action == 0:
+            break
+        t0 = time.perf_counter()
+        obs, done, _ = env.step(action)
+        parts["simulator"] += time.perf_counter() - t0
+        if done:
+            break
+    wall = time.perf_counter() - start
+    return {"steps": n, "steps_per_s": n / wall, **{k: 1000 * v / n for k, v in parts.items()}}
+
+
+class Table:
+    def __init__(self) -> None:
+        self.rows: list[tuple[str, str, str, str, str]] = []
+
+    def add(
+        self, what: str, value: str, versus: str = "", other: str = "", ratio: str = ""
+    ) -> None:
+        self.rows.append((what, value, versus, other, ratio))
+
+    def print(self) -> None:
+        head = ("measurement", "value", "compared with", "value", "ratio")
+        widths = [max(len(r[i]) for r in [head, *self.rows]) for i in range(5)]
+        line = "| " + " | ".join(h.ljust(w) for h, w in zip(head, widths, strict=True)) + " |"
+        print(line)
+        print("|" + "|".join("-" * (w + 2) for w in widths) + "|")
+        for row in self.rows:
+            print("| " + " | ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) + " |")
+
+
+def ms(seconds: float) -> str:
+    return f"{seconds * 1000:.1f} ms"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=bench_reasoner.ROUNDS)
+    parser.add_argument("--agent-steps", type=int, default=150)
+    parser.add_argument("--e2e-steps", type=int, default=150)
+    parser.add_argument("--backend", default="packaged")
+    args = parser.parse_args()
+    settings = Settings.from_env().with_overrides(backend=args.backend)
+    threads = settings.resolved_torch_threads()
+    svc, load_s = bench_reasoner.start_service(settings)
+    backend = svc.require_engine().backend
+    print(
+        f"reasoner: backend={backend.name} model={backend.model_id} scoring={settings.scoring} "
+        f"torch threads={threads} load+warm-up {load_s:.1f} s"
+    )
+    gflops = matmul_gflops()
+    reqs = bench_reasoner.Requests()
+    m = bench_reasoner.measure(svc, reqs, args.rounds)
+    sc = scoring_before_after(svc, reqs, SCORING_ROUNDS)
+    agent = bench_agent.run(
+        bench_agent.sim_env(*SIM_RESOLUTION),
+        AgentConfig().with_policy("nearest"),
+        args.agent_steps,
+    )
+    scene = bench_sim.load_houses(str(bench_sim.example_houses_path()))[0]
+    episode = bench_sim.generate_episodes([scene], per_goal=1, seed=0)[0]
+    fps = bench_sim.fps(scene, episode, *SIM_RESOLUTION, SIM_FRAMES)
+    lm = end_to_end("hro", InProcessReasonerClient(reasoner=svc), args.e2e_steps)
+    no_lm = end_to_end("nearest", None, args.e2e_steps)
+    svc.close()
+
+    t = Table()
+    n = bench_reasoner.CLIENTS
+    t.add(
+        "4-frontier request, service (packed)",
+        ms(m["packed_s"]),
+        "one prompt at a time",
+        ms(m["sequential_s"]),
+        f"{m['sequential_s'] / m['packed_s']:.2f}x faster",
+    )
+    t.add(
+        "4-frontier request, service (packed)",
+        ms(m["packed_s"]),
+        "batched, not packed",
+        ms(m["unpacked_s"]),
+        f"{m['unpacked_s'] / m['packed_s']:.2f}x faster",
+    )
+    t.add(
+        "cache hit",
+        f"{m['cache_hit_s'] * 1000:.3f} ms",
+        "cold request",
+        ms(m["packed_s"]),
+        f"{m['packed_s'] / m['cache_hit_s']:.0f}x faster",
+    )
+    t.add(
+        f"throughput, {n} concurrent clients",
+        f"{m['throughput_n']:.2f} req/s",
+        "1 client (serial)",
+        f"{m['throughput_1']:.2f} req/s",
+        f"{m['throughput_n'] / m['throughput_1']:.2f}x",
+    )
+    t.add(
+        "scoring, head on scored positions only",
+        ms(sc["after_s"]),
+        "head on every position (before)",
+        ms(sc["before_s"]),
+        f"{sc['before_s'] / sc['after_s']:.2f}x faster",
+    )
+    bound = 2 * sc["params"] * sc["tokens"] / (gflops * 1e9)
+    t.add(
+        f"LM scoring ({int(sc['tokens'])} tokens)",
+        ms(sc["after_s"]),
+        f"2 x {sc['params'] / 1e6:.1f}M params x tokens at {gflops:.0f} GFLOP/s",
+        ms(bound),
+        f"{sc['after_s'] / bound:.2f}x the bound",
+    )
+    step = agent["step_mean"]
+    for part in bench_agent.COMPONENTS:
+        t.add(
+            f"agent step: {part} (nearest, {agent['steps']} steps)",
+            f"{agent[part]:.1f} ms",
+            "whole agent step",
+            f"{step:.1f} ms",
+            f"{agent[part] / step:.2f}",
+        )
+    w, h = SIM_RESOLUTION
+    t.add(
+        f"simulator step+render {w}x{h}",
+        f"{fps:.0f} frames/s",
+        "agent step (nearest)",
+        f"{1000 / step:.0f} steps/s",
+        f"{fps * step / 1000:.1f}x",
+    )
+    t.add(
+        f"end to end, hro + LM ({lm['steps']} steps)",
+        f"{lm['steps_per_s']:.1f} steps/s",
+        f"nearest, no LM ({no_lm['steps']} steps)",
+        f"{no_lm['steps_per_s']:.1f} steps/s",
+        f"{lm['steps_per_s'] / no_lm['steps_per_s']:.2f}x",
+    )
+    per_step = sum(lm[k] for k in ("mapping", "frontiers", "reasoner", "planning", "simulator"))
+    for part in ("simulator", "mapping", "frontiers", "reasoner", "planning"):
+        t.add(
+            f"end to end (hro) per step: {part}",
+            f"{lm[part]:.1f} ms",
+            "sum of the parts",
+            f"{per_step:.1f} ms",
+            f"{lm[part] / per_step:.2f}",
+        )
+    print(f"machine: {torch.get_num_threads()} torch threads of {_cpus()} CPUs, no GPU\n")
+    t.print()
+    return 0
+
+
+def _cpus() -> int:
+    import os
+
+    return os.cpu_count() or 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
