@@ -87,3 +87,27 @@ def test_cli_usage_errors_name_the_flag(tmp_path, capsys, argv, message):
         eval_main([*argv, "--out", str(tmp_path / "o")])
     assert exc.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_ctrl_c_keeps_finished_episodes_and_writes_the_summary(tmp_path, monkeypatch):
+    from nav_agent.eval import harness
+
+    real = harness._run_job
+    calls = {"n": 0}
+
+    def interrupted_after_one(job):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return real(job)
+
+    monkeypatch.setattr(harness, "_run_job", interrupted_after_one)
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        run_evaluation(spec(out, max_episodes=2))
+    assert len(read_records(out / "episodes.jsonl")) == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] and not summary["complete"] and summary["episodes"] == 1
+    monkeypatch.setattr(harness, "_run_job", real)
+    resumed = run_evaluation(spec(out, max_episodes=2))
+    assert resumed["episodes"] == 2 and resumed["complete"]
