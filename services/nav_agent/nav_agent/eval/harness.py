@@ -280,6 +280,13 @@ def _reasoner_info(spec: RunSpec) -> dict[str, str]:
     if state is not None and state.in_process is not None:
         info = state.in_process.info()
         return {"model": str(info.get("model")), "backend": str(info.get("backend"))}
+    previous = spec.out_dir / "summary.json"  # a resumed run with nothing left to do
+    if previous.exists():
+        try:
+            old = json.loads(previous.read_text())
+            return {"model": str(old["model"]), "backend": str(old["backend"])}
+        except (ValueError, KeyError):
+            pass
     return {"model": "unknown", "backend": "in-process"}
 
 
