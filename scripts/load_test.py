@@ -8,10 +8,11 @@ Without --url it starts `python -m room_reasoner serve` on a free loopback port 
 LRU cache (--cache-size, default 256) so that the cache fills during the run, and stops it
 afterwards. Each client loops until the deadline, sending POST /affinity with 4 frontiers:
 a share (--hot-share) repeats bodies seen before (cache hits), the rest are new object sets
-(forward passes). The run has two halves; the service's resident memory (VmRSS) is read at
-the start, between the halves and at the end. Verdict (exit code 1 when it fails):
+(forward passes). The run has three equal parts (a warm-up that fills the cache and the
+allocator's pools, then two more); the service's resident memory (VmRSS) is read at the start
+and after each part. Verdict (exit code 1 when it fails):
 - every response is 200 or 429 (429 = queue full or per-client rate limit: overload);
-- the second half grows the RSS by at most --max-growth-mib (the cache is full by then, so
+- the last part grows the RSS by at most --max-growth-mib (the cache is full by then, so
   memory must stay flat: no growth beyond the cache bound).
 """
 
@@ -44,8 +45,8 @@ TARGETS = ["chair", "sofa", "potted plant", "bed", "toilet", "tv"]
 DEFAULT_DURATION_S = 30.0
 DEFAULT_CLIENTS = 32
 DEFAULT_HOT_SHARE = 0.5  # fraction of requests repeating an earlier body (cache hits)
-DEFAULT_CACHE_SIZE = 256  # small, so the LRU cache is full before the second half
-DEFAULT_MAX_GROWTH_MIB = 16.0  # allowed RSS growth over the second half (allocator noise)
+DEFAULT_CACHE_SIZE = 256  # small, so the LRU cache is full after the warm-up
+DEFAULT_MAX_GROWTH_MIB = 16.0  # allowed RSS growth over the last part (allocator noise)
 READY_TIMEOUT_S = 300.0
 REQUEST_TIMEOUT_S = 120.0
 HOT_POOL = 64  # distinct bodies the hot share draws from
@@ -181,30 +182,32 @@ def main() -> int:
         proc, url = start_service(args, args.log)
         pid = proc.pid
     try:
-        rss0 = rss_mib(pid)
-        half = args.duration / 2
+        third = args.duration / 3
         print(
             f"{args.clients} clients for {args.duration:.0f} s against {url} "
             f"(hot share {args.hot_share:.0%}, service cache {args.cache_size} entries)"
         )
-        st1, wall1 = run_phase(url, args.api_key, args.clients, args.hot_share, half, 0)
-        rss1 = rss_mib(pid)
-        st2, wall2 = run_phase(url, args.api_key, args.clients, args.hot_share, half, 10_000)
-        rss2 = rss_mib(pid)
+        rss0 = rss_mib(pid)
+        phases: list[tuple[str, Stats, float, float | None]] = []
+        for k, name in enumerate(("warm-up", "second third", "last third")):
+            st, wall = run_phase(url, args.api_key, args.clients, args.hot_share, third, 10_000 * k)
+            phases.append((name, st, wall, rss_mib(pid)))
     finally:
         if proc is not None:
             proc.terminate()
             proc.wait(timeout=30)
-    report("first half ", st1, wall1)
-    report("second half", st2, wall2)
-    codes = st1.codes + st2.codes
+    codes: Counter[str] = Counter()
+    for name, st, wall, _ in phases:
+        report(f"{name:>12}", st, wall)
+        codes += st.codes
     bad = {c: n for c, n in codes.items() if c not in ("200", "429")}
     ok = not bad
-    if rss0 is not None and rss1 is not None and rss2 is not None:
-        growth = rss2 - rss1
+    rss = [rss0, *(r for *_, r in phases)]
+    if all(r is not None for r in rss):
+        growth = rss[3] - rss[2]
         print(
-            f"service RSS: start {rss0:.0f} MiB, middle {rss1:.0f} MiB, end {rss2:.0f} MiB "
-            f"(second half {growth:+.1f} MiB, allowed {args.max_growth_mib:.0f})"
+            "service RSS: start {:.0f} MiB, after warm-up {:.0f}, after 2/3 {:.0f}, end {:.0f} MiB"
+            " (last third {:+.1f} MiB, allowed {:.0f})".format(*rss, growth, args.max_growth_mib)
         )
         ok = ok and growth <= args.max_growth_mib
     else:

@@ -73,3 +73,15 @@ def test_backend_uses_fast_paths_by_mode(tiny_gpt2) -> None:
     (score,) = backend.score([room_prompt(("bed",), "bedroom")])
     assert math.isfinite(score.total_logprob)
     engine.close()
+
+
+def test_head_in_small_chunks_gives_the_same_scores(tiny_gpt2, monkeypatch) -> None:
+    import room_reasoner.scoring as scoring
+
+    model, tok = tiny_gpt2
+    whole = score_prompts_packed(model, tok, prompts(), 64)
+    monkeypatch.setattr(scoring, "HEAD_CHUNK_POSITIONS", 3)  # many chunks, ragged last one
+    chunked = score_prompts_packed(model, tok, prompts(), 64)
+    for a, b in zip(chunked, whole, strict=True):
+        assert a.total_logprob == pytest.approx(b.total_logprob, abs=1e-5)
+        assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=1e-5)

@@ -48,6 +48,11 @@ def _chunks(order: list[int], size: int) -> list[list[int]]:
 LOGIT_POSTPROCESSING_FIELDS = ("final_logit_softcapping", "logit_scale", "output_multiplier")
 
 
+# Positions whose vocabulary logits are materialised at once (bounds peak memory: 256 x a
+# 49k vocabulary in fp32 is 50 MB, independent of the batch size).
+HEAD_CHUNK_POSITIONS = 256
+
+
 @dataclass(frozen=True)
 class LMParts:
     """A causal LM split at its output layer: `body` gives the last hidden states (after the
@@ -96,10 +101,16 @@ def _pick_logprobs(
         states = parts.body(**inputs, use_cache=False).last_hidden_state
     width = states.shape[1]
     unique, inverse = torch.unique(rows * width + cols, return_inverse=True)
-    chosen = states.reshape(-1, states.shape[-1])[unique]
-    logits = (chosen if parts is None else parts.head(chosen)).float()
-    lse = torch.logsumexp(logits, dim=-1)
-    lp = logits[inverse, tokens] - lse[inverse]
+    flat = states.reshape(-1, states.shape[-1])
+    lp = torch.empty(len(picks), dtype=torch.float32, device=device)
+    # The vocabulary logits of at most HEAD_CHUNK_POSITIONS positions exist at a time.
+    for lo in range(0, len(unique), HEAD_CHUNK_POSITIONS):
+        chosen = flat[unique[lo : lo + HEAD_CHUNK_POSITIONS]]
+        logits = (chosen if parts is None else parts.head(chosen)).float()
+        lse = torch.logsumexp(logits, dim=-1)
+        sel = ((inverse >= lo) & (inverse < lo + HEAD_CHUNK_POSITIONS)).nonzero().squeeze(-1)
+        local = inverse[sel] - lo
+        lp[sel] = logits[local, tokens[sel]] - lse[local]
     return lp.double().cpu().tolist()
 
 
