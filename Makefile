@@ -46,5 +46,8 @@ serve: $(STAMP)
 openapi: $(STAMP)
 	$(BIN)/python -m room_reasoner.openapi_export openapi/openapi.json
 
+bench: $(STAMP)
+	$(BIN)/python bench/run_all.py
+
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache
