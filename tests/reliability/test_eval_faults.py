@@ -92,6 +92,7 @@ class FakeReasoner:
             self.proc.wait(timeout=10)
 
 
+@pytest.mark.slow  # runs whole episodes
 def test_reasoner_killed_mid_evaluation_then_back(tmp_path: Path) -> None:
     """The agent goes on degraded while the service is gone, uses it again once it is back,
     and every episode is in episodes.jsonl."""
@@ -130,6 +131,7 @@ def test_reasoner_killed_mid_evaluation_then_back(tmp_path: Path) -> None:
     assert any(not r["degraded"] and r["reasoner_calls"] > 0 for r in later), records
 
 
+@pytest.mark.slow  # runs whole episodes
 def test_sigkilled_evaluation_keeps_valid_lines_and_resumes(tmp_path: Path) -> None:
     out = tmp_path / "run"
     cmd = hro_eval_cmd(
@@ -195,6 +197,7 @@ def _walls_off_the_floor(house: dict) -> dict:
     return out
 
 
+@pytest.mark.slow  # runs whole episodes
 def test_broken_house_files_are_reported_and_the_others_run(tmp_path: Path, capsys) -> None:
     houses = tmp_path / "houses"
     houses.mkdir()
