@@ -62,30 +62,26 @@ def scoring_before_after(svc: Any, reqs: Any, rounds: int) -> dict[str, float]:
     """Medians (s) of one 4-frontier request's sentences scored the old way and the new."""
     backend = svc.require_engine().backend
     model, tok = backend.model, backend.tokenizer
-    before: list[float] = []
-    after: list[float] = []
-    for _ in range(rounds):
-        prompts = bench_reasoner.prompts_of(reqs.body())
-        before.append(
-            bench_reasoner.timed(
-                lambda p=prompts: score_prompts_packed(
-                    model, tok, p, 256, totals=True, gather_head=False
+    variants = {  # name: (totals, gather_head)
+        "before": (True, False),
+        "gather": (True, backend.gather_head),
+        "after": (backend.need_totals, backend.gather_head),
+    }
+    times: dict[str, list[float]] = {name: [] for name in variants}
+    for _ in range(rounds):  # interleaved, so load from other processes hits all alike
+        for name, (totals, gather) in variants.items():
+            prompts = bench_reasoner.prompts_of(reqs.body())  # new objects: nothing cached
+            times[name].append(
+                bench_reasoner.timed(
+                    lambda p=prompts, t=totals, g=gather: score_prompts_packed(
+                        model, tok, p, 256, totals=t, gather_head=g
+                    )
                 )
             )
-        )
-        prompts = bench_reasoner.prompts_of(reqs.body())
-        after.append(
-            bench_reasoner.timed(
-                lambda p=prompts: score_prompts_packed(
-                    model, tok, p, 256, totals=backend.need_totals, gather_head=backend.gather_head
-                )
-            )
-        )
     rows, unpacked = _pack(bench_reasoner.prompts_of(reqs.body()), tok)
     tokens = sum(r.length for r in rows)
     return {
-        "before_s": statistics.median(before),
-        "after_s": statistics.median(after),
+        **{f"{name}_s": statistics.median(v) for name, v in times.items()},
         "tokens": float(tokens),
         "unpacked": float(len(unpacked)),
         "params": float(sum(p.numel() for p in model.parameters())),
@@ -203,7 +199,14 @@ def main() -> int:
         f"{m['throughput_n'] / m['throughput_1']:.2f}x",
     )
     t.add(
-        "scoring, head on scored positions only",
+        "scoring, head on scored positions, all tokens",
+        ms(sc["gather_s"]),
+        "head on every position (before)",
+        ms(sc["before_s"]),
+        f"{sc['before_s'] / sc['gather_s']:.2f}x faster",
+    )
+    t.add(
+        "scoring, + room tokens only (after)",
         ms(sc["after_s"]),
         "head on every position (before)",
         ms(sc["before_s"]),
