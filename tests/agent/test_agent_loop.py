@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from fake_world import FakeWorld, two_rooms
 
-from nav_agent.agent import HROAgent
+from nav_agent.agent import Goal, HROAgent
 from nav_agent.categories import load_categories
 from nav_agent.config import AgentConfig, ConfigError, MapConfig
+from nav_agent.mapping.semantic_map import CATEGORY_OFFSET
 from nav_agent.reasoner_client import ReasonerUnavailable
 
 CATS = load_categories()
@@ -151,3 +154,44 @@ def test_config_from_dict_names_the_bad_field():
         AgentConfig.from_dict({"planner": {"downsample": 1.5}})
     with pytest.raises(ConfigError, match=r"config.policy.affinity_weight: must be in \[0, 1\]"):
         AgentConfig.from_dict({"policy": {"affinity_weight": 2.0}})
+
+
+def _agent_with_target_ahead(cols_ahead: int, **planner) -> tuple[HROAgent, np.ndarray]:
+    """An agent at its start cell with one mapped target cell `cols_ahead` cells ahead."""
+    env = world()
+    cfg = SMALL.with_policy("nearest")
+    cfg = dataclasses.replace(cfg, planner=dataclasses.replace(cfg.planner, **planner))
+    agent = HROAgent(cfg, None, env.sensor_spec)
+    agent.reset("bed")
+    r, c = agent.pose_cell
+    return agent, np.array([[r, c + cols_ahead]])
+
+
+def test_stop_sight_passes_furniture_but_not_walls():
+    agent, target = _agent_with_target_ahead(12)  # 0.6 m ahead, inside the stop distance
+    m = agent.semantic_map
+    r, c = agent.pose_cell
+    m.grid[0, r - 2 : r + 3, c + 8 : c + 11] = 1  # the table the target stands on ...
+    m.grid[CATEGORY_OFFSET + CATS.id_of("dining table"), r - 2 : r + 3, c + 8 : c + 11] = 1
+    m.blocked[r - 1 : r + 2, c + 4 : c + 6] = True  # ... and a collision mark in front of it
+    assert agent._stop_check(target)[0]
+    strict, _ = _agent_with_target_ahead(12, stop_sight_through_objects=False)
+    strict.semantic_map.grid[:] = m.grid
+    strict.semantic_map.blocked[:] = m.blocked
+    assert not strict._stop_check(target)[0]
+    m.grid[0, r - 3 : r + 4, c + 6] = 1  # an unlabelled obstacle (a wall) still hides it
+    assert not agent._stop_check(target)[0]
+
+
+def test_target_about_to_be_rejected_stops_when_within_the_relaxed_distance():
+    agent, near = _agent_with_target_ahead(16)  # 0.8 m: beyond 0.7 m, within 0.9 m
+    assert not agent._stop_check(near)[0]
+    agent.goal = Goal("target", tuple(near[0]), near)
+    agent._spin_left = 0  # past the initial look around
+    agent._drop_goal()  # e.g. the approach stalled
+    assert agent._rejected_target.shape[0] == 0
+    assert agent._choose_action() == 0 and agent.stop_reason == "target"
+    agent, far = _agent_with_target_ahead(20)  # 1.0 m: rejected as before
+    agent.goal = Goal("target", tuple(far[0]), far)
+    agent._drop_goal()
+    assert agent._rejected_target.shape[0] == 1 and agent.stop_reason is None

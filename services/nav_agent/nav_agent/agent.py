@@ -148,6 +148,7 @@ class HROAgent:
         self._blacklist: list[tuple[int, int]] = []
         self._blacklist_cleared = False
         self._rejected_target = np.zeros((0, 2), dtype=np.int64)
+        self._stop_now = False  # set when a target about to be rejected passes the relaxed stop
         self._best_goal_dist = math.inf
         self._no_progress = 0
         self._target_stall = 0
@@ -287,6 +288,9 @@ class HROAgent:
         if self._spin_left > 0:
             self._spin_left -= 1
             return TURN_LEFT
+        if self._stop_now:
+            self.stop_reason = "target"
+            return STOP
         if self._queue:
             return self._queue.pop(0)
         for _ in range(MAX_REPLANS_PER_STEP):
@@ -349,6 +353,10 @@ class HROAgent:
         if g is not None and remember:
             if g.kind == "frontier":
                 self._blacklist.append(g.point)
+            elif self._stop_check(g.cells, self.config.planner.relaxed_stop_distance_m)[0]:
+                # as close as the map lets the agent get: stop here rather than reject it
+                self._stop_now = True
+                self._queue.clear()
             else:
                 self._rejected_target = np.concatenate([self._rejected_target, g.cells])
         self._set_goal(None)
@@ -367,10 +375,13 @@ class HROAgent:
         rows, cols = np.nonzero(ch)
         return np.stack([rows + r0, cols + c0], axis=1)
 
-    def _stop_check(self, target: np.ndarray) -> tuple[bool, float]:
+    def _stop_check(
+        self, target: np.ndarray, stop_distance_m: float | None = None
+    ) -> tuple[bool, float]:
         m = self.semantic_map
         p = self.config.planner
-        rad = math.ceil(p.stop_distance_m / m.config.cell_size_m) + 1
+        stop_distance_m = p.stop_distance_m if stop_distance_m is None else stop_distance_m
+        rad = math.ceil(stop_distance_m / m.config.cell_size_m) + 1
         r, c = self.pose_cell
         r0, c0 = max(r - rad, 0), max(c - rad, 0)
         r1, c1 = min(r + rad + 1, m.cells), min(c + rad + 1, m.cells)
@@ -379,8 +390,14 @@ class HROAgent:
             (target[:, 0] >= r0) & (target[:, 0] < r1) & (target[:, 1] >= c0) & (target[:, 1] < c1)
         )
         mask[target[near, 0] - r0, target[near, 1] - c0] = True
-        obst = m.obstacles[r0:r1, c0:c1].astype(bool) | m.blocked[r0:r1, c0:c1]
-        return stop_check(mask, obst, (r - r0, c - c0), m.config.cell_size_m, p.stop_distance_m)
+        obst = m.obstacles[r0:r1, c0:c1].astype(bool)
+        if p.stop_sight_through_objects:
+            # only walls (unlabelled obstacles) hide the target; furniture under or in front
+            # of it (labelled cells) and collision marks do not
+            obst &= ~m.grid[CATEGORY_OFFSET + 1 :, r0:r1, c0:c1].any(axis=0)
+        else:
+            obst |= m.blocked[r0:r1, c0:c1]
+        return stop_check(mask, obst, (r - r0, c - c0), m.config.cell_size_m, stop_distance_m)
 
     def _decide_frontier(self) -> None:
         t_start = time.perf_counter()
@@ -499,17 +516,30 @@ class HROAgent:
         res = m.config.cell_size_m
         crop = self._crop()
         r0, r1, c0, c1 = crop
-        inflation = self._inflation_m if self.goal.kind == "frontier" else p.inflation_m
-        trav, f = self._traversable(crop, inflation)
-        goal = np.zeros_like(trav)
+        f = p.downsample
         cells = self.goal.cells
         inside = (cells[:, 0] >= r0) & (cells[:, 0] < r1) & (cells[:, 1] >= c0) & (cells[:, 1] < c1)
-        goal[(cells[inside, 0] - r0) // f, (cells[inside, 1] - c0) // f] = True
-        if self.goal.kind == "target":
-            goal = ndimage.binary_dilation(goal, structure=disc(p.inflation_m / (res * f) + 1.0))
-        dist = distance_field(trav, goal, res * f)
         agent = ((self.pose_cell[0] - r0) // f, (self.pose_cell[1] - c0) // f)
-        here = float(dist[agent])
+        if self.goal.kind == "frontier":
+            attempts = [(self._inflation_m, 0.0)]
+        else:
+            # a target among furniture: approach with the narrow inflation, then settle for
+            # any cell within target_reach_m of it, before rejecting it
+            attempts = [
+                (p.inflation_m, p.inflation_m + res * f),
+                (p.min_inflation_m, p.min_inflation_m + res * f),
+                (p.min_inflation_m, max(p.target_reach_m, p.min_inflation_m + res * f)),
+            ]
+        for inflation, reach_m in attempts:
+            trav, f = self._traversable(crop, inflation)
+            goal = np.zeros_like(trav)
+            goal[(cells[inside, 0] - r0) // f, (cells[inside, 1] - c0) // f] = True
+            if reach_m > 0:
+                goal = ndimage.binary_dilation(goal, structure=disc(reach_m / (res * f)))
+            dist = distance_field(trav, goal, res * f)
+            here = float(dist[agent])
+            if math.isfinite(here):
+                break
         if not math.isfinite(here):
             # the map changed since the decision (new obstacles closed the way): decide again
             self._drop_goal(remember=self.goal.kind == "target")

@@ -108,6 +108,18 @@ class PlannerConfig:
     target_min_cells: int = 2  # mapped target cells needed before going to the target
     target_min_frames: int = 2  # ... each labelled in at least this many frames
     target_give_up_steps: int = 25  # steps at the approach goal without a stop -> reject it
+    # The stop rule's line of sight is blocked only by unlabelled obstacle cells (walls):
+    # cells labelled with an object category (the table or tv stand the target stands on)
+    # and collision marks do not hide a target the agent has walked up to.
+    stop_sight_through_objects: bool = True
+    # A target on furniture (plant on a table, tv on a stand): when the cells within the
+    # inflation of it cannot be reached even with min_inflation_m, the approach goal becomes
+    # the cells within this distance of the target (still inside stop_distance_m).
+    target_reach_m: float = 0.6
+    # Before a target the agent approached is rejected (stall, no progress, unreachable,
+    # collisions), it stops if a mapped target cell is within this distance in sight: it got
+    # as close as the map lets it, and mapped cells lie on the object (success: 1.0 m).
+    relaxed_stop_distance_m: float = 0.9
     collision_displacement_m: float = 0.05  # forward moved less than this -> collision
     blocked_start_m: float = 0.2  # after a collision, cells from this far ahead of the centre
     blocked_depth_m: float = 0.15  # ... over this depth ...
@@ -192,6 +204,10 @@ def _check_type(value: Any, tp: Any, where: str) -> Any:
         if value not in get_args(tp):
             raise ConfigError(f"{where}: {value!r} is not one of {list(get_args(tp))}")
         return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true or false, got {value!r}")
+        return value
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ConfigError(f"{where}: expected a number, got {value!r}")
@@ -249,6 +265,12 @@ def validate(cfg: AgentConfig) -> None:
     need(p.downsample >= 1, "planner.downsample", "must be >= 1")
     need(0 < p.turn_threshold_deg < 180, "planner.turn_threshold_deg", "must be in (0, 180)")
     need(p.stop_distance_m > 0, "planner.stop_distance_m", "must be > 0")
+    need(p.target_reach_m > 0, "planner.target_reach_m", "must be > 0")
+    need(
+        p.relaxed_stop_distance_m >= p.stop_distance_m,
+        "planner.relaxed_stop_distance_m",
+        "must be >= stop_distance_m",
+    )
     need(p.target_min_cells >= 1, "planner.target_min_cells", "must be >= 1")
     need(1 <= p.target_min_frames <= 255, "planner.target_min_frames", "must be in 1..255")
     need(0.0 <= pol.affinity_weight <= 1.0, "policy.affinity_weight", "must be in [0, 1]")
