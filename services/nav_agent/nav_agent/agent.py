@@ -29,8 +29,10 @@ State the evaluation harness and the video may read after each `act` (read-only)
 - `summary()`: the above scalars as a JSON-ready dict.
 
 The agent stops (action 0) only when a mapped target cell is within
-`planner.stop_distance_m` in straight line of sight, or when no frontier is left after a
-full look around (nothing left to explore).
+`planner.stop_distance_m` in straight line of sight (only unlabelled obstacles, i.e. walls,
+block it), when an approached target it is about to reject is within
+`planner.relaxed_stop_distance_m` in sight, or when no frontier is left after a full look
+around (nothing left to explore).
 """
 
 from __future__ import annotations
