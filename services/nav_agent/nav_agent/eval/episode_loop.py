@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from nav_agent.agent import HROAgent
-from nav_agent.eval.records import EpisodeRecord, classify_failure
+from nav_agent.eval.records import EpisodeRecord, classify_failure, scene_label
 from nav_agent.sim import Episode, EpisodeRecorder, ObjectNavEnv
 
 VIDEO_EVERY_N_STEPS = 1  # every step becomes a GIF frame (500 frames at most)
@@ -63,7 +63,7 @@ def run_episode(
         recorder.save_gif(video_path)
     success = bool(metrics["success"])
     return EpisodeRecord(
-        scene=episode.scene if episode.floor_id == 0 else f"{episode.scene}:{episode.floor_id}",
+        scene=scene_label(episode.scene, episode.floor_id),
         episode_id=str(episode.episode_id),
         target=episode.goal_name,
         success=success,

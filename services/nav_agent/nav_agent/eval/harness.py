@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import json
 import logging
-from collections.abc import Iterator
-from dataclasses import asdict, dataclass, field, replace
+from collections.abc import Container, Iterator
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +20,7 @@ from nav_agent.agent import HROAgent
 from nav_agent.config import AgentConfig, ReasonerClientConfig
 from nav_agent.eval.episode_loop import run_episode
 from nav_agent.eval.executors import Executor, ProcessExecutor, SerialExecutor
-from nav_agent.eval.records import EpisodeRecord
+from nav_agent.eval.records import EpisodeRecord, scene_label
 from nav_agent.eval.results_file import ResultsWriter, read_records
 from nav_agent.eval.summary import summarise, write_summary
 from nav_agent.policies import LM_POLICIES
@@ -178,15 +178,12 @@ _STATE: _WorkerState | None = None
 
 def _agent_config(spec: RunSpec) -> AgentConfig:
     raw = AgentConfig().to_dict()
-    for dotted, value in spec.agent_overrides.items():
+    if spec.semantic == "noisy":
+        raw["noise"].update(NOISY_SEMANTIC_RATES)
+    for dotted, value in spec.agent_overrides.items():  # "section.key" overrides win
         section, _, key = dotted.partition(".")
         raw[section][key] = value
     raw["policy"]["name"] = spec.policy
-    if spec.semantic == "noisy":
-        for key, rate in NOISY_SEMANTIC_RATES.items():
-            raw["noise"].setdefault(key, rate)
-            if key not in spec.agent_overrides and f"noise.{key}" not in spec.agent_overrides:
-                raw["noise"][key] = rate
     return AgentConfig.from_dict(raw)
 
 
@@ -290,10 +287,14 @@ def _reasoner_info(spec: RunSpec) -> dict[str, str]:
     return {"model": "unknown", "backend": "in-process"}
 
 
-def _pending_jobs(episodes: list[Episode], done: set[tuple[str, str]]) -> Iterator[tuple]:
+def _record_key(episode: Episode) -> tuple[str, str]:
+    """The key its record will have (``EpisodeRecord.key``)."""
+    return (scene_label(episode.scene, episode.floor_id), str(episode.episode_id))
+
+
+def _pending_jobs(episodes: list[Episode], done: Container[tuple[str, str]]) -> Iterator[tuple]:
     for ep in episodes:
-        scene = ep.scene if ep.floor_id == 0 else f"{ep.scene}:{ep.floor_id}"
-        if (scene, str(ep.episode_id)) not in done:
+        if _record_key(ep) not in done:
             yield (ep.scene, ep.floor_id, str(ep.episode_id))
 
 
@@ -303,13 +304,11 @@ def run_evaluation(spec: RunSpec) -> dict[str, Any]:
     problems: list[str] = []
     _, episodes = load_source(spec, problems)
     results_path = spec.out_dir / RESULTS
-    finished = read_records(results_path)
-    done_keys = {r.key for r in finished}
-    wanted = {
-        (e.scene if e.floor_id == 0 else f"{e.scene}:{e.floor_id}", str(e.episode_id))
-        for e in episodes
+    keys = [_record_key(e) for e in episodes]
+    wanted = set(keys)
+    records: dict[tuple[str, str], EpisodeRecord] = {
+        r.key: r for r in read_records(results_path) if r.key in wanted
     }
-    records: dict[tuple[str, str], EpisodeRecord] = {r.key: r for r in finished if r.key in wanted}
     errors: list[str] = list(problems)
     settings = asdict(spec)
     settings["reasoner_api_key"] = "(set)" if spec.reasoner_api_key else None  # no secrets
@@ -320,7 +319,7 @@ def run_evaluation(spec: RunSpec) -> dict[str, Any]:
     interrupted = False
     try:
         with ResultsWriter(results_path) as writer:
-            for result in executor.run(_run_job, _pending_jobs(episodes, done_keys)):
+            for result in executor.run(_run_job, _pending_jobs(episodes, set(records))):
                 if "error" in result:
                     errors.append(result["error"])
                     log.error("episode %s skipped: %s", result["job"], result["error"])
@@ -338,7 +337,7 @@ def run_evaluation(spec: RunSpec) -> dict[str, Any]:
         info = _reasoner_info(spec)
         executor.close()
         bar.close()
-    ordered = [records[k] for k in _ordered_keys(episodes) if k in records]
+    ordered = [records[k] for k in keys if k in records]
     summary = summarise(
         ordered,
         policy=spec.policy,
@@ -353,13 +352,6 @@ def run_evaluation(spec: RunSpec) -> dict[str, Any]:
     if interrupted:
         raise KeyboardInterrupt
     return summary
-
-
-def _ordered_keys(episodes: list[Episode]) -> list[tuple[str, str]]:
-    return [
-        (e.scene if e.floor_id == 0 else f"{e.scene}:{e.floor_id}", str(e.episode_id))
-        for e in episodes
-    ]
 
 
 def _show(bar: tqdm, records: Any) -> None:
@@ -378,7 +370,3 @@ def _jsonable(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [_jsonable(v) for v in value]
     return value
-
-
-def with_policy(spec: RunSpec, policy: str, out_dir: Path) -> RunSpec:
-    return replace(spec, policy=policy, out_dir=out_dir)

@@ -53,6 +53,11 @@ class EpisodeRecord:
         return cls(**{k: v for k, v in raw.items() if k in names})
 
 
+def scene_label(scene: str, floor_id: int) -> str:
+    """The ``scene`` field of a record: the scene name, with ``:floor`` for floors above 0."""
+    return scene if floor_id == 0 else f"{scene}:{floor_id}"
+
+
 def classify_failure(*, success: bool, called_stop: bool, stuck: bool) -> Failure:
     """success > wrong_stop (stopped in the wrong place) > collision_stuck > timeout."""
     if success:
