@@ -21,27 +21,21 @@ import statistics
 import time
 from concurrent.futures import ThreadPoolExecutor
 
+from request_mix import FRONTIERS, VOCAB
+from request_mix import MAX_OBJECTS_PER_FRONTIER as OBJECTS_PER_FRONTIER
+
 from room_reasoner.config import DEFAULT_ROOMS, Settings
 from room_reasoner.engine import ROOM
 from room_reasoner.labels import canonical_objects
 from room_reasoner.scoring import score_prompts
 from room_reasoner.service import ReasonerService
 
-# Request shape of the agent: 4 frontiers, each with up to 4 observed objects.
-FRONTIERS = 4
-OBJECTS_PER_FRONTIER = 4
 # Repetitions per measurement (kept small: one cold request takes ~1 s on a 2-core CPU).
 ROUNDS = 5
 CACHE_REPS = 200
 THROUGHPUT_REQUESTS = 32
 CLIENTS = 8
 SEED = 0
-VOCAB = [
-    "chair", "sofa", "potted plant", "bed", "toilet", "tv", "dining table", "oven", "sink",
-    "refrigerator", "book", "clock", "vase", "cup", "bottle", "lamp", "desk", "dresser", "shelf",
-    "side table", "coffee table", "laptop", "painting", "pillow", "microwave", "toaster",
-    "bathtub", "shower", "towel", "stool", "ottoman", "candle", "box", "kettle",
-]  # fmt: skip
 
 
 class Requests:

@@ -32,16 +32,10 @@ from pathlib import Path
 import httpx
 import numpy as np
 
-# Request shape of the agent: 4 frontiers with 1-4 objects each.
-FRONTIERS = 4
-MAX_OBJECTS = 4
-VOCAB = [
-    "chair", "sofa", "potted plant", "bed", "toilet", "tv", "dining table", "oven", "sink",
-    "refrigerator", "book", "clock", "vase", "cup", "bottle", "lamp", "desk", "dresser", "shelf",
-    "side table", "coffee table", "laptop", "painting", "pillow", "microwave", "toaster",
-    "bathtub", "shower", "towel", "stool", "ottoman", "candle", "box", "kettle",
-]  # fmt: skip
-TARGETS = ["chair", "sofa", "potted plant", "bed", "toilet", "tv"]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+from request_mix import FRONTIERS, TARGETS, VOCAB
+from request_mix import MAX_OBJECTS_PER_FRONTIER as MAX_OBJECTS
+
 DEFAULT_DURATION_S = 30.0
 DEFAULT_CLIENTS = 32
 DEFAULT_HOT_SHARE = 0.5  # fraction of requests repeating an earlier body (cache hits)
