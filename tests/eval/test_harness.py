@@ -111,3 +111,21 @@ def test_ctrl_c_keeps_finished_episodes_and_writes_the_summary(tmp_path, monkeyp
     monkeypatch.setattr(harness, "_run_job", real)
     resumed = run_evaluation(spec(out, max_episodes=2))
     assert resumed["episodes"] == 2 and resumed["complete"]
+
+
+def test_compare_runs_every_policy_on_the_same_episodes(tmp_path, capsys):
+    from nav_agent.eval.cli import compare_main
+
+    out = tmp_path / "cmp"
+    argv = ["--houses", str(HOUSES), "--episodes-per-house", "1", "--max-episodes", "2"]
+    assert compare_main([*argv, "--policies", "nearest,random", "--out", str(out), "--quiet"]) == 0
+    ids = {
+        policy: [r["episode_id"] for r in comparable(out / policy / "episodes.jsonl")]
+        for policy in ("nearest", "random")
+    }
+    assert ids["nearest"] == ids["random"] and len(ids["nearest"]) == 2
+    table = (out / "comparison.md").read_text()
+    assert "| nearest | 2 |" in table and "| random | 2 |" in table
+    assert "semantic labels: ground truth" in table
+    assert set(json.loads((out / "comparison.json").read_text())) == {"nearest", "random"}
+    assert (out / "per_category.png").exists()

@@ -114,8 +114,10 @@ def _run_main(argv: list[str] | None, compare: bool) -> int:
 def run_compare(base: RunSpec, policies: list[str]) -> int:
     """Every policy on the same episode list; writes comparison.{json,md} and a bar chart."""
     base.out_dir.mkdir(parents=True, exist_ok=True)
-    # One episode list for all policies (ProcTHOR lists are generated once, here).
-    load_source(replace(base, out_dir=base.out_dir, max_episodes=None))
+    # One episode list for all policies: ProcTHOR lists are generated once, here (Gibson
+    # episodes come from their files and need nothing).
+    if base.houses is not None:
+        load_source(replace(base, max_episodes=None))
     shared = base.out_dir / EPISODES_SPEC
     summaries: dict[str, dict[str, Any]] = {}
     for policy in policies:
