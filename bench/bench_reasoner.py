@@ -9,8 +9,9 @@
    merges concurrent requests into shared forward passes).
 
 1-3 are interleaved (one of each per round) so load from other processes hits them alike.
-Runs in-process through ReasonerService (the code behind the HTTP endpoints, without the HTTP
-layer). Usage: python bench/bench_reasoner.py [--backend packaged] [--model ...] [--scoring ...]
+Runs in-process through InProcessReasoner (the code behind the HTTP endpoints, without the
+HTTP layer).
+Usage: python bench/bench_reasoner.py [--backend packaged] [--model ...] [--scoring ...]
 """
 
 from __future__ import annotations
@@ -25,10 +26,11 @@ from request_mix import FRONTIERS, VOCAB
 from request_mix import MAX_OBJECTS_PER_FRONTIER as OBJECTS_PER_FRONTIER
 
 from room_reasoner.config import DEFAULT_ROOMS, Settings
-from room_reasoner.engine import ROOM
-from room_reasoner.labels import canonical_objects
-from room_reasoner.scoring import score_prompts
-from room_reasoner.service import ReasonerService
+from room_reasoner.domain.labels import canonical_objects
+from room_reasoner.domain.prompts import room_prompt
+from room_reasoner.inprocess import InProcessReasoner
+from room_reasoner.runtime.backends.hf import HFBackend
+from room_reasoner.runtime.lm_scoring import score_prompts
 
 # Repetitions per measurement (kept small: one cold request takes ~1 s on a 2-core CPU).
 ROUNDS = 5
@@ -65,23 +67,31 @@ def timed(fn) -> float:
 def prompts_of(body: dict) -> list:
     """The service's sentences of a /room-distribution body (frontiers x default rooms)."""
     return [
-        ROOM.make(canonical_objects(f["objects"]).kept, room)
+        room_prompt(canonical_objects(f["objects"]).kept, room)
         for f in body["frontiers"]
         for room in DEFAULT_ROOMS
     ]
 
 
-def start_service(settings: Settings) -> tuple[ReasonerService, float]:
-    """A loaded and warmed ReasonerService and its load time (s)."""
-    svc = ReasonerService(settings)
-    load_s = timed(lambda: svc.start(background=False))
-    return svc, load_s
+def start_service(settings: Settings) -> tuple[InProcessReasoner, float]:
+    """A loaded and warmed in-process reasoner and its load time (s)."""
+    start = time.perf_counter()
+    svc = InProcessReasoner(settings)
+    return svc, time.perf_counter() - start
 
 
-def measure(svc: ReasonerService, reqs: Requests, rounds: int = ROUNDS) -> dict[str, float]:
+def lm_backend(svc: InProcessReasoner) -> HFBackend:
+    """The reasoner's torch backend (the benchmarks score with its model directly)."""
+    backend = svc.service.backend
+    if not isinstance(backend, HFBackend):
+        raise SystemExit(f"the benchmark needs a torch backend (hf, packaged), not {backend}")
+    return backend
+
+
+def measure(svc: InProcessReasoner, reqs: Requests, rounds: int = ROUNDS) -> dict[str, float]:
     """Medians (s) of: the service's packed request, the same sentences batched unpacked and
     one at a time, a cache hit; throughputs (req/s) with 1 and CLIENTS clients."""
-    backend = svc.require_engine().backend
+    backend = lm_backend(svc)
 
     def unpacked() -> None:
         score_prompts(backend.model, backend.tokenizer, prompts_of(reqs.body()), 256)
@@ -128,7 +138,7 @@ def main() -> int:
         backend=args.backend, model=args.model, scoring=args.scoring
     )
     svc, load_s = start_service(settings)
-    backend = svc.require_engine().backend
+    backend = lm_backend(svc)
     print(f"backend={backend.name} model={backend.model_id} scoring={settings.scoring}")
     print(f"threads={settings.resolved_torch_threads()} load+warm-up {load_s:.1f} s")
     m = measure(svc, Requests())

@@ -21,14 +21,14 @@ import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-from room_reasoner.backends import build_backend
-from room_reasoner.backends.base import ScoringBackend
 from room_reasoner.config import DEFAULT_ROOMS, SCORING_MODES, Settings
-from room_reasoner.engine import ReasonerEngine
-from room_reasoner.labels import normalize_label
-from room_reasoner.prompts import Prompt
-from room_reasoner.schemas import RoomDistributionRequest
-from room_reasoner.scoring import PromptScore
+from room_reasoner.domain.labels import normalize_label
+from room_reasoner.domain.prompts import Prompt, PromptScore
+from room_reasoner.domain.reasoner import Reasoner
+from room_reasoner.domain.schemas import RoomDistributionRequest
+from room_reasoner.runtime.assemble import build_reasoner
+from room_reasoner.runtime.backends.base import ScoringBackend
+from room_reasoner.runtime.backends.factory import build_backend
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO / ".." / "shared" / "data"
@@ -141,7 +141,7 @@ class MemoBackend(ScoringBackend):
         return [self.memo[p] for p in prompts]
 
 
-def evaluate(engine: ReasonerEngine, rooms: list[Room]) -> tuple[float, float]:
+def evaluate(engine: Reasoner, rooms: list[Room]) -> tuple[float, float]:
     correct = 0
     p_true = 0.0
     labels = list(DEFAULT_ROOMS)
@@ -183,7 +183,7 @@ def main() -> int:
     print(header)
     print("|" + "---|" * (1 + 2 * len(sets)))
     for mode in SCORING_MODES:
-        engine = ReasonerEngine(base.with_overrides(scoring=mode), backend)
+        engine = build_reasoner(base.with_overrides(scoring=mode), backend)
         start = time.perf_counter()
         cells = []
         for rooms in sets.values():

@@ -38,7 +38,7 @@ from nav_agent.agent import HROAgent
 from nav_agent.config import AgentConfig
 from nav_agent.reasoner_client import InProcessReasonerClient
 from room_reasoner.config import Settings
-from room_reasoner.scoring import _pack, score_prompts_packed
+from room_reasoner.runtime.lm_scoring import _pack, score_prompts_packed
 
 # Square matmul used to measure the machine's fp32 rate (n x n @ n x n), best of MATMUL_REPS.
 MATMUL_N = 1024
@@ -60,7 +60,7 @@ def matmul_gflops(n: int = MATMUL_N, reps: int = MATMUL_REPS) -> float:
 
 def scoring_before_after(svc: Any, reqs: Any, rounds: int) -> dict[str, float]:
     """Medians (s) of one 4-frontier request's sentences scored the old way and the new."""
-    backend = svc.require_engine().backend
+    backend = bench_reasoner.lm_backend(svc)
     model, tok = backend.model, backend.tokenizer
     variants = {  # name: (totals, gather_head)
         "before": (True, False),
@@ -147,7 +147,7 @@ def main() -> int:
     settings = Settings.from_env().with_overrides(backend=args.backend)
     threads = settings.resolved_torch_threads()
     svc, load_s = bench_reasoner.start_service(settings)
-    backend = svc.require_engine().backend
+    backend = bench_reasoner.lm_backend(svc)
     print(
         f"reasoner: backend={backend.name} model={backend.model_id} scoring={settings.scoring} "
         f"torch threads={threads} load+warm-up {load_s:.1f} s"

@@ -77,7 +77,7 @@ def served(ray_executor: Any) -> Iterator[str]:
     from fake_lm import fake_backend
     from ray import serve
 
-    from room_reasoner import ray_serve
+    from room_reasoner.launch import ray_serve
 
     port = _free_port()
     serve.start(http_options={"host": "127.0.0.1", "port": port})

@@ -37,7 +37,7 @@ SCHEMA_DIST = "docker-compose"
 SCHEMA_PATH = "compose/config/compose_spec.json"
 # Parsers of the console scripts that compose commands may run (module:function).
 SCRIPT_PARSERS = {
-    "hro-reasoner": "room_reasoner.cli:build_parser",
+    "hro-reasoner": "room_reasoner.launch.cli:build_parser",
     "hro-eval": "nav_agent.eval.cli_args:eval_parser",
 }
 # Interpreters the slim Python images have; curl and wget are not installed there.
@@ -293,8 +293,8 @@ def parse_script_args(script: str, argv: list[str]) -> tuple[argparse.Namespace 
 
 @cache
 def reasoner_routes() -> frozenset[str]:
-    from room_reasoner.app import create_app
     from room_reasoner.config import Settings
+    from room_reasoner.http import create_app
 
     app = create_app(Settings(backend="packaged"))
     return frozenset(getattr(r, "path", "") for r in app.routes)

@@ -6,9 +6,8 @@ import time
 import zlib
 from collections.abc import Sequence
 
-from room_reasoner.backends.base import ScoringBackend
-from room_reasoner.prompts import Prompt
-from room_reasoner.scoring import PromptScore
+from room_reasoner.domain.prompts import Prompt, PromptScore
+from room_reasoner.runtime.backends.base import ScoringBackend
 
 # Seconds one scoring call takes (a small model's forward pass on a CPU is of this order).
 SCORE_DELAY_S = 0.05

@@ -11,9 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from room_reasoner.backends.base import ScoringBackend
-from room_reasoner.prompts import Prompt
-from room_reasoner.scoring import PromptScore
+from room_reasoner.domain.prompts import Prompt, PromptScore
+from room_reasoner.runtime.backends.base import ScoringBackend
 
 REPO = Path(__file__).resolve().parents[2]
 SHARED = REPO / ".." / "shared"

@@ -15,9 +15,9 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 import pytest
 from fastapi.testclient import TestClient
 
-from room_reasoner.app import create_app
-from room_reasoner.backends.openai import OpenAIBackend
 from room_reasoner.config import Settings
+from room_reasoner.http import create_app
+from room_reasoner.runtime.backends.openai import OpenAIBackend
 
 # The backend's per-request timeout in this test (s) and the engine's slow-mode delay.
 TIMEOUT_S = 0.3

@@ -9,10 +9,10 @@ from hypothesis import HealthCheck, settings
 from reliability_support import FakeBackend
 from starlette.types import ASGIApp, Receive, Scope, Send
 
-from room_reasoner.app import create_app
 from room_reasoner.config import Settings
-from room_reasoner.security import OPEN_PATHS
-from room_reasoner.service import ReasonerService
+from room_reasoner.http import create_app
+from room_reasoner.http.security import OPEN_PATHS
+from room_reasoner.runtime.service import ReasonerService
 
 # Generated requests per operation (bounded so the whole file runs in well under a minute).
 MAX_EXAMPLES = 100

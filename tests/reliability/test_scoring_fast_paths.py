@@ -8,9 +8,10 @@ import math
 import pytest
 import torch
 
-from room_reasoner.backends.hf import HFBackend, head_split_matches
-from room_reasoner.prompts import Prompt, room_prompt
-from room_reasoner.scoring import mode_value, score_prompts, score_prompts_packed, split_lm
+from room_reasoner.domain.equations import lm_score
+from room_reasoner.domain.prompts import Prompt, room_prompt
+from room_reasoner.runtime.backends.hf import HFBackend, head_split_matches
+from room_reasoner.runtime.lm_scoring import score_prompts, score_prompts_packed, split_lm
 
 ROOMS = ["living room", "bedroom", "bathroom", "kitchen", "dining room", "office", "hallway"]
 OBJECTS = [("bed", "lamp"), ("toilet",), ("chair", "desk", "laptop", "monitor", "printer")]
@@ -42,7 +43,7 @@ def test_continuation_only_scores_equal_the_full_ones(tiny_gpt2, fn) -> None:
         assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=1e-5)
         assert a.cont_tokens == b.cont_tokens and math.isnan(a.total_logprob)
         with pytest.raises(ValueError, match="sentence_mean needs"):
-            mode_value(a, "sentence_mean")
+            lm_score(a, "sentence_mean")
 
 
 def test_split_is_refused_for_post_processed_logits(tiny_gpt2) -> None:
@@ -60,15 +61,15 @@ def test_split_is_refused_for_post_processed_logits(tiny_gpt2) -> None:
 
 def test_backend_uses_fast_paths_by_mode(tiny_gpt2) -> None:
     from room_reasoner.config import Settings
-    from room_reasoner.engine import ReasonerEngine
+    from room_reasoner.runtime.assemble import build_reasoner
 
     backend = HFBackend("tiny", model=tiny_gpt2[0], tokenizer=tiny_gpt2[1], torch_threads=1)
     backend.load()
     assert backend.gather_head
-    engine = ReasonerEngine(Settings(scoring="room_loglik"), backend)
+    engine = build_reasoner(Settings(scoring="room_loglik"), backend)
     assert backend.need_totals is False
     engine.close()
-    engine = ReasonerEngine(Settings(scoring="sentence_mean"), backend)
+    engine = build_reasoner(Settings(scoring="sentence_mean"), backend)
     assert backend.need_totals is True
     (score,) = backend.score([room_prompt(("bed",), "bedroom")])
     assert math.isfinite(score.total_logprob)
@@ -76,7 +77,7 @@ def test_backend_uses_fast_paths_by_mode(tiny_gpt2) -> None:
 
 
 def test_head_in_small_chunks_gives_the_same_scores(tiny_gpt2, monkeypatch) -> None:
-    import room_reasoner.scoring as scoring
+    import room_reasoner.runtime.lm_scoring as scoring
 
     model, tok = tiny_gpt2
     whole = score_prompts_packed(model, tok, prompts(), 64)

@@ -11,12 +11,12 @@ from reliability_support import FakeBackend
 from nav_agent.config import ReasonerClientConfig
 from nav_agent.eval.cli_args import eval_parser
 from nav_agent.reasoner_client import HTTPReasonerClient, ReasonerRequestError
-from room_reasoner import cli as reasoner_cli
-from room_reasoner.app import create_app
 from room_reasoner.config import Settings, SettingsError
+from room_reasoner.domain.schemas import MAX_BODY_BYTES
 from room_reasoner.errors import BackendUnavailable
-from room_reasoner.schemas import MAX_BODY_BYTES
-from room_reasoner.security import MAX_TRACKED_CLIENTS, TokenBuckets
+from room_reasoner.http import create_app
+from room_reasoner.http.security import MAX_TRACKED_CLIENTS, TokenBuckets
+from room_reasoner.launch import cli as reasoner_cli
 
 KEY = "s3cret-key-for-tests"
 BODY = {"target": "bed", "frontiers": [{"objects": ["bed", "lamp"]}]}

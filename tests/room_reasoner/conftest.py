@@ -10,7 +10,7 @@ import torch
 from reasoner_fakes import TEST_TORCH_THREADS, CountingBackend, make_tiny_gpt2
 from transformers import GPT2LMHeadModel, GPT2TokenizerFast
 
-from room_reasoner.backends.hf import HFBackend
+from room_reasoner.runtime.backends.hf import HFBackend
 
 REPO = Path(__file__).resolve().parents[2]
 SHARED = REPO / ".." / "shared"
@@ -30,9 +30,9 @@ def tiny_backend(tiny_gpt2: tuple[GPT2LMHeadModel, GPT2TokenizerFast]) -> Counti
 @pytest.fixture(scope="session")
 def packaged_backend() -> HFBackend:
     """The real packaged SmolLM2 (converted into the user cache dir once, then reused)."""
-    from room_reasoner.backends.packaged import PackagedBackend, packaged_gguf_path
     from room_reasoner.config import default_cache_dir
     from room_reasoner.errors import BackendConfigError
+    from room_reasoner.runtime.backends.packaged import PackagedBackend, packaged_gguf_path
 
     try:
         packaged_gguf_path()

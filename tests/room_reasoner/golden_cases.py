@@ -23,9 +23,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from reasoner_fakes import CountingBackend, make_tiny_gpt2
 
-from room_reasoner.app import create_app
 from room_reasoner.config import SCORING_MODES, Settings
 from room_reasoner.errors import ReasonerError
+from room_reasoner.http import create_app
 from room_reasoner.inprocess import InProcessReasoner
 
 GOLDEN = Path(__file__).resolve().parent / "data" / "golden_responses.json"

@@ -11,9 +11,8 @@ import pytest
 import torch
 from transformers import GPT2Config, GPT2LMHeadModel, GPT2TokenizerFast
 
-from room_reasoner.backends.hf import HFBackend
-from room_reasoner.prompts import Prompt
-from room_reasoner.scoring import PromptScore
+from room_reasoner.domain.prompts import Prompt, PromptScore
+from room_reasoner.runtime.backends.hf import HFBackend
 
 # One torch thread in tests: on the shared 2-core CI machine more threads oversubscribe the
 # CPU and make small forward passes several times slower.

@@ -8,10 +8,10 @@ import threading
 import pytest
 from fastapi.testclient import TestClient
 
-from room_reasoner.app import create_app
 from room_reasoner.config import DEFAULT_ROOMS, DEFAULT_SCORING, Settings
+from room_reasoner.domain.schemas import MAX_BODY_BYTES, MAX_FRONTIERS, MAX_LABEL_CHARS
+from room_reasoner.http import create_app
 from room_reasoner.inprocess import InProcessReasoner
-from room_reasoner.schemas import MAX_BODY_BYTES, MAX_FRONTIERS, MAX_LABEL_CHARS
 
 BODY = {"frontiers": [{"objects": ["bed", "lamp"]}, {"objects": ["toilet"]}, {"objects": []}]}
 
@@ -269,8 +269,8 @@ def test_inprocess_matches_http(client, tiny_gpt2) -> None:
 def test_every_mode_matches_its_formula(tiny_gpt2, mode) -> None:
     from reasoner_fakes import CountingBackend
 
-    from room_reasoner.prompts import room_prompt, room_prompt_content_free
-    from room_reasoner.scoring import softmax
+    from room_reasoner.domain.equations import softmax
+    from room_reasoner.domain.prompts import room_prompt, room_prompt_content_free
 
     backend = CountingBackend(*tiny_gpt2)
     reasoner = InProcessReasoner(Settings(backend="hf", scoring=mode), backend=backend)

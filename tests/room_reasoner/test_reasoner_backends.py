@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import pytest
 
-from room_reasoner import backends
-from room_reasoner.backends import HFBackend, OpenAIBackend, PackagedBackend, build_backend
 from room_reasoner.config import Settings
 from room_reasoner.errors import BackendConfigError
 from room_reasoner.inprocess import InProcessReasoner
+from room_reasoner.runtime.backends import factory as backends
+from room_reasoner.runtime.backends.factory import (
+    HFBackend,
+    OpenAIBackend,
+    PackagedBackend,
+    build_backend,
+)
 
 
 def test_auto_prefers_cached_gpt2_else_packaged(monkeypatch, tmp_path) -> None:

@@ -6,13 +6,12 @@ from concurrent.futures import ThreadPoolExecutor
 import pytest
 from fastapi.testclient import TestClient
 
-from room_reasoner.app import create_app
-from room_reasoner.batcher import MicroBatcher
-from room_reasoner.cache import LRUCache
 from room_reasoner.config import Settings
+from room_reasoner.domain.prompts import PromptScore, room_prompt
 from room_reasoner.errors import QueueFull
-from room_reasoner.prompts import room_prompt
-from room_reasoner.scoring import PromptScore
+from room_reasoner.http import create_app
+from room_reasoner.runtime.batcher import MicroBatcher
+from room_reasoner.runtime.cache import LRUCache
 
 
 def fake_score(prompts):
@@ -88,7 +87,7 @@ def test_http_429_with_retry_after(tiny_backend) -> None:
     settings = Settings(backend="hf", max_queue=1, max_batch_sentences=7, batch_window_ms=0)
     app = create_app(settings, backend=tiny_backend, load_in_background=False)
     with TestClient(app) as client:
-        engine = app.state.service.engine
+        engine = app.state.service.reasoner.classifier
         gate = threading.Event()
         original = engine.batcher.score_fn
 

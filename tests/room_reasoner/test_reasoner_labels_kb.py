@@ -5,8 +5,8 @@ import json
 import pytest
 from reasoner_paths import CATEGORIES
 
-from room_reasoner.knowledge_base import KnowledgeBase, load_default_kb
-from room_reasoner.labels import MAX_PROMPT_OBJECTS, canonical_objects, normalize_label
+from room_reasoner.domain.knowledge_base import KnowledgeBase, load_default_kb
+from room_reasoner.domain.labels import MAX_PROMPT_OBJECTS, canonical_objects, normalize_label
 
 
 @pytest.mark.parametrize(

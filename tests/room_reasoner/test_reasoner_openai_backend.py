@@ -9,11 +9,11 @@ import httpx
 import pytest
 from fastapi.testclient import TestClient
 
-from room_reasoner.app import create_app
-from room_reasoner.backends.openai import OpenAIBackend
 from room_reasoner.config import Settings
+from room_reasoner.domain.prompts import room_prompt
 from room_reasoner.errors import BackendConfigError, BackendUnavailable
-from room_reasoner.prompts import room_prompt
+from room_reasoner.http import create_app
+from room_reasoner.runtime.backends.openai import OpenAIBackend
 
 
 def fake_logprob(token: str) -> float:

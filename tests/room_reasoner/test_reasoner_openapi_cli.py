@@ -7,9 +7,9 @@ import sys
 import pytest
 from reasoner_paths import OPENAPI, REPO
 
-from room_reasoner.cli import build_parser, main
 from room_reasoner.config import Settings, SettingsError
-from room_reasoner.openapi_export import openapi_spec, render
+from room_reasoner.launch.cli import build_parser, main
+from room_reasoner.launch.openapi_export import openapi_spec, render
 
 
 def test_openapi_file_matches_the_app() -> None:

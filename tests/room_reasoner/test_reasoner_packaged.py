@@ -7,11 +7,12 @@ import pytest
 import torch
 from fastapi.testclient import TestClient
 
-from room_reasoner.app import create_app
-from room_reasoner.backends import packaged
 from room_reasoner.config import DEFAULT_ROOMS, Settings
-from room_reasoner.prompts import room_prompt
-from room_reasoner.scoring import mode_value, score_prompts
+from room_reasoner.domain.equations import lm_score
+from room_reasoner.domain.prompts import room_prompt
+from room_reasoner.http import create_app
+from room_reasoner.runtime.backends import packaged
+from room_reasoner.runtime.lm_scoring import score_prompts
 
 
 class _FakeSaver:
@@ -70,7 +71,7 @@ def test_real_model_batched_loss_equals_hf_loss(packaged_backend) -> None:
         ids = tokenizer(prompt.text, return_tensors="pt").input_ids
         with torch.inference_mode():
             loss = float(model(input_ids=ids, labels=ids).loss)
-        assert mode_value(score, "sentence_mean") == pytest.approx(-loss, abs=1e-5)
+        assert lm_score(score, "sentence_mean") == pytest.approx(-loss, abs=1e-5)
 
 
 @pytest.mark.slow

@@ -5,16 +5,10 @@ import math
 import pytest
 import torch
 
-from room_reasoner.labels import canonical_objects
-from room_reasoner.prompts import Prompt, room_prompt
-from room_reasoner.scoring import (
-    PromptScore,
-    continuation_mask,
-    mode_value,
-    score_prompts,
-    score_prompts_packed,
-    softmax,
-)
+from room_reasoner.domain.equations import lm_score, softmax
+from room_reasoner.domain.labels import canonical_objects
+from room_reasoner.domain.prompts import Prompt, PromptScore, room_prompt
+from room_reasoner.runtime.lm_scoring import continuation_mask, score_prompts, score_prompts_packed
 
 ROOMS = ["living room", "bedroom", "bathroom", "kitchen", "dining room", "office", "hallway"]
 
@@ -37,7 +31,7 @@ def test_batched_sentence_mean_equals_unbatched_hf_loss(tiny_gpt2) -> None:
     scores = score_prompts(model, tokenizer, prompts, max_batch=8)
     for prompt, score in zip(prompts, scores, strict=True):
         expected = -hf_loss(model, tokenizer, prompt.text)
-        assert mode_value(score, "sentence_mean") == pytest.approx(expected, abs=1e-5)
+        assert lm_score(score, "sentence_mean") == pytest.approx(expected, abs=1e-5)
 
 
 @pytest.mark.parametrize("max_batch", [1, 5, 64])
@@ -51,7 +45,7 @@ def test_packed_prefixes_equal_hf_loss_and_unpacked(tiny_gpt2, max_batch: int) -
         assert (a.total_tokens, a.cont_tokens) == (b.total_tokens, b.cont_tokens)
         assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=1e-4)
         expected = -hf_loss(model, tokenizer, prompt.text)
-        assert mode_value(a, "sentence_mean") == pytest.approx(expected, abs=1e-5)
+        assert lm_score(a, "sentence_mean") == pytest.approx(expected, abs=1e-5)
 
 
 def test_batch_size_does_not_change_scores(tiny_gpt2) -> None:
@@ -83,10 +77,10 @@ def test_continuation_mask_from_offsets() -> None:
 
 def test_mode_values() -> None:
     s = PromptScore(total_logprob=-20.0, total_tokens=10, cont_logprob=-3.0, cont_tokens=2)
-    assert mode_value(s, "sentence_mean") == -2.0
-    assert mode_value(s, "room_loglik") == -3.0
-    assert mode_value(s, "room_mean") == -1.5
-    assert mode_value(s, "calibrated") == -3.0
+    assert lm_score(s, "sentence_mean") == -2.0
+    assert lm_score(s, "room_loglik") == -3.0
+    assert lm_score(s, "room_mean") == -1.5
+    assert lm_score(s, "calibrated") == -3.0
 
 
 def test_softmax_sums_to_one_and_is_stable() -> None:

@@ -1,5 +1,5 @@
 """`python -m room_reasoner [serve] [options]`."""
 
-from room_reasoner.cli import main
+from room_reasoner.launch.cli import main
 
 raise SystemExit(main())

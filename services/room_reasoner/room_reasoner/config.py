@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Literal, get_args
+from typing import Any, Literal, get_args
 
 BackendName = Literal["auto", "hf", "packaged", "openai"]
 ScoringMode = Literal["sentence_mean", "room_loglik", "room_mean", "calibrated"]
@@ -125,26 +126,34 @@ class Settings:
         return max(1, min(MAX_DEFAULT_TORCH_THREADS, (os.cpu_count() or 1) // 2))
 
     @classmethod
-    def from_env(cls, environ: dict[str, str] | None = None) -> Settings:
+    def from_env(cls, environ: Mapping[str, str] | None = None) -> Settings:
         """Read HRO_<FIELD> variables (e.g. HRO_BACKEND, HRO_SCORING, HRO_OPENAI_BASE_URL)."""
         env = os.environ if environ is None else environ
-        kwargs: dict[str, object] = {}
+        kwargs: dict[str, Any] = {}
         for f in fields(cls):
             raw = env.get(f"HRO_{f.name.upper()}")
             if raw is None:
                 continue
-            default = getattr(cls(), f.name)
             try:
-                if isinstance(default, bool):
-                    kwargs[f.name] = raw.strip().lower() in ("1", "true", "yes", "on")
-                elif isinstance(default, int):
-                    kwargs[f.name] = int(raw)
-                elif isinstance(default, float):
-                    kwargs[f.name] = float(raw)
-                elif isinstance(default, Path):
-                    kwargs[f.name] = Path(raw).expanduser()
-                else:
-                    kwargs[f.name] = raw
+                kwargs[f.name] = parse_setting(f.name, raw)
             except ValueError as exc:
                 raise SettingsError(f"HRO_{f.name.upper()}={raw!r}: {exc}") from exc
-        return cls(**kwargs)  # type: ignore[arg-type]
+        return cls(**kwargs)
+
+
+# Text forms of a true boolean setting (any other text is false).
+TRUE_WORDS = ("1", "true", "yes", "on")
+
+
+def parse_setting(name: str, raw: str) -> Any:
+    """The value of Settings field `name` from its text form (an HRO_* variable, a Ray Serve
+    `key=value` argument): booleans from TRUE_WORDS, numbers, paths with ~ expanded, other
+    text as is. Raises ValueError for a number that does not parse."""
+    default = getattr(Settings(), name)
+    if isinstance(default, bool):
+        return raw.strip().lower() in TRUE_WORDS
+    if isinstance(default, int | float):
+        return type(default)(raw)
+    if isinstance(default, Path):
+        return Path(raw).expanduser()
+    return raw

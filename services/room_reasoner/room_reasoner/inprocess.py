@@ -8,14 +8,31 @@ of the HTTP endpoints, with the same validation (a ReasonerError carrying `.stat
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TypeVar
 
-from room_reasoner.backends.base import ScoringBackend
+from pydantic import BaseModel, ValidationError
+
 from room_reasoner.config import Settings
-from room_reasoner.errors import ReasonerError
-from room_reasoner.service import ReasonerService
+from room_reasoner.domain.schemas import AffinityRequest, RoomDistributionRequest
+from room_reasoner.errors import ReasonerError, RequestValidationFailed, format_validation_errors
+from room_reasoner.runtime.backends.base import ScoringBackend
+from room_reasoner.runtime.service import ReasonerService
 
-__all__ = ["InProcessReasoner", "ReasonerError"]
+__all__ = ["InProcessReasoner", "ReasonerError", "parse_body"]
+
+M = TypeVar("M", bound=BaseModel)
+
+
+def parse_body(model: type[M], body: Any) -> M:
+    """Validate a JSON body once (the HTTP app's FastAPI does the same with the same model);
+    errors become RequestValidationFailed (status 422) naming the field."""
+    if not isinstance(body, dict):
+        raise RequestValidationFailed("invalid request: the body must be a JSON object")
+    try:
+        return model.model_validate(body)
+    except ValidationError as exc:
+        message, details = format_validation_errors(list(exc.errors(include_url=False)))
+        raise RequestValidationFailed(message, details=details) from None
 
 
 class InProcessReasoner:
@@ -26,10 +43,12 @@ class InProcessReasoner:
         self.service.start(background=False)
 
     def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
-        return self.service.room_distribution(body)
+        req = parse_body(RoomDistributionRequest, body)
+        return self.service.room_distribution(req).model_dump(mode="json")
 
     def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
-        return self.service.affinity(body)
+        req = parse_body(AffinityRequest, body)
+        return self.service.affinity(req).model_dump(mode="json")
 
     def info(self) -> dict[str, Any]:
         return self.service.info()

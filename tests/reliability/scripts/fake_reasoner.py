@@ -20,10 +20,9 @@ import uvicorn
 from reliability_support import FakeBackend
 from starlette.types import Receive, Scope, Send
 
-from room_reasoner.app import create_app
 from room_reasoner.config import Settings
-from room_reasoner.prompts import Prompt
-from room_reasoner.scoring import PromptScore
+from room_reasoner.domain.prompts import Prompt, PromptScore
+from room_reasoner.http import create_app
 
 
 class SlowFakeBackend(FakeBackend):

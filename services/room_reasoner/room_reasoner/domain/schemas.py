@@ -14,7 +14,7 @@ from pydantic import (
     model_validator,
 )
 
-from room_reasoner.labels import normalize_label
+from room_reasoner.domain.labels import normalize_label
 
 API_VERSION = "1.0"
 # Most frontiers in one request (the agent sends ~4).

@@ -1,4 +1,4 @@
-"""Batched log-likelihood scoring of prompts with a causal LM, and the scoring modes.
+"""Batched log-likelihood scoring of prompts with a causal LM (the torch part of the LM runtime).
 
 `score_prompts` runs right-padded batches with an attention mask and computes each sentence's
 token log-probabilities by hand in fp32 (logit of the next token minus logsumexp over the
@@ -12,26 +12,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 import torch
 
-from room_reasoner.config import ScoringMode
-from room_reasoner.prompts import Prompt
-
-
-@dataclass(frozen=True)
-class PromptScore:
-    """Sums of next-token log-probabilities (natural log) of one prompt.
-
-    total_*: every predicted token of the sentence (all but the first, as in the HF loss).
-    cont_*: only the continuation tokens (those that overlap the continuation's characters).
-    total_logprob is NaN when the prompt was scored with totals=False (continuation only).
-    """
-
-    total_logprob: float
-    total_tokens: int
-    cont_logprob: float
-    cont_tokens: int
+from room_reasoner.domain.prompts import Prompt, PromptScore
 
 
 def continuation_mask(offsets: Sequence[tuple[int, int]], prefix_chars: int) -> list[bool]:
@@ -226,6 +209,77 @@ def _pack(prompts: Sequence[Prompt], tokenizer: Any) -> tuple[list[_Row], list[i
     return [r for group in rows.values() for r in group], unpacked
 
 
+def _packed_batches(rows: list[_Row], max_batch: int) -> list[list[_Row]]:
+    """Rows sorted by length (similar lengths share a batch), at most `max_batch` sentences
+    per batch."""
+    chunks: list[list[_Row]] = [[]]
+    for row in sorted(rows, key=lambda r: r.length):
+        if chunks[-1] and sum(len(r.members) for r in chunks[-1]) + len(row.members) > max_batch:
+            chunks.append([])
+        chunks[-1].append(row)
+    return [chunk for chunk in chunks if chunk]
+
+
+# A pick of a packed batch: (row, source position, target token, prompt index or -1 for the
+# row's own prefix).
+_PackedPick = tuple[int, int, int, int]
+
+
+def _packed_inputs(
+    chunk: list[_Row], pad_id: int, totals: bool
+) -> tuple[dict[str, torch.Tensor], list[_PackedPick]]:
+    """Token ids, 4-D attention mask and position ids of one packed batch, and its picks."""
+    width = max(r.length for r in chunk)
+    ids = torch.full((len(chunk), width), pad_id, dtype=torch.long)
+    pos = torch.zeros((len(chunk), width), dtype=torch.long)
+    allow = torch.eye(width, dtype=torch.bool).repeat(len(chunk), 1, 1)
+    picks: list[_PackedPick] = []
+    for b, row in enumerate(chunk):
+        k = len(row.prefix_ids)
+        ids[b, :k] = torch.tensor(row.prefix_ids)
+        pos[b, :k] = torch.arange(k)
+        allow[b, :k, :k] = torch.tril(torch.ones(k, k, dtype=torch.bool))
+        if totals:
+            picks += [(b, t - 1, row.prefix_ids[t], -1) for t in range(1, k)]
+        start = k
+        for i, cont in row.members:
+            n = len(cont)
+            end = start + n
+            ids[b, start:end] = torch.tensor(cont)
+            pos[b, start:end] = torch.arange(k, k + n)
+            allow[b, start:end, :k] = True
+            allow[b, start:end, start:end] = torch.tril(torch.ones(n, n, dtype=torch.bool))
+            sources = [k - 1, *range(start, end - 1)]
+            picks += [(b, src, tok, i) for src, tok in zip(sources, cont, strict=True)]
+            start = end
+    inputs = {"input_ids": ids, "attention_mask": allow[:, None], "position_ids": pos}
+    return inputs, picks
+
+
+def _packed_scores(
+    chunk: list[_Row], picks: list[_PackedPick], lp: list[float], totals: bool
+) -> dict[int, PromptScore]:
+    """PromptScore of every prompt of one packed batch, by prompt index."""
+    prefix_sum = [0.0] * len(chunk)
+    cont_sum: dict[int, float] = {}
+    for (b, _, _, i), v in zip(picks, lp, strict=True):
+        if i < 0:
+            prefix_sum[b] += v
+        else:
+            cont_sum[i] = cont_sum.get(i, 0.0) + v
+    out: dict[int, PromptScore] = {}
+    for b, row in enumerate(chunk):
+        k = len(row.prefix_ids)
+        for i, cont in row.members:
+            out[i] = PromptScore(
+                total_logprob=prefix_sum[b] + cont_sum[i] if totals else math.nan,
+                total_tokens=k - 1 + len(cont),
+                cont_logprob=cont_sum[i],
+                cont_tokens=len(cont),
+            )
+    return out
+
+
 def score_prompts_packed(
     model: Any,
     tokenizer: Any,
@@ -258,98 +312,11 @@ def score_prompts_packed(
         for i, sc in zip(unpacked, fallback, strict=True):
             results[i] = sc
     pad_id = tokenizer.pad_token_id if tokenizer.pad_token_id is not None else 0
-    chunks: list[list[_Row]] = [[]]
-    for row in sorted(rows, key=lambda r: r.length):  # similar lengths share a batch
-        if chunks[-1] and sum(len(r.members) for r in chunks[-1]) + len(row.members) > max_batch:
-            chunks.append([])
-        chunks[-1].append(row)
     with torch.inference_mode():
-        for chunk in chunks:
-            if not chunk:
-                continue
-            width = max(r.length for r in chunk)
-            ids = torch.full((len(chunk), width), pad_id, dtype=torch.long)
-            pos = torch.zeros((len(chunk), width), dtype=torch.long)
-            allow = torch.eye(width, dtype=torch.bool).repeat(len(chunk), 1, 1)
-            # (row, source position, target token, prompt index or -1 for the row's prefix)
-            picks: list[tuple[int, int, int, int]] = []
-            for b, row in enumerate(chunk):
-                k = len(row.prefix_ids)
-                ids[b, :k] = torch.tensor(row.prefix_ids)
-                pos[b, :k] = torch.arange(k)
-                allow[b, :k, :k] = torch.tril(torch.ones(k, k, dtype=torch.bool))
-                if totals:
-                    picks += [(b, t - 1, row.prefix_ids[t], -1) for t in range(1, k)]
-                start = k
-                for i, cont in row.members:
-                    n = len(cont)
-                    end = start + n
-                    ids[b, start:end] = torch.tensor(cont)
-                    pos[b, start:end] = torch.arange(k, k + n)
-                    allow[b, start:end, :k] = True
-                    allow[b, start:end, start:end] = torch.tril(torch.ones(n, n, dtype=torch.bool))
-                    sources = [k - 1, *range(start, end - 1)]
-                    picks += [(b, src, tok, i) for src, tok in zip(sources, cont, strict=True)]
-                    start = end
-            inputs = {
-                "input_ids": ids.to(device),
-                "attention_mask": allow[:, None].to(device),
-                "position_ids": pos.to(device),
-            }
+        for chunk in _packed_batches(rows, max_batch):
+            inputs, picks = _packed_inputs(chunk, pad_id, totals)
+            inputs = {name: tensor.to(device) for name, tensor in inputs.items()}
             lp = _pick_logprobs(model, inputs, [p[:3] for p in picks], gather_head)
-            prefix_sum = [0.0] * len(chunk)
-            cont_sum: dict[int, float] = {}
-            for (b, _, _, i), v in zip(picks, lp, strict=True):
-                if i < 0:
-                    prefix_sum[b] += v
-                else:
-                    cont_sum[i] = cont_sum.get(i, 0.0) + v
-            for b, row in enumerate(chunk):
-                k = len(row.prefix_ids)
-                for i, cont in row.members:
-                    results[i] = PromptScore(
-                        total_logprob=prefix_sum[b] + cont_sum[i] if totals else math.nan,
-                        total_tokens=k - 1 + len(cont),
-                        cont_logprob=cont_sum[i],
-                        cont_tokens=len(cont),
-                    )
+            for i, score in _packed_scores(chunk, picks, lp, totals).items():
+                results[i] = score
     return [r for r in results if r is not None]
-
-
-def mode_value(score: PromptScore, mode: ScoringMode) -> float:
-    """The per-label score of a prompt under a mode (calibration is applied by the caller)."""
-    if mode == "sentence_mean":
-        if math.isnan(score.total_logprob):
-            raise ValueError("sentence_mean needs whole-sentence scores (scored with totals=False)")
-        return score.total_logprob / max(score.total_tokens, 1)
-    if mode == "room_mean":
-        return score.cont_logprob / max(score.cont_tokens, 1)
-    # room_loglik and calibrated both start from the continuation log-likelihood.
-    return score.cont_logprob
-
-
-def needs_totals(mode: ScoringMode) -> bool:
-    """Only the paper's sentence mean scores the prefix tokens; the others the room's only."""
-    return mode == "sentence_mean"
-
-
-def needs_content_free(mode: ScoringMode) -> bool:
-    return mode == "calibrated"
-
-
-def softmax(values: Sequence[float]) -> list[float]:
-    """Numerically stable softmax in float64; the result sums to 1."""
-    arr = np.asarray(values, dtype=np.float64)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError("non-finite score")
-    arr = np.exp(arr - arr.max())
-    out = arr / arr.sum()
-    return [float(x) for x in out]
-
-
-def uniform(n: int) -> list[float]:
-    return [1.0 / n] * n
-
-
-def is_probability_vector(p: Sequence[float], tol: float = 1e-6) -> bool:
-    return all(x >= 0 for x in p) and math.isclose(sum(p), 1.0, abs_tol=tol)

@@ -1,19 +1,17 @@
-"""Scoring backends and the factory that builds one from Settings."""
+"""The factory that builds the scoring backend of the Settings."""
 
 from __future__ import annotations
 
 import logging
 
-from room_reasoner.backends.base import ScoringBackend
-from room_reasoner.backends.hf import HFBackend, in_local_hf_cache
-from room_reasoner.backends.openai import OpenAIBackend
-from room_reasoner.backends.packaged import PackagedBackend
 from room_reasoner.config import REFERENCE_MODEL, Settings
 from room_reasoner.errors import BackendConfigError
+from room_reasoner.runtime.backends.base import ScoringBackend
+from room_reasoner.runtime.backends.hf import HFBackend, in_local_hf_cache
+from room_reasoner.runtime.backends.openai import OpenAIBackend
+from room_reasoner.runtime.backends.packaged import PackagedBackend
 
 log = logging.getLogger(__name__)
-
-__all__ = ["HFBackend", "OpenAIBackend", "PackagedBackend", "ScoringBackend", "build_backend"]
 
 
 def build_backend(settings: Settings) -> ScoringBackend:

@@ -10,11 +10,11 @@ from typing import Any
 
 import torch
 
-from room_reasoner.backends.base import ScoringBackend
 from room_reasoner.config import DEFAULT_MAX_BATCH_SENTENCES
+from room_reasoner.domain.prompts import Prompt, PromptScore
 from room_reasoner.errors import BackendConfigError
-from room_reasoner.prompts import Prompt
-from room_reasoner.scoring import PromptScore, score_prompts, score_prompts_packed, split_lm
+from room_reasoner.runtime.backends.base import ScoringBackend
+from room_reasoner.runtime.lm_scoring import score_prompts, score_prompts_packed, split_lm
 
 log = logging.getLogger(__name__)
 
@@ -89,9 +89,9 @@ class HFBackend(ScoringBackend):
         self.local_files_only = local_files_only
         self.torch_threads = torch_threads
         self.revision = revision
-        # packed: shared prefixes run once (scoring.score_prompts_packed); else one row each.
+        # packed: shared prefixes run once (lm_scoring.score_prompts_packed); else one row each.
         self.packed = packed
-        # gather_head: the LM head runs only on the scored positions (scoring.split_lm); set
+        # gather_head: the LM head runs only on the scored positions (lm_scoring.split_lm); set
         # at load() after a check that it reproduces the model's own logits.
         self.gather_head = False
         self._lock = threading.Lock()

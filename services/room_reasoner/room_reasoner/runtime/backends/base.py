@@ -6,19 +6,18 @@ from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import Any
 
-from room_reasoner.prompts import Prompt
-from room_reasoner.scoring import PromptScore
+from room_reasoner.domain.prompts import Prompt, PromptScore
 
 
 class ScoringBackend(ABC):
-    """Turns prompts into next-token log-likelihood sums (see scoring.PromptScore).
+    """Turns prompts into next-token log-likelihood sums (see domain.prompts.PromptScore).
 
     `load()` does the heavy work (weights, connections) and may be called from a background
     thread; `score()` is only called after `load()` returned, from one thread at a time.
     """
 
     name: str = "base"  # "hf", "packaged" or "openai"
-    # Whether scores need whole-sentence sums (PromptScore.total_*). The engine sets it from
+    # Whether scores need whole-sentence sums (PromptScore.total_*). The LM classifier sets it from
     # the scoring mode (only sentence_mean needs them); a backend may then skip the prefix
     # tokens and leave total_logprob NaN.
     need_totals: bool = True

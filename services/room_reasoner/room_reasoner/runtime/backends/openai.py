@@ -15,11 +15,10 @@ from typing import Any
 
 import httpx
 
-from room_reasoner.backends.base import ScoringBackend
 from room_reasoner.config import DEFAULT_OPENAI_RETRIES, DEFAULT_OPENAI_TIMEOUT_S
+from room_reasoner.domain.prompts import Prompt, PromptScore
 from room_reasoner.errors import BackendConfigError, BackendUnavailable
-from room_reasoner.prompts import Prompt
-from room_reasoner.scoring import PromptScore
+from room_reasoner.runtime.backends.base import ScoringBackend
 
 log = logging.getLogger(__name__)
 

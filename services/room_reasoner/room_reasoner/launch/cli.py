@@ -69,8 +69,8 @@ def main(argv: list[str] | None = None) -> int:
 
     import uvicorn
 
-    from room_reasoner.app import create_app
-    from room_reasoner.service import ReasonerService
+    from room_reasoner.http.app import create_app
+    from room_reasoner.runtime.service import ReasonerService
 
     # Load before serving so a bad configuration fails here with a clear message; a remote
     # engine that is merely down is retried in the background (503 until it answers).

@@ -1,28 +1,18 @@
-"""ReasonerService: owns the backend, its (background) loading and readiness, and the engine.
-Shared by the HTTP app and InProcessReasoner so both give the same answers."""
+"""ReasonerService: owns the backend, its (background) loading and readiness, and the
+reasoner built over it. Shared by the HTTP app and InProcessReasoner (both hand it requests
+they validated once), so both give the same answers."""
 
 from __future__ import annotations
 
 import logging
 import threading
 import time
-from typing import Any, TypeVar
+from typing import Any
 
-from pydantic import BaseModel, ValidationError
-
-from room_reasoner.backends import build_backend
-from room_reasoner.backends.base import ScoringBackend
 from room_reasoner.config import DEFAULT_GOALS, DEFAULT_ROOMS, SCORING_MODES, Settings
-from room_reasoner.engine import ReasonerEngine
-from room_reasoner.errors import (
-    BackendUnavailable,
-    NotReady,
-    RequestValidationFailed,
-    format_validation_errors,
-)
-from room_reasoner.metrics import Metrics
-from room_reasoner.prompts import OBJECT_TEMPLATE, ROOM_TEMPLATE
-from room_reasoner.schemas import (
+from room_reasoner.domain.prompts import OBJECT_TEMPLATE, ROOM_TEMPLATE
+from room_reasoner.domain.reasoner import Reasoner
+from room_reasoner.domain.schemas import (
     API_VERSION,
     MAX_BODY_BYTES,
     MAX_FRONTIERS,
@@ -31,23 +21,22 @@ from room_reasoner.schemas import (
     MAX_OBJECTS_PER_FRONTIER,
     MAX_ROOMS,
     AffinityRequest,
+    AffinityResponse,
+    Frontier,
     RoomDistributionRequest,
+    RoomDistributionResponse,
 )
+from room_reasoner.errors import BackendUnavailable, NotReady
+from room_reasoner.runtime.assemble import build_reasoner
+from room_reasoner.runtime.backends.base import ScoringBackend
+from room_reasoner.runtime.backends.factory import build_backend
+from room_reasoner.runtime.metrics import Metrics
 
 log = logging.getLogger(__name__)
 
-M = TypeVar("M", bound=BaseModel)
-
-
-def parse_body(model: type[M], body: Any) -> M:
-    """Validate a JSON body; errors become RequestValidationFailed (HTTP 422)."""
-    if not isinstance(body, dict):
-        raise RequestValidationFailed("invalid request: the body must be a JSON object")
-    try:
-        return model.model_validate(body)
-    except ValidationError as exc:
-        message, details = format_validation_errors(exc.errors(include_url=False))
-        raise RequestValidationFailed(message, details=details) from None
+# The request answered once at start-up, so the first client does not pay for lazy
+# initialisation (and, in the calibrated mode, for the rooms' content-free scores).
+WARMUP_REQUEST = RoomDistributionRequest(frontiers=[Frontier(objects=["bed"])])
 
 
 class ReasonerService:
@@ -55,7 +44,7 @@ class ReasonerService:
         self.settings = settings
         self.metrics = Metrics()
         self._backend = backend
-        self.engine: ReasonerEngine | None = None
+        self.reasoner: Reasoner | None = None
         self.load_error: str | None = None
         self._ready = threading.Event()
         self._stop = threading.Event()
@@ -65,6 +54,11 @@ class ReasonerService:
     @property
     def ready(self) -> bool:
         return self._ready.is_set()
+
+    @property
+    def backend(self) -> ScoringBackend | None:
+        """The scoring backend (None until it is built at start-up)."""
+        return self._backend
 
     def start(self, *, background: bool) -> None:
         if background:
@@ -79,9 +73,9 @@ class ReasonerService:
         log.info("loading backend %s, model %s", self._backend.name, self._backend.model_id)
         start = time.perf_counter()
         self._backend.load()
-        engine = ReasonerEngine(self.settings, self._backend, metrics=self.metrics)
-        engine.warmup()
-        self.engine = engine
+        reasoner = build_reasoner(self.settings, self._backend, metrics=self.metrics)
+        reasoner.room_distribution(WARMUP_REQUEST)
+        self.reasoner = reasoner
         self._ready.set()
         self.metrics.ready.set(1)
         log.info(
@@ -112,28 +106,27 @@ class ReasonerService:
 
     def close(self) -> None:
         self._stop.set()
-        if self.engine is not None:
-            self.engine.close()
+        if self.reasoner is not None:
+            self.reasoner.close()
         if self._backend is not None:
             self._backend.close()
 
-    def require_engine(self) -> ReasonerEngine:
-        if self.engine is None or not self.ready:
+    def require_reasoner(self) -> Reasoner:
+        """The loaded reasoner; NotReady (503 + Retry-After) while the model loads."""
+        if self.reasoner is None or not self.ready:
             why = f" ({self.load_error})" if self.load_error else ""
             raise NotReady(
                 f"the model is not loaded yet{why}; retry later",
                 retry_after_s=self.settings.retry_after_s,
             )
-        return self.engine
+        return self.reasoner
 
-    # -- operations on JSON bodies ---------------------------------------------------------
-    def room_distribution(self, body: Any) -> dict[str, Any]:
-        req = parse_body(RoomDistributionRequest, body)
-        return self.require_engine().room_distribution(req).model_dump(mode="json")
+    # -- operations on validated requests ---------------------------------------------------
+    def room_distribution(self, req: RoomDistributionRequest) -> RoomDistributionResponse:
+        return self.require_reasoner().room_distribution(req)
 
-    def affinity(self, body: Any) -> dict[str, Any]:
-        req = parse_body(AffinityRequest, body)
-        return self.require_engine().affinity(req).model_dump(mode="json")
+    def affinity(self, req: AffinityRequest) -> AffinityResponse:
+        return self.require_reasoner().affinity(req)
 
     def info(self) -> dict[str, Any]:
         backend = self._backend

@@ -8,7 +8,7 @@ from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
-from room_reasoner.labels import normalize_label
+from room_reasoner.domain.labels import normalize_label
 
 KB_RESOURCE = "knowledge_base.json"
 

@@ -55,3 +55,7 @@ class Metrics:
 
     def render(self) -> bytes:
         return generate_latest(self.registry)
+
+    def count_lookup(self, cache: str, hit: bool) -> None:
+        """Count one lookup of the named cache (domain.reasoner.LookupCounter)."""
+        (self.cache_hits if hit else self.cache_misses).labels(cache).inc()

@@ -14,9 +14,9 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from room_reasoner.backends.hf import HFBackend
 from room_reasoner.config import DEFAULT_MAX_BATCH_SENTENCES
 from room_reasoner.errors import BackendConfigError
+from room_reasoner.runtime.backends.hf import HFBackend
 
 log = logging.getLogger(__name__)
 

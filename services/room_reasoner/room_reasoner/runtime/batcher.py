@@ -16,10 +16,9 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 
+from room_reasoner.domain.prompts import Prompt, PromptScore
 from room_reasoner.errors import NotReady, QueueFull
-from room_reasoner.metrics import Metrics
-from room_reasoner.prompts import Prompt
-from room_reasoner.scoring import PromptScore
+from room_reasoner.runtime.metrics import Metrics
 
 log = logging.getLogger(__name__)
 

@@ -1,0 +1,137 @@
+"""The paper's equations on the service side, one named function each.
+
+Notation (paper, section "LLM-Driven Room Type Inference" and after): O the objects observed
+near a frontier, R the candidate room types, r in R, g the target object, Prompt(O, r) the
+room prompt (eq. 2, `domain.prompts.room_prompt`), w_1..w_T its tokens, and c(r) the tokens of
+its continuation " {r}." (the room name and the full stop).
+
+- eq. 3, per scoring mode: `sentence_mean_score` (the paper's), `room_loglik_score`,
+  `room_mean_score`, `calibrated_score`; `lm_score` picks the mode's formula.
+- eq. 4: `label_posterior` (softmax of the scores); `no_evidence_posterior` when O is empty.
+- eq. 6: M(target), `target_rooms_from_kb` or, without a knowledge-base entry,
+  `target_rooms_from_lm`.
+- eq. 7: `room_affinity`; the object baseline's `object_affinity`.
+- the affinity term of eq. 8: `normalized_affinities`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Collection, Sequence
+
+import numpy as np
+
+from room_reasoner.config import ScoringMode
+from room_reasoner.domain.prompts import PromptScore
+
+# LM fallback of M(target): keep every room whose probability is at least this fraction of
+# the best room's (i.e. within ln 2 = 0.69 nats of the best score).
+KB_FALLBACK_RATIO = 0.5
+
+
+# -- eq. 3: score(r | O), one formula per scoring mode ----------------------------------------
+def sentence_mean_score(score: PromptScore) -> float:
+    """The paper's eq. 3: score(r | O) = -L_LM(Prompt(O, r))
+    = (1 / (T - 1)) * sum_{t=2..T} log P(w_t | w_<t), the mean over every predicted token."""
+    if math.isnan(score.total_logprob):
+        raise ValueError("sentence_mean needs whole-sentence scores (scored with totals=False)")
+    return score.total_logprob / max(score.total_tokens, 1)
+
+
+def room_loglik_score(score: PromptScore) -> float:
+    """score(r | O) = log P(c(r) | prefix) = sum_{t in c(r)} log P(w_t | w_<t): the room's
+    own tokens given the objects (the shared prefix no longer dilutes the evidence)."""
+    return score.cont_logprob
+
+
+def room_mean_score(score: PromptScore) -> float:
+    """score(r | O) = (1 / |c(r)|) * log P(c(r) | prefix): room_loglik per room token, so
+    room names of many tokens are not penalised for their length."""
+    return score.cont_logprob / max(score.cont_tokens, 1)
+
+
+def calibrated_score(score: PromptScore, content_free: PromptScore) -> float:
+    """score(r | O) = log P(c(r) | prefix(O)) - log P(c(r) | prefix("things")): room_loglik
+    minus the same room's score under a content-free object list (contextual calibration),
+    which divides the LM's prior over room names out of P(r | O)."""
+    return score.cont_logprob - content_free.cont_logprob
+
+
+def lm_score(score: PromptScore, mode: ScoringMode) -> float:
+    """The mode's score before calibration: eq. 3 for sentence_mean, log P(c(r) | prefix)
+    for room_loglik and calibrated (whose content-free term `calibrated_score` subtracts),
+    the per-token mean for room_mean."""
+    if mode == "sentence_mean":
+        return sentence_mean_score(score)
+    if mode == "room_mean":
+        return room_mean_score(score)
+    return room_loglik_score(score)
+
+
+def needs_totals(mode: ScoringMode) -> bool:
+    """Only the paper's sentence mean scores the prefix tokens; the others the room's only."""
+    return mode == "sentence_mean"
+
+
+def needs_content_free(mode: ScoringMode) -> bool:
+    """Only the calibrated mode needs the content-free score of each label."""
+    return mode == "calibrated"
+
+
+# -- eq. 4: P(r | O) -----------------------------------------------------------------------
+def softmax(values: Sequence[float]) -> list[float]:
+    """Numerically stable softmax in float64; the result sums to 1."""
+    arr = np.asarray(values, dtype=np.float64)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("non-finite score")
+    arr = np.exp(arr - arr.max())
+    out = arr / arr.sum()
+    return [float(x) for x in out]
+
+
+def label_posterior(scores: Sequence[float]) -> list[float]:
+    """Eq. 4: P(r_i | O) = exp(score(r_i | O)) / sum_{j=1..|R|} exp(score(r_j | O)), for the
+    scores of any classifier (LM modes above, or another `RoomClassifier`)."""
+    return softmax(scores)
+
+
+def no_evidence_posterior(n_labels: int) -> list[float]:
+    """P(r | O) = 1 / |R| when O is empty: no objects, no evidence for any room (the paper
+    does not define this case)."""
+    return [1.0 / n_labels] * n_labels
+
+
+# -- eq. 6: M(target) ---------------------------------------------------------------------
+def target_rooms_from_kb(kb_rooms: Collection[str], rooms: Sequence[str]) -> tuple[str, ...]:
+    """Eq. 6 from the knowledge base: M(g) = the candidate rooms the knowledge base lists for
+    g, in candidate order (empty when none of them is a candidate)."""
+    return tuple(r for r in rooms if r in kb_rooms)
+
+
+def target_rooms_from_lm(
+    posterior: Sequence[float], rooms: Sequence[str], ratio: float = KB_FALLBACK_RATIO
+) -> tuple[str, ...]:
+    """Eq. 6 without a knowledge-base entry: M(g) = {r : P(r | g) >= ratio * max_r' P(r' | g)}
+    with P(r | g) from the "target" prompt ("A {g} is usually found in the {r}.")."""
+    best = max(posterior)
+    return tuple(r for r, p in zip(rooms, posterior, strict=True) if p >= ratio * best)
+
+
+# -- eq. 7 and the normalisation of eq. 8 --------------------------------------------------
+def room_affinity(
+    posterior: Sequence[float], rooms: Sequence[str], target_rooms: Sequence[str]
+) -> float:
+    """Eq. 7: S_Affinity(g, O) = max_{r in M(g)} P(r | O)."""
+    return max(posterior[rooms.index(r)] for r in target_rooms)
+
+
+def object_affinity(posterior: Sequence[float], goals: Sequence[str], goal: str) -> float:
+    """The object baseline (L3MVN-style, no rooms): S(g, O) = P(g | O) over the goals."""
+    return posterior[goals.index(goal)]
+
+
+def normalized_affinities(affinities: Sequence[float]) -> list[float]:
+    """The affinity term of eq. 8: S_Affinity(f) / max_f' S_Affinity(f') over the frontiers
+    of one request (all 0 when every affinity is 0)."""
+    top = max(affinities)
+    return [a / top if top > 0 else 0.0 for a in affinities]

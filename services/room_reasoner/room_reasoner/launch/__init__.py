@@ -1,0 +1,1 @@
+"""Launchers: `hro-reasoner` (cli), Ray Serve (ray_serve) and the OpenAPI export."""

@@ -1,0 +1,59 @@
+"""Assembly of the reasoner for the Settings: which room classifier scores the labels, and
+the caches around it. The one place a new classifier (issue 10: sentence embeddings, an
+ensemble) is chosen; the domain and the HTTP layer do not change for it."""
+
+from __future__ import annotations
+
+from room_reasoner.config import Settings
+from room_reasoner.domain.classifier import RoomClassifier
+from room_reasoner.domain.knowledge_base import KnowledgeBase, load_default_kb
+from room_reasoner.domain.prompts import PromptScore
+from room_reasoner.domain.reasoner import Reasoner
+from room_reasoner.runtime.backends.base import ScoringBackend
+from room_reasoner.runtime.batcher import MicroBatcher
+from room_reasoner.runtime.cache import LRUCache
+from room_reasoner.runtime.lm_classifier import LMPromptClassifier
+from room_reasoner.runtime.metrics import Metrics
+
+# Entries of the small caches (content-free calibration scores, LM-derived target rooms).
+AUX_CACHE_SIZE = 1024
+
+
+def build_classifier(
+    settings: Settings, backend: ScoringBackend, metrics: Metrics
+) -> RoomClassifier:
+    """The LM-prompt classifier over the (loaded) backend, with its micro-batcher."""
+    batcher = MicroBatcher(
+        backend.score,
+        max_sentences=settings.max_batch_sentences,
+        window_ms=settings.batch_window_ms,
+        max_queue=settings.max_queue,
+        retry_after_s=settings.retry_after_s,
+        metrics=metrics,
+    )
+    content_free: LRUCache[PromptScore] = LRUCache(AUX_CACHE_SIZE)
+    return LMPromptClassifier(
+        backend,
+        settings.scoring,
+        batcher=batcher,
+        content_free=content_free,
+        count_lookup=metrics.count_lookup,
+    )
+
+
+def build_reasoner(
+    settings: Settings,
+    backend: ScoringBackend,
+    *,
+    metrics: Metrics | None = None,
+    kb: KnowledgeBase | None = None,
+) -> Reasoner:
+    """The reasoner of the settings over a loaded backend (close it when done)."""
+    metrics = metrics or Metrics()
+    return Reasoner(
+        build_classifier(settings, backend, metrics),
+        kb=kb or load_default_kb(),
+        posteriors=LRUCache(settings.cache_size),
+        lm_target_rooms=LRUCache(AUX_CACHE_SIZE),
+        count_lookup=metrics.count_lookup,
+    )
