@@ -116,7 +116,7 @@ class Settings:
         if self.batch_window_ms < 0 or self.openai_timeout_s <= 0 or self.openai_retries < 0:
             raise SettingsError("batch_window_ms, openai_timeout_s, openai_retries out of range")
 
-    def with_overrides(self, **kwargs: object) -> Settings:
+    def with_overrides(self, **kwargs: Any) -> Settings:
         """Copy with the given non-None fields replaced."""
         return replace(self, **{k: v for k, v in kwargs.items() if v is not None})
 

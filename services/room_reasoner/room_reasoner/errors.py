@@ -6,6 +6,7 @@ Envelope: {"error": {"status": 422, "code": "validation_error", "message": "..."
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 
@@ -74,11 +75,15 @@ class BackendConfigError(RuntimeError):
     """The configured backend cannot work (raised at start-up with a clear message)."""
 
 
-def envelope(status: int, code: str, message: str, details: list[Any] | None = None) -> dict:
+def envelope(
+    status: int, code: str, message: str, details: list[Any] | None = None
+) -> dict[str, Any]:
     return ReasonerError(message, status=status, code=code, details=details).envelope()
 
 
-def format_validation_errors(errors: list[dict[str, Any]]) -> tuple[str, list[dict[str, Any]]]:
+def format_validation_errors(
+    errors: Sequence[Mapping[str, Any]],
+) -> tuple[str, list[dict[str, Any]]]:
     """A readable one-line message and compact details from pydantic error dicts."""
     details = []
     parts = []

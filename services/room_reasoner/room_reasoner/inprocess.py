@@ -31,7 +31,7 @@ def parse_body(model: type[M], body: Any) -> M:
     try:
         return model.model_validate(body)
     except ValidationError as exc:
-        message, details = format_validation_errors(list(exc.errors(include_url=False)))
+        message, details = format_validation_errors(exc.errors(include_url=False))
         raise RequestValidationFailed(message, details=details) from None
 
 

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from room_reasoner.domain.labels import normalize_label
 
@@ -56,7 +58,7 @@ class KnowledgeBase:
         return cls.from_dict(json.loads(path.read_text()), str(path))
 
     @classmethod
-    def from_dict(cls, data: dict, source: str = "knowledge base") -> KnowledgeBase:
+    def from_dict(cls, data: Mapping[str, Any], source: str = "knowledge base") -> KnowledgeBase:
         try:
             rooms = tuple(data["rooms"])
             targets = {normalize_label(k): tuple(v) for k, v in data["targets"].items()}

@@ -131,20 +131,21 @@ class Reasoner:
         return cached, "language_model"
 
     # -- the two operations ----------------------------------------------------------------
-    def _served(self) -> dict[str, str]:
-        served = self.classifier.served_by
-        return {"model": served.model, "backend": served.backend, "scoring": served.scoring}
-
     @staticmethod
     def _canonical(frontiers: list[Frontier]) -> list[CanonicalObjects]:
         return [canonical_objects(f.objects) for f in frontiers]
 
-    @staticmethod
-    def _observed(canon: list[CanonicalObjects]) -> dict[str, Any]:
+    def _described(self, canon: list[CanonicalObjects]) -> dict[str, Any]:
+        """The response fields every operation shares: what was observed (evidence, objects
+        used, objects dropped by the prompt cap) and what scored it."""
+        served = self.classifier.served_by
         return {
             "evidence": [c.evidence for c in canon],
             "objects": [list(c.kept) for c in canon],
             "dropped": [list(c.dropped) for c in canon],
+            "model": served.model,
+            "backend": served.backend,
+            "scoring": served.scoring,
         }
 
     def room_distribution(self, req: RoomDistributionRequest) -> RoomDistributionResponse:
@@ -153,8 +154,7 @@ class Reasoner:
         return RoomDistributionResponse(
             rooms=list(rooms),
             distributions=self.posteriors("room", [c.kept for c in canon], rooms),
-            **self._observed(canon),
-            **self._served(),
+            **self._described(canon),
         )
 
     def _room_affinities(
@@ -197,8 +197,7 @@ class Reasoner:
             affinities=found.affinities,
             normalized=equations.normalized_affinities(found.affinities),
             distributions=found.distributions,
-            **self._observed(canon),
-            **self._served(),
+            **self._described(canon),
         )
 
     def close(self) -> None:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import unicodedata
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import (
     AfterValidator,
@@ -137,7 +137,7 @@ class ErrorBody(BaseModel):
     status: int
     code: str
     message: str
-    details: list = Field(default_factory=list)
+    details: list[Any] = Field(default_factory=list)
 
 
 class ErrorResponse(BaseModel):

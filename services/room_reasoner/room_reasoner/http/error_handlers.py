@@ -22,7 +22,7 @@ async def reasoner_error(_: Request, exc: ReasonerError) -> JSONResponse:
 
 
 async def validation_error(_: Request, exc: RequestValidationError) -> JSONResponse:
-    message, details = format_validation_errors(list(exc.errors()))
+    message, details = format_validation_errors(exc.errors())
     return JSONResponse(envelope(422, "validation_error", message, details), status_code=422)
 
 
@@ -54,6 +54,8 @@ async def unexpected_error(_: Request, exc: Exception) -> JSONResponse:
 
 
 def install_error_handlers(app: FastAPI) -> None:
+    # Starlette types a handler as taking any Exception; each of these takes only the class it
+    # is registered for (the ignores are for that, nothing else).
     app.add_exception_handler(ReasonerError, reasoner_error)  # type: ignore[arg-type]
     app.add_exception_handler(RequestValidationError, validation_error)  # type: ignore[arg-type]
     app.add_exception_handler(StarletteHTTPException, http_error)  # type: ignore[arg-type]

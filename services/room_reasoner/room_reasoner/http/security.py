@@ -52,7 +52,8 @@ async def send_error(
 
 def presented_key(scope: Scope) -> str | None:
     """The key a request carries in X-API-Key or Authorization: Bearer, if any."""
-    for name, value in scope.get("headers") or []:
+    headers: list[tuple[bytes, bytes]] = scope.get("headers") or []
+    for name, value in headers:
         if name == API_KEY_HEADER:
             return value.decode("latin-1").strip()
         if name == AUTHORIZATION_HEADER:

@@ -90,7 +90,7 @@ class ReasonerDeployment:
     by default the backend comes from the settings (``backends.build_backend``).
     """
 
-    async def __init__(
+    async def __init__(  # type: ignore[misc]  # Ray Serve awaits an async __init__
         self,
         overrides: dict[str, Any],
         backend_factory: Callable[[], ScoringBackend] | None = None,

@@ -28,7 +28,7 @@ ScoreFn = Callable[[Sequence[Prompt]], list[PromptScore]]
 @dataclass
 class _Job:
     prompts: list[Prompt]
-    future: Future = field(default_factory=Future)
+    future: Future[list[PromptScore]] = field(default_factory=Future)
 
 
 class MicroBatcher:
@@ -106,6 +106,7 @@ class MicroBatcher:
 
     def _run(self) -> None:
         while True:
+            first: _Job | None
             if self._held is not None:
                 first, self._held = self._held, None
             else:

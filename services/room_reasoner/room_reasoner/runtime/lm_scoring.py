@@ -94,7 +94,8 @@ def _pick_logprobs(
         sel = ((inverse >= lo) & (inverse < lo + HEAD_CHUNK_POSITIONS)).nonzero().squeeze(-1)
         local = inverse[sel] - lo
         lp[sel] = logits[local, tokens[sel]] - lse[local]
-    return lp.double().cpu().tolist()
+    values: list[float] = lp.double().cpu().tolist()
+    return values
 
 
 def _pad_id(tokenizer: Any) -> int:

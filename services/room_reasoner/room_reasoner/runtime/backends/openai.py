@@ -122,7 +122,8 @@ class OpenAIBackend(ScoringBackend):
                     )
                 )
             try:
-                return resp.json()
+                data: dict[str, Any] = resp.json()
+                return data
             except ValueError as exc:
                 raise BackendConfigError(
                     CANNOT_SCORE.format(url=self.base_url, why="response is not JSON")
