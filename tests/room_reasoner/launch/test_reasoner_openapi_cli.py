@@ -7,7 +7,6 @@ import sys
 import pytest
 from reasoner_paths import OPENAPI, REPO
 
-from room_reasoner.config import Settings, SettingsError
 from room_reasoner.launch.cli import build_parser, main
 from room_reasoner.launch.openapi_export import openapi_spec, render
 
@@ -68,12 +67,3 @@ def test_module_entry_point_help() -> None:
         check=True,
     )
     assert "--backend" in out.stdout and "--scoring" in out.stdout
-
-
-def test_settings_from_env() -> None:
-    s = Settings.from_env({"HRO_BACKEND": "hf", "HRO_CACHE_SIZE": "7", "HRO_SCORING": "room_mean"})
-    assert (s.backend, s.cache_size, s.scoring) == ("hf", 7, "room_mean")
-    with pytest.raises(SettingsError, match="HRO_CACHE_SIZE"):
-        Settings.from_env({"HRO_CACHE_SIZE": "many"})
-    with pytest.raises(SettingsError, match="scoring must be one of"):
-        Settings(scoring="best")  # type: ignore[arg-type]

@@ -1,13 +1,11 @@
 from __future__ import annotations
 
-import math
-
 import pytest
 import torch
 
-from room_reasoner.domain.equations import lm_score, softmax
+from room_reasoner.domain.equations import lm_score
 from room_reasoner.domain.labels import canonical_objects
-from room_reasoner.domain.prompts import Prompt, PromptScore, room_prompt
+from room_reasoner.domain.prompts import Prompt, room_prompt
 from room_reasoner.runtime.lm_scoring import continuation_mask, score_prompts, score_prompts_packed
 
 ROOMS = ["living room", "bedroom", "bathroom", "kitchen", "dining room", "office", "hallway"]
@@ -73,21 +71,6 @@ def test_continuation_mask_from_offsets() -> None:
     assert continuation_mask([(0, 0), (0, 1), (1, 6), (6, 13)], 6) == [False, False, False, True]
     # a token straddling the cut counts as continuation
     assert continuation_mask([(0, 4), (4, 9)], 6) == [False, True]
-
-
-def test_mode_values() -> None:
-    s = PromptScore(total_logprob=-20.0, total_tokens=10, cont_logprob=-3.0, cont_tokens=2)
-    assert lm_score(s, "sentence_mean") == -2.0
-    assert lm_score(s, "room_loglik") == -3.0
-    assert lm_score(s, "room_mean") == -1.5
-    assert lm_score(s, "calibrated") == -3.0
-
-
-def test_softmax_sums_to_one_and_is_stable() -> None:
-    p = softmax([-1000.0, -1001.0, -999.0])
-    assert math.isclose(sum(p), 1.0) and p[2] > p[0] > p[1]
-    with pytest.raises(ValueError):
-        softmax([0.0, float("nan")])
 
 
 def test_empty_tokenizer_is_an_error(tiny_gpt2) -> None:

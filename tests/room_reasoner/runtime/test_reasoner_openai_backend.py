@@ -162,3 +162,17 @@ def test_unreachable_at_start_becomes_ready_when_engine_comes_up(fake) -> None:
         fake.mode = "ok"
         assert svc.wait_ready(10)
         assert client.get("/readyz").status_code == 200
+
+
+def test_remote_backend_does_not_load_torch() -> None:
+    """The remote backend and the reasoner's domain work without torch (a fresh interpreter,
+    so modules the test session already imported do not count)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, room_reasoner.runtime.backends.openai, room_reasoner.domain.reasoner; "
+        "print('torch' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False", out.stderr
