@@ -22,6 +22,9 @@ from room_reasoner.runtime.batcher import MicroBatcher
 
 
 class LMPromptClassifier:
+    """RoomClassifier over a ScoringBackend under one scoring mode (thread-safe: the caches
+    lock, the batcher serialises the backend)."""
+
     def __init__(
         self,
         backend: ScoringBackend,
@@ -66,6 +69,8 @@ class LMPromptClassifier:
     def label_scores(
         self, query: Query, subjects: Sequence[Subject], labels: Sequence[str]
     ) -> list[list[float]]:
+        """The mode's score of each (subject, label) prompt, minus the label's content-free
+        score in the calibrated mode; one batcher job for all of them."""
         family = PROMPT_FAMILIES[query]
         prompts = [family.make(subject, label) for subject in subjects for label in labels]
         free = self._cached_free(family, labels)
