@@ -8,6 +8,10 @@
 #   mkdir -p runs && docker compose --profile vllm up agent-vllm
 #       vLLM (GPU) serves the LM, reasoner-vllm scores through its OpenAI-compatible API,
 #       agent-vllm writes ./runs/compose-vllm.
+#   mkdir -p runs && docker compose --profile vllm-cpu up agent-vllm-cpu
+#       vLLM's CPU build (no GPU) serves the packaged SmolLM2 copy that reasoner-packaged
+#       converts into the model-cache volume, in float32 as `make check-vllm` checks it;
+#       reasoner-vllm-cpu scores through it, agent-vllm-cpu writes ./runs/compose-vllm-cpu.
 #
 # Every reasoner listens on container port 8000 and is ready when GET /readyz answers 200.
 
@@ -153,6 +157,110 @@ services:
       - "2"
     depends_on:
       reasoner-vllm:
+        condition: service_healthy
+    volumes:
+      - ./runs:/runs
+
+  # ---- profile vllm-cpu: the packaged SmolLM2 copy served by vLLM on the CPU ----
+  # The packaged backend (whatever HRO_BACKEND says for "reasoner") converts the GGUF into
+  # model-cache before it is healthy; it then stays up as a packaged reasoner inside the
+  # compose network: the reference that `make check-vllm` compares the openai backend with.
+  reasoner-packaged:
+    profiles: ["vllm-cpu"]
+    build: *reasoner-build
+    image: hro/room-reasoner:0.1.0
+    command:
+      ["hro-reasoner", "serve", "--host", "0.0.0.0", "--port", "8000", "--backend", "packaged"]
+    volumes:
+      - model-cache:/home/hro/.cache
+    healthcheck: *reasoner-healthcheck
+    restart: unless-stopped
+
+  vllm-cpu:
+    profiles: ["vllm-cpu"]
+    build:
+      context: .
+      dockerfile: services/vllm_cpu/Dockerfile
+    image: hro/vllm-cpu:0.32.0
+    # After the image's entrypoint (python -m vllm.entrypoints.openai.api_server). The model
+    # is the packaged backend's converted copy in the model-cache volume (HRO_CACHE_DIR
+    # /home/hro/.cache/hro of reasoner-packaged = /models/hro here); the flags after --port
+    # are those of scripts/check_vllm.py (float32, eager, 512 tokens; tests/deploy compares).
+    command:
+      - --model
+      - /models/hro/models/SmolLM2-135M-Instruct
+      - --served-model-name
+      - SmolLM2-135M-Instruct
+      - --host
+      - 0.0.0.0
+      - --port
+      - "8001"
+      - --dtype
+      - float32
+      - --enforce-eager
+      - --max-model-len
+      - "512"
+    environment:
+      # KV cache in GiB (vLLM's CPU default is 4); 512-token prompts need far less.
+      - VLLM_CPU_KVCACHE_SPACE=1
+    volumes:
+      - model-cache:/models:ro
+    depends_on:
+      reasoner-packaged:
+        condition: service_healthy
+    healthcheck:
+      test:
+        - CMD
+        - python
+        - -c
+        - import urllib.request as u; u.urlopen('http://127.0.0.1:8001/health', timeout=3)
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      # The first start on 2 CPU cores took about 5 minutes (imports, weights, warm-up).
+      start_period: 900s
+    restart: unless-stopped
+
+  reasoner-vllm-cpu:
+    profiles: ["vllm-cpu"]
+    build: *reasoner-build
+    image: hro/room-reasoner:0.1.0
+    command: ["hro-reasoner", "serve", "--host", "0.0.0.0", "--port", "8000"]
+    environment:
+      - HRO_BACKEND=openai
+      - HRO_OPENAI_BASE_URL=http://vllm-cpu:8001
+      # The served model name given to vllm-cpu above.
+      - HRO_MODEL=SmolLM2-135M-Instruct
+      # A CPU engine scoring ~100 prompts can take longer than the 10 s default.
+      - HRO_OPENAI_TIMEOUT_S=300
+      - HRO_SCORING
+    ports:
+      - "127.0.0.1:8003:8000"
+    depends_on:
+      vllm-cpu:
+        condition: service_healthy
+    healthcheck: *reasoner-healthcheck
+    restart: unless-stopped
+
+  agent-vllm-cpu:
+    profiles: ["vllm-cpu"]
+    build: *agent-build
+    image: hro/nav-agent:0.1.0
+    user: "${HRO_UID:-1000}:${HRO_GID:-1000}"
+    command:
+      - hro-eval
+      - --houses
+      - services/nav_agent/nav_agent/data/houses
+      - --policy
+      - hro
+      - --out
+      - /runs/compose-vllm-cpu
+      - --reasoner-url
+      - http://reasoner-vllm-cpu:8000
+      - --workers
+      - "2"
+    depends_on:
+      reasoner-vllm-cpu:
         condition: service_healthy
     volumes:
       - ./runs:/runs

@@ -59,6 +59,27 @@ def test_required_services_and_profile(doc: Doc) -> None:
     assert backends, "a reasoner of the vllm profile uses the openai backend"
 
 
+def test_cpu_engine_profile(doc: Doc) -> None:
+    """Profile vllm-cpu: vLLM's CPU build from this repository serves the packaged copy with
+    the flags of `make check-vllm`, and an openai reasoner scores through it."""
+    services = doc["services"]
+    cpu = {n for n, s in services.items() if "vllm-cpu" in (s.get("profiles") or [])}
+    engines = [
+        n
+        for n in cpu
+        if services[n].get("build", {}).get("dockerfile", "").endswith("vllm_cpu/Dockerfile")
+    ]
+    assert engines == ["vllm-cpu"]
+    command = services["vllm-cpu"]["command"]
+    for flag, value in dc.flag_pairs(dc.check_vllm().VLLM_SERVE_FLAGS):
+        assert flag in command and (value is None or command[command.index(flag) + 1] == value)
+    env = dc._environment(services["reasoner-vllm-cpu"])
+    assert env["HRO_BACKEND"] == "openai"
+    assert env["HRO_OPENAI_BASE_URL"] == "http://vllm-cpu:8001"
+    assert "http://reasoner-vllm-cpu:8000" in services["agent-vllm-cpu"]["command"]
+    assert cpu == {"reasoner-packaged", "vllm-cpu", "reasoner-vllm-cpu", "agent-vllm-cpu"}
+
+
 def _svc(name: str) -> Callable[[Doc], dict]:
     return lambda d: d["services"][name]
 
@@ -100,6 +121,12 @@ def _env(service: str, old: str, new: str | None) -> Callable[[Doc], None]:
             env[i] = new
 
     return mutate
+
+
+def _no_packaged_reasoner(d: Doc) -> None:
+    """No service converts the packaged model: reasoner-packaged on hf, reasoner on auto."""
+    _replace_in_command("reasoner-packaged", "packaged", "hf")(d)
+    d["services"]["reasoner"]["environment"].remove("HRO_BACKEND=packaged")
 
 
 SCHEMA_MUTATIONS = [
@@ -257,6 +284,69 @@ REFERENCE_MUTATIONS = [
         "not pinned",
     ),
     ("untagged vllm", _set(["services", "vllm", "image"], "vllm/vllm-openai"), "not pinned"),
+    (
+        "cpu engine dtype",
+        _replace_in_command("vllm-cpu", "float32", "bfloat16"),
+        "make check-vllm checks --dtype float32",
+    ),
+    (
+        "cpu engine not eager",
+        lambda d: d["services"]["vllm-cpu"]["command"].remove("--enforce-eager"),
+        "lacks --enforce-eager",
+    ),
+    (
+        "cpu engine model path",
+        _replace_in_command(
+            "vllm-cpu", "/models/hro/models/SmolLM2-135M-Instruct", "/models/SmolLM2-135M-Instruct"
+        ),
+        "is not the packaged copy",
+    ),
+    (
+        "cpu engine volume",
+        _set(["services", "vllm-cpu", "volumes"], ["hf-cache:/models:ro"]),
+        "is not the packaged copy",
+    ),
+    (
+        "cpu engine not waiting for the copy",
+        lambda d: d["services"]["vllm-cpu"].pop("depends_on"),
+        "must wait for reasoner or reasoner-packaged",
+    ),
+    ("copy maker not packaged", _no_packaged_reasoner, "is not the packaged copy"),
+    (
+        "unknown engine module",
+        _set(
+            ["services", "vllm-cpu", "entrypoint"],
+            ["python", "-m", "vllm.entrypoints.api_servr"],
+        ),
+        "no known engine module",
+    ),
+    (
+        "cpu engine health port",
+        _set(
+            ["services", "vllm-cpu", "healthcheck", "test"],
+            [
+                "CMD",
+                "python",
+                "-c",
+                "import urllib.request as u; u.urlopen('http://127.0.0.1:8000/health')",
+            ],
+        ),
+        "health check port 8000 != 8001",
+    ),
+    (
+        "cpu engine URL port",
+        _env(
+            "reasoner-vllm-cpu",
+            "HRO_OPENAI_BASE_URL=http://vllm-cpu:8001",
+            "HRO_OPENAI_BASE_URL=http://vllm-cpu:8000",
+        ),
+        "listens on 8001",
+    ),
+    (
+        "flag overrides the environment",
+        lambda d: d["services"]["reasoner-vllm-cpu"]["command"].extend(["--backend", "packaged"]),
+        "not in a named volume",  # the flag wins over HRO_BACKEND=openai, as in cli.py
+    ),
     (
         "profile leak",
         lambda d: d["services"]["agent"]["depends_on"].update(
