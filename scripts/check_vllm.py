@@ -16,8 +16,9 @@
    2 set-up failure (no vLLM environment, a server that does not start), 3 time-out.
 
 Tolerance (why it is what it is). Both sides evaluate the same fp32 weights in fp32
-(`--dtype float32` for vLLM, whose "auto" would pick a 16-bit type on the CPU; the packaged
-backend reports float32), so they differ by rounding only: other kernels and summation orders.
+(`--dtype float32` for vLLM: its "auto" downcasts a float32 model to bfloat16 on x86 CPUs,
+vllm/config/model.py _resolve_auto_dtype; the check reads the dtype from vLLM's log and the
+packaged backend's from /info), so they differ by rounding only: other kernels and orders.
 fp32 rounds each operation by at most u = 2**-24 (relative); over SmolLM2-135M's 30 layers of
 sums of up to 1536 terms, rounding errors that add up like a random walk reach about
 sqrt(30 * 1536) * u = 1.3e-5 relative, i.e. 3.8e-4 on logits of magnitude up to 30, and a
