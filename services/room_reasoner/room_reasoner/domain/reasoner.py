@@ -64,6 +64,10 @@ def candidate_labels(override: list[str] | None, default: tuple[str, ...]) -> tu
 
 
 class Reasoner:
+    """/room-distribution and /affinity over a RoomClassifier. `posteriors` caches
+    P(label | subject) per (classifier, query, labels, subject), `lm_target_rooms` the
+    M(target) derived with the classifier; `count_lookup` sees every cache lookup."""
+
     def __init__(
         self,
         classifier: RoomClassifier,
