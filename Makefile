@@ -34,11 +34,13 @@ $(STAMP): $(SETUP_INPUTS)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 
 format: $(STAMP)
 	$(BIN)/ruff format .
@@ -76,4 +78,4 @@ check-vllm: $(STAMP) $(VLLM_STAMP)
 	$(BIN)/python scripts/check_vllm.py --vllm-python $(VLLM_BIN)/python
 
 clean:
-	rm -rf $(VENV) $(VLLM_VENV) .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(VLLM_VENV) .pytest_cache .ruff_cache .mypy_cache
