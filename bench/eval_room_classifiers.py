@@ -86,9 +86,9 @@ EMB_ROOM_TEXTS = {
     "in-house": "a {room} in a house",
 }
 EMB_CONTENT_FREE = "things"  # the same content-free object list as the LM's calibration
-# Temperatures of the per-object embedding naive Bayes, log P(room | o) = log softmax(cos / tau);
-# the text sweep picks one on the tuning rooms (cosines of this model span about 0.2-0.8).
-EMB_NB_TEMPERATURES = (0.02, 0.05, 0.1)
+# (A per-object embedding naive Bayes, sum_o log softmax_room(cos(o, room) / tau), equals the
+# per-object mean cosine up to a per-subject constant and a scale, so it is not a separate
+# candidate: each object's log-normaliser does not depend on the room.)
 
 Fit = Literal["none", "scale", "scale+bias"]
 
@@ -212,9 +212,6 @@ def emb_features(encoder: VectorCache, subjects: list[tuple[str, ...]]) -> dict[
         per = dict(zip(objects, ocos, strict=True))
         feats[f"emb.obj.{sk}"] = np.stack([np.mean([per[o] for o in s], axis=0) for s in subjects])
         feats[f"emb.obj.{sk}.cf"] = feats[f"emb.{sk}.ens.cf"]
-        for tau in EMB_NB_TEMPERATURES:
-            logp = dict(zip(objects, rc.log_softmax(ocos / tau), strict=True))
-            feats[f"emb.nb{tau:g}.{sk}"] = rc.naive_bayes_scores(subjects, logp)
     for suffix in ("", ".cf"):
         feats[f"emb.all.ens{suffix}"] = np.mean(
             [feats[f"emb.{sk}.ens{suffix}"] for sk in EMB_SUBJECT_TEXTS], axis=0
@@ -265,7 +262,7 @@ def candidates(best_single: str, best_emb: str, best_obj: str) -> list[Candidate
         "- ll(content-free 'A thing is ...'))"
     )
     C = Candidate
-    return [
+    every = [
         C(
             "sentence_mean (paper's rule)",
             "LM as served",
@@ -381,6 +378,14 @@ def candidates(best_single: str, best_emb: str, best_obj: str) -> list[Candidate
             extra_params=-1,
         ),
     ]
+    # The best embedding feature may be the best single pair too: keep one row per classifier.
+    seen: set[tuple[tuple[str, ...], str]] = set()
+    unique = []
+    for c in every:
+        if (tuple(c.members), c.fit) not in seen:
+            seen.add((tuple(c.members), c.fit))
+            unique.append(c)
+    return unique
 
 
 def member_array(feats: dict[str, np.ndarray], name: str) -> np.ndarray:
@@ -444,9 +449,9 @@ def text_sweep(feats: dict[str, np.ndarray], data: list[SetData]) -> list[dict[s
 def best_embedding_features(sweep: list[dict[str, Any]]) -> tuple[str, str, str]:
     """(best single text pair, best sentence feature, best per-object feature) by tuning top-1."""
     names = [s["feature"] for s in sweep]  # best first
-    sentence = [n for n in names if not n.startswith(("emb.obj.", "emb.nb"))]
+    sentence = [n for n in names if not n.startswith("emb.obj.")]
     single = [n for n in sentence if ".ens" not in n]
-    per_object = [n for n in names if n.startswith(("emb.obj.", "emb.nb"))]
+    per_object = [n for n in names if n.startswith("emb.obj.")]
     return single[0], sentence[0], per_object[0]
 
 
@@ -533,6 +538,44 @@ def wilson(k: int, n: int, z: float = WILSON_Z) -> tuple[float, float]:
     return (centre - half, centre + half)
 
 
+LM_FEATURE_TEXT = {
+    "lm.sentence_mean": "mean token log-prob of 'A room containing {objects} is likely a {room}.'",
+    "lm.room_loglik": "sum log-prob of ' {room}.' after 'A room containing {objects} is likely a'",
+    "lm.room_mean": "lm.room_loglik / its token count",
+    "lm.calibrated": "lm.room_loglik minus the same with {objects} = 'things'",
+    "lm.prefix": "log P(first token of ' {room}' | 'A room containing {objects} is likely a')",
+    "lm.prefix_cal": "lm.prefix minus the same with {objects} = 'things'",
+    "lm.nb": "sum over distinct objects o of log softmax_room[ll(' {room}.' | 'A {o} is usually "
+    "found in the') - ll(' {room}.' | 'A thing is usually found in the')]",
+    "lm.nb_raw": "sum over distinct objects o of log softmax_room ll(' {room}.' | 'A {o} is "
+    "usually found in the')",
+}
+
+
+def feature_text(name: str) -> str:
+    """What a feature name stands for (texts exactly as scored)."""
+    if name.endswith(":cal"):
+        free = f"{{objects}} = {EMB_CONTENT_FREE!r}"
+        return f"{feature_text(name[: -len(':cal')])}, minus the same with {free}"
+    if name in LM_FEATURE_TEXT:
+        return LM_FEATURE_TEXT[name]
+    parts = name.split(".")
+    if parts[0] != "emb":
+        return name
+    rooms = " / ".join(repr(t) for t in EMB_ROOM_TEXTS.values())
+    if parts[1] == "obj":
+        return (
+            f"mean over objects o of the mean over room texts R in {rooms} of "
+            f"cos(embed({EMB_SUBJECT_TEXTS[parts[2]]!r} with o), embed(R))"
+        )
+    if parts[1] == "all":
+        subj = "S in " + " / ".join(map(repr, EMB_SUBJECT_TEXTS.values()))
+    else:
+        subj = f"S = {EMB_SUBJECT_TEXTS[parts[1]]!r}"
+    room = f"R in {rooms}" if parts[2] == "ens" else f"R = {EMB_ROOM_TEXTS[parts[2]]!r}"
+    return f"mean of cos(embed(S), embed(R)) over {subj}, {room} ({{objects}} comma-separated)"
+
+
 def describe_params(c: Candidate) -> str:
     if c.fit == "none":
         return "none"
@@ -577,12 +620,34 @@ def markdown(
             f"| {c.name}{mark} | {c.n_params if c.n_params >= 0 else 'many'} | "
             f"{tuning_top1(c, data):.3f} | " + " | ".join(cells) + f" | {t} |"
         )
-    lines += ["", "NLL of the true room (mean -ln P(true)):", ""]
+    lines += [
+        "",
+        "Fitted = numbers fitted on the tuning rooms (a scale per member = 1/temperature, "
+        "3 free room biases where listed). ms = median time of a cold 4-frontier request from "
+        "the components in the timing table below; per-object candidates show 0 because their "
+        "per-object rows are precomputed (the agent's category table has 53 names); an object "
+        "never seen before costs `lm:objects(cold)` once. Timings come from one run on a shared "
+        "2-core machine and are noisy (see the timing table).",
+        "",
+        "NLL of the true room (mean -ln P(true)):",
+        "",
+    ]
     lines += ["| candidate | " + " | ".join(f"{s} ({tag[s]})" for s in names) + " |"]
     lines += ["|---|" + "---|" * len(names)]
     for c in cands:
         lines.append(f"| {c.name} | " + " | ".join(f"{c.metrics[s].nll:.3f}" for s in names) + " |")
     lines += ["", "## Chosen default", "", f"**{chosen.name}**: {describe_params(chosen)}", ""]
+    lines += [
+        "Recipe: P(room | objects) = softmax over the 7 rooms of sum_k a_k * member_k(room) "
+        "+ bias(room) (no bias unless listed; the objects are the service's canonical list: "
+        "normalised, distinct, at most 12, alphabetical), with",
+        "",
+    ]
+    lines += [
+        f"- `{m}` (a={w:.4g}): {feature_text(m)}"
+        for m, w in zip(chosen.members, chosen.weights, strict=True)
+    ]
+    lines.append("")
     for d in data:
         if d.room_set.split != "held-out":
             continue

@@ -145,8 +145,9 @@ def agent_names() -> dict[str, str]:
 
 
 def object_words(object_type: str) -> str:
-    """A ProcTHOR objectType as words (room_reasoner.labels.normalize_label after the Objaverse
-    prefix): "ObjaTrashCan" -> "trash can", "CounterTop" -> "counter top", "TVStand" -> "tvstand"."""
+    """A ProcTHOR objectType as words (room_reasoner.labels.normalize_label after dropping the
+    Objaverse prefix): "ObjaTrashCan" -> "trash can", "CounterTop" -> "counter top",
+    "TVStand" -> "tvstand" (acronyms are not split)."""
     return normalize_label(OBJAVERSE_PREFIX.sub("", object_type))
 
 
