@@ -10,7 +10,7 @@ the eligible candidate with the highest mean top-1 over the four tuning columns.
 columns (dev_rooms, procthor-dev val+test, procthor-apache) are computed in the same run but
 play no part in any choice. Eligible: offline, at most MAX_FITTED_PARAMETERS fitted numbers,
 and a measured 4-frontier request time at most MAX_TIME_RATIO x today's default (`calibrated`
-through ReasonerEngine) in this run.
+through the service's Reasoner) in this run.
 
 Scores: the packaged SmolLM2-135M through the service's own backend (room_reasoner packed
 scorer; cached on disk, bench/lm_room_scores.py) and all-MiniLM-L6-v2 from the PyPI package
@@ -47,13 +47,14 @@ import room_classifiers as rc
 from embedding_scorer import EmbeddingScorer, packaged_model_dir
 from room_sets import LabelledRoom, MissingData, RoomSet, load_room_sets
 
-from room_reasoner.backends import build_backend
-from room_reasoner.backends.base import ScoringBackend
 from room_reasoner.config import DEFAULT_ROOMS, Settings, default_cache_dir
-from room_reasoner.engine import ReasonerEngine
-from room_reasoner.labels import canonical_objects, join_objects
-from room_reasoner.prompts import ROOM_TEMPLATE
-from room_reasoner.schemas import RoomDistributionRequest
+from room_reasoner.domain.labels import canonical_objects, join_objects
+from room_reasoner.domain.prompts import ROOM_TEMPLATE
+from room_reasoner.domain.reasoner import Reasoner
+from room_reasoner.domain.schemas import RoomDistributionRequest
+from room_reasoner.runtime.assemble import build_reasoner
+from room_reasoner.runtime.backends.base import ScoringBackend
+from room_reasoner.runtime.backends.factory import build_backend
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = REPO / "docs" / "results" / "room_classifiers"
@@ -484,16 +485,17 @@ def measure_times(
     requests = timing_requests(data, n)
     times: dict[str, float] = {}
     for mode in ("sentence_mean", "room_loglik", "room_mean", "calibrated"):
-        engine = ReasonerEngine(settings.with_overrides(scoring=mode), backend)
+        # cache_size 1: each request's frontiers miss the posterior cache (cold), as new
+        # frontiers do; the content-free calibration scores stay cached, as in the service.
+        reasoner = build_reasoner(settings.with_overrides(scoring=mode, cache_size=1), backend)
 
-        def served(req: list[list[str]], engine: ReasonerEngine = engine) -> object:
-            engine.cache.clear()  # every request cold, like new frontiers
-            return engine.room_distribution(
+        def served(req: list[list[str]], reasoner: Reasoner = reasoner) -> object:
+            return reasoner.room_distribution(
                 RoomDistributionRequest(frontiers=[{"objects": o} for o in req])
             )
 
         times[f"engine:{mode}"] = _median_ms(served, requests)
-        engine.close()
+        reasoner.close()
     prefix = ROOM_TEMPLATE.split(" {room}")[0]
     ids = lms.first_token_ids(backend.tokenizer, ROOMS)
     model = backend.model  # type: ignore[attr-defined]

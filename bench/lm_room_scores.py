@@ -30,15 +30,16 @@ from typing import Any
 import numpy as np
 import torch
 
-from room_reasoner.backends.base import ScoringBackend
-from room_reasoner.prompts import (
+from room_reasoner.domain.prompts import (
     Prompt,
+    PromptScore,
     room_prompt,
     room_prompt_content_free,
     target_room_prompt,
     target_room_prompt_content_free,
 )
-from room_reasoner.scoring import PromptScore, split_lm
+from room_reasoner.runtime.backends.base import ScoringBackend
+from room_reasoner.runtime.lm_scoring import split_lm
 
 # Subjects scored per backend call (and per cache save).
 SCORE_CHUNK_SUBJECTS = 24

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Literal
 
 from room_reasoner.config import DEFAULT_ROOMS
-from room_reasoner.labels import normalize_label
+from room_reasoner.domain.labels import normalize_label
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_SHARED = REPO / ".." / "shared" / "data"

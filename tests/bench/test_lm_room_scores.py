@@ -13,8 +13,8 @@ import pytest
 import torch
 from transformers import GPT2Config, GPT2LMHeadModel, GPT2TokenizerFast
 
-from room_reasoner.prompts import ROOM_TEMPLATE, room_prompt
-from room_reasoner.scoring import PromptScore, score_prompts_packed
+from room_reasoner.domain.prompts import ROOM_TEMPLATE, PromptScore, room_prompt
+from room_reasoner.runtime.lm_scoring import score_prompts_packed
 
 ROOMS = ("living room", "bedroom", "hallway")
 TINY_SEED = 1234
