@@ -1,0 +1,361 @@
+"""The golden run of the navigation agent: every action of a fixed set of episodes.
+
+Shared by `scripts/record_golden.py` (writes `golden/golden_episodes.json`) and
+`test_golden_replay.py` (replays it). The recording pins the agent's behaviour so that a
+restructuring can be checked action by action. Regenerating it is a deliberate act, done only
+in a commit whose purpose is to change behaviour (and that says so).
+
+Episodes are grouped; each group runs with ONE agent object over its episodes in order, as a
+harness worker does, so that state left over from a previous episode would show. Groups:
+
+- `shipped/nearest`, `shipped/hro`: one episode per shipped house (the generator's seed-0
+  episode of the goal in `SHIPPED_GOALS`), policy `nearest`, and policy `hro` with
+  `FakeRoomReasoner`;
+- `dev/nearest`, `dev/hro`: a few houses of ``../shared/data/houses/procthor-dev``;
+- `noisy/hro`: one shipped-house episode with the harness's ``--semantic noisy`` rates;
+- `gibson/nearest`: one episode in a Gibson scene of ``../shared/data/gibson/train_info.pbz2``.
+
+Each episode stores its actions as a string of action ids, the agent's summary and the
+simulator's metrics, the reasoner requests' digest, and checksums that tell a renderer (or
+CPU) difference from an agent regression: the first depth/semantic frame, the agent's map
+after its first step and the observation every `CHECK_EVERY` steps.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import platform
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nav_agent.agent import HROAgent
+from nav_agent.config import AgentConfig
+from nav_agent.eval.episode_loop import run_episode
+from nav_agent.eval.harness import NOISY_SEMANTIC_RATES
+from nav_agent.sim import (
+    Episode,
+    ObjectNavEnv,
+    Scene,
+    SimConfig,
+    generate_episodes,
+    load_gibson_maps,
+    load_houses,
+    select_per_scene,
+)
+from nav_agent.sim.episodes import episode_from_json, generate_scene_episodes
+from nav_agent.sim.procthor import example_houses_path
+
+REPO = Path(__file__).resolve().parents[2]
+# ../shared next to the checkout; HRO_SHARED_DIR points elsewhere (e.g. from a git worktree).
+SHARED = Path(os.environ.get("HRO_SHARED_DIR") or REPO / ".." / "shared")
+GOLDEN_FILE = Path(__file__).resolve().parent / "golden" / "golden_episodes.json"
+FORMAT_VERSION = 1
+
+RESOLUTION = (160, 120)  # the harness's default sensor size
+CHECK_EVERY = 10  # observation checksum every N steps (locates where a renderer diverges)
+DIGEST_BYTES = 8  # blake2b digest size of the checksums (16 hex digits)
+# The goal of each shipped house's episode, chosen (by coverage of agent.py per CPU second)
+# so that the episodes between them decide, collide, recover, reject a target and stop near
+# one after a rejection, while the two groups stay around 30 s of CPU.
+SHIPPED_GOALS = {
+    "house_100": "bed",
+    "procthor_houses_20_house_14": "bed",
+    "procthor_houses_20_house_18": "tv",
+    "procthor_klbr_house_11": "sofa",
+    "procthor_klbr_house_8": "bed",
+}
+DEV_FILE = "houses/procthor-dev/val.jsonl.gz"
+# 3 of 20 dev houses, the seed-0 episode of each: val_0 ends by running out of frontiers.
+DEV_HOUSES = ("val_0", "val_5", "val_9")
+NOISY_HOUSE = "procthor_klbr_house_11"  # the noisy episode: this house's shipped episode
+GIBSON_FILE = "gibson/train_info.pbz2"
+GIBSON_SCENE = "Allensville"
+GOLDEN_SEED = 0  # episode generator seed
+# Cap on steps per episode in the dev / Gibson groups (the benchmark's 500 in the shipped
+# groups): a long timeout episode would cost the test more than it adds.
+SHARED_MAX_STEPS = 200
+
+# The fake reasoner's rooms and which objects point at each (a pure function of the request).
+FAKE_ROOMS = ("bathroom", "bedroom", "kitchen", "living room")
+FAKE_ROOM_OBJECTS = {
+    "bathroom": {"toilet", "sink", "bathtub", "shower", "towel", "toilet paper", "soap bottle"},
+    "bedroom": {"bed", "dresser", "pillow", "laundry hamper", "teddy bear", "desk", "laptop"},
+    "kitchen": {"oven", "refrigerator", "counter", "microwave", "toaster", "kettle", "pot",
+                "pan", "plate", "bowl", "dining table", "garbage can", "coffee machine"},
+    "living room": {"sofa", "tv", "tv stand", "coffee table", "potted plant", "painting",
+                    "remote control", "ottoman", "chair", "side table", "lamp"},
+}  # fmt: skip
+FAKE_TARGET_ROOMS = {
+    "bed": ["bedroom"],
+    "toilet": ["bathroom"],
+    "sofa": ["living room"],
+    "tv": ["living room", "bedroom"],
+    "potted plant": ["living room"],
+    "chair": ["kitchen", "living room"],
+}
+
+
+class FakeRoomReasoner:
+    """A deterministic stand-in for the room reasoner (no LM): each room's probability is
+    1 + the number of the frontier's objects listed for it, normalised; the affinity is the
+    probability mass on the target's rooms. It records every request body."""
+
+    def __init__(self) -> None:
+        self.bodies: list[dict[str, Any]] = []
+
+    def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
+        self.bodies.append(json.loads(json.dumps(body)))
+        targets = FAKE_TARGET_ROOMS[body["target"]]
+        dists, affs = [], []
+        for frontier in body["frontiers"]:
+            objects = frontier["objects"]
+            weights = [1 + sum(o in FAKE_ROOM_OBJECTS[r] for o in objects) for r in FAKE_ROOMS]
+            total = sum(weights)
+            dist = [w / total for w in weights]
+            dists.append(dist)
+            affs.append(sum(p for r, p in zip(FAKE_ROOMS, dist, strict=True) if r in targets))
+        return {
+            "target": body["target"],
+            "labels": list(FAKE_ROOMS),
+            "distributions": dists,
+            "affinities": affs,
+            "target_rooms": targets,
+        }
+
+
+@dataclass(frozen=True)
+class Group:
+    name: str
+    source: str  # "shipped", "dev" or "gibson"
+    policy: str
+    semantic: str  # "gt" or "noisy"
+    max_steps: int
+
+    @property
+    def needs_shared(self) -> bool:
+        return self.source != "shipped"
+
+
+GROUPS = (
+    Group("shipped/nearest", "shipped", "nearest", "gt", 500),
+    Group("shipped/hro", "shipped", "hro", "gt", 500),
+    Group("dev/nearest", "dev", "nearest", "gt", SHARED_MAX_STEPS),
+    Group("dev/hro", "dev", "hro", "gt", SHARED_MAX_STEPS),
+    Group("noisy/hro", "shipped", "hro", "noisy", 500),
+    Group("gibson/nearest", "gibson", "nearest", "gt", SHARED_MAX_STEPS),
+)
+
+
+def shared_file(relative: str) -> Path:
+    return SHARED / "data" / relative
+
+
+def load_scenes(source: str) -> list[Scene]:
+    if source == "shipped":
+        return load_houses(example_houses_path())
+    if source == "dev":
+        return [s for s in load_houses(shared_file(DEV_FILE)) if s.name in DEV_HOUSES]
+    if source == "gibson":
+        return [s for s in load_gibson_maps(shared_file(GIBSON_FILE)) if s.name == GIBSON_SCENE]
+    raise ValueError(f"unknown source {source!r}")
+
+
+def select_episodes(group: Group, scenes: list[Scene]) -> list[Episode]:
+    """The recorded episode list (used by the recording only; the replay reads the file)."""
+    if group.source == "shipped":
+        eps = [
+            e
+            for e in generate_episodes(scenes, 1, GOLDEN_SEED)
+            if SHIPPED_GOALS.get(e.scene) == e.goal_name
+        ]
+        if group.semantic == "noisy":
+            eps = [e for e in eps if e.scene == NOISY_HOUSE]
+    elif group.source == "dev":
+        eps = select_per_scene(generate_episodes(scenes, 1, GOLDEN_SEED), 1, GOLDEN_SEED)
+    else:
+        eps = generate_scene_episodes(scenes[0], per_goal=1, seed=GOLDEN_SEED)[:1]
+    # the stored (JSON) form is what the replay runs: go through it here as well
+    return [episode_from_json(e.to_json(), "golden", i) for i, e in enumerate(eps)]
+
+
+def agent_config(group: Group) -> AgentConfig:
+    raw = AgentConfig().to_dict()
+    if group.semantic == "noisy":
+        raw["noise"].update(NOISY_SEMANTIC_RATES)
+    raw["policy"]["name"] = group.policy
+    return AgentConfig.from_dict(raw)
+
+
+def digest(*arrays: np.ndarray) -> str:
+    h = hashlib.blake2b(digest_size=DIGEST_BYTES)
+    for a in arrays:
+        a = np.ascontiguousarray(a)
+        h.update(str(a.dtype).encode() + str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+class RecordingEnv:
+    """The simulator env, recording the agent's actions and observation checksums."""
+
+    def __init__(self, env: ObjectNavEnv, agent: HROAgent) -> None:
+        self.env = env
+        self.agent = agent
+        self.episode = env.episode
+        self.scene = env.scene
+        self.actions: list[int] = []
+        self.checks: list[str] = []
+        self.first_frame = ""
+        self.first_map = ""
+
+    @property
+    def sensor_spec(self) -> Any:
+        return self.env.sensor_spec
+
+    def _check(self, obs: dict[str, np.ndarray]) -> None:
+        if len(self.actions) % CHECK_EVERY == 0:
+            self.checks.append(digest(obs["depth"], obs["semantic"]))
+
+    def reset(self) -> dict[str, np.ndarray]:
+        obs = self.env.reset()
+        self.first_frame = digest(obs["depth"], obs["semantic"])
+        self._check(obs)
+        return obs
+
+    def step(self, action: int) -> tuple[dict[str, np.ndarray], bool, dict[str, Any]]:
+        if not self.actions:
+            m = self.agent.semantic_map
+            self.first_map = digest(m.grid, m.blocked, m.hit_frames)
+        self.actions.append(int(action))
+        obs, done, info = self.env.step(action)
+        if not done:
+            self._check(obs)
+        return obs, done, info
+
+
+def _rounded(value: Any) -> Any:
+    return round(value, 6) if isinstance(value, float) else value
+
+
+def run_group(
+    group: Group, scenes: dict[tuple[str, int], Scene], episodes: list[Episode]
+) -> Iterator[dict[str, Any]]:
+    """Run the group's episodes with one agent (as a harness worker does); yield traces."""
+    reasoner = FakeRoomReasoner() if group.policy == "hro" else None
+    agent: HROAgent | None = None
+    config = SimConfig(width=RESOLUTION[0], height=RESOLUTION[1], max_steps=group.max_steps)
+    for episode in episodes:
+        env = ObjectNavEnv(scenes[episode.key], episode, config)
+        if agent is None:
+            agent = HROAgent(agent_config(group), reasoner, env.sensor_spec)
+        first_request = len(reasoner.bodies) if reasoner is not None else 0
+        rec = RecordingEnv(env, agent)
+        record = run_episode(rec, agent, policy=group.policy)  # type: ignore[arg-type]
+        bodies = reasoner.bodies[first_request:] if reasoner is not None else []
+        result = {k: _rounded(v) for k, v in record.to_json().items() if k != "wall_s"}
+        summary = {k: _rounded(v) for k, v in agent.summary().items()}
+        yield {
+            "episode_id": episode.episode_id,
+            "scene": episode.scene,
+            "floor_id": episode.floor_id,
+            "episode": episode.to_json(),
+            "actions": "".join(str(a) for a in rec.actions),
+            "record": result,
+            "summary": summary,
+            "requests": {
+                "count": len(bodies),
+                "digest": hashlib.blake2b(
+                    json.dumps(bodies, sort_keys=True).encode(), digest_size=DIGEST_BYTES
+                ).hexdigest(),
+            },
+            "first_frame": rec.first_frame,
+            "first_map": rec.first_map,
+            "checks": rec.checks,
+        }
+
+
+def platform_info() -> dict[str, Any]:
+    """What the recording (or a replay) ran on: CPU features numpy dispatches on, renderer."""
+    from numpy._core._multiarray_umath import __cpu_features__
+
+    from nav_agent.sim.render import gl_context
+
+    info = gl_context().info
+    wanted = ("AVX2", "FMA3", "AVX512F", "AVX512_SKX", "AVX512_ICL", "AVX512_SPR")
+    return {
+        "machine": platform.machine(),
+        "processor": platform.processor() or "unknown",
+        "numpy": np.__version__,
+        "numpy_cpu_features": [f for f in wanted if __cpu_features__.get(f)],
+        "gl_renderer": str(info.get("GL_RENDERER")),
+        "gl_version": str(info.get("GL_VERSION")),
+    }
+
+
+def load_golden() -> dict[str, Any]:
+    data = json.loads(GOLDEN_FILE.read_text())
+    if data.get("format") != FORMAT_VERSION:
+        raise ValueError(f"{GOLDEN_FILE}: format {data.get('format')!r}, expected {FORMAT_VERSION}")
+    return data
+
+
+def golden_episodes(entry: dict[str, Any]) -> list[Episode]:
+    return [
+        episode_from_json(e["episode"], GOLDEN_FILE, i) for i, e in enumerate(entry["episodes"])
+    ]
+
+
+def first_difference(a: str, b: str) -> int:
+    for i, (x, y) in enumerate(zip(a, b, strict=False)):
+        if x != y:
+            return i
+    return min(len(a), len(b))
+
+
+def explain(expected: dict[str, Any], got: dict[str, Any]) -> list[str]:
+    """Differences of one replayed episode from the recording, most telling first: a
+    renderer difference (first frame), an agent arithmetic difference on identical input
+    (first map), then where the actions part."""
+    name = f"{expected['scene']} / {expected['episode_id']}"
+    problems: list[str] = []
+    if got["first_frame"] != expected["first_frame"]:
+        problems.append(
+            f"{name}: the FIRST RENDERED FRAME differs from the recording (renderer or CPU "
+            "difference, not an agent regression: compare platform info)"
+        )
+    elif got["first_map"] != expected["first_map"]:
+        problems.append(
+            f"{name}: identical first frame but the agent's map after step 1 differs "
+            "(mapping arithmetic changed, or numpy computes differently on this CPU)"
+        )
+    if got["actions"] != expected["actions"]:
+        k = first_difference(got["actions"], expected["actions"])
+        pairs = list(zip(got["checks"], expected["checks"], strict=False))
+        same_obs = sum(x == y for x, y in pairs)
+        bad = next((i for i, (x, y) in enumerate(pairs) if x != y), None)
+        where = (
+            "observations matched at every checkpoint before it"
+            if bad is None or bad * CHECK_EVERY > k
+            else f"observation at step {bad * CHECK_EVERY} already differed"
+        )
+        problems.append(
+            f"{name}: actions differ from step {k} ({where}; {same_obs} checkpoints equal): "
+            f"recorded ...{expected['actions'][max(k - 10, 0) : k + 10]}... "
+            f"got ...{got['actions'][max(k - 10, 0) : k + 10]}... "
+            f"({len(expected['actions'])} vs {len(got['actions'])} steps)"
+        )
+    for field in ("record", "summary", "requests"):
+        if got[field] != expected[field]:
+            diff = {
+                key: (expected[field].get(key), got[field].get(key))
+                for key in sorted(set(expected[field]) | set(got[field]))
+                if expected[field].get(key) != got[field].get(key)
+            }
+            problems.append(f"{name}: {field} differs (recorded, got): {diff}")
+    return problems
