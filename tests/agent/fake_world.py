@@ -7,9 +7,10 @@ contract's defaults. Depth is z-depth (along the optical axis), 0 beyond max dep
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
+
+from nav_agent.contracts import SensorSpec
 
 CELL = 0.05
 CAM_H = 0.88
@@ -17,14 +18,7 @@ CEILING = 2.5
 AGENT_RADIUS = 0.15
 
 
-@dataclass
-class Spec:
-    width: int = 80
-    height: int = 60
-    hfov_deg: float = 79.0
-    camera_height_m: float = CAM_H
-    min_depth_m: float = 0.5
-    max_depth_m: float = 5.0
+SPEC = SensorSpec(80, 60, camera_height_m=CAM_H)  # the contract's camera, small images
 
 
 def render(
@@ -33,7 +27,7 @@ def render(
     x: float,
     y: float,
     heading: float,
-    spec: Spec,
+    spec: SensorSpec,
     tilt: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Depth (H, W, 1) and semantic (H, W) from world position (x, y) metres (x = col axis,
@@ -80,13 +74,13 @@ class FakeWorld:
         labels: np.ndarray,
         start: tuple[float, float, float],
         goal_index: int,
-        spec: Spec | None = None,
+        spec: SensorSpec | None = None,
     ) -> None:
         self.solid = solid
         self.labels = labels
         self.start = start
         self.goal_index = goal_index
-        self.sensor_spec = spec or Spec()
+        self.sensor_spec = spec or SPEC
         self.reset()
 
     def reset(self) -> dict:

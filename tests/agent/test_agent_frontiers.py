@@ -6,14 +6,8 @@ import numpy as np
 import pytest
 
 from nav_agent.config import FrontierConfig
-from nav_agent.frontiers import (
-    extract_frontiers,
-    final_scores,
-    frontier_cells,
-    mixed_criteria,
-    normalised_affinity,
-    window_objects,
-)
+from nav_agent.frontiers import extract_frontiers, frontier_cells, window_objects
+from nav_agent.scoring import final_scores, mixed_criteria, normalised_affinity
 
 RES = 0.05
 

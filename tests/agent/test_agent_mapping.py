@@ -7,14 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from nav_agent.config import CameraSpec, MapConfig
+from nav_agent.config import MapConfig
+from nav_agent.contracts import SensorSpec
 from nav_agent.mapping import AgentPose, SemanticMap, camera_points
 
-CAM = CameraSpec(width=160, height=120)
+CAM = SensorSpec(width=160, height=120)
 RES = 0.05
 
 
-def wall_depth(distance_m: float, cam: CameraSpec = CAM) -> np.ndarray:
+def wall_depth(distance_m: float, cam: SensorSpec = CAM) -> np.ndarray:
     """A wall perpendicular to the optical axis at `distance_m`, floor below, level camera."""
     f = cam.focal_px
     yz = (np.arange(cam.height) + 0.5 - cam.height / 2) / f
@@ -115,7 +116,7 @@ def test_bad_depth_shape_is_a_clear_error():
 
 def test_target_cells_count_the_frames_that_saw_them():
     m = make_map()
-    m.counted_category = 3
+    m.count_category(3)
     sem = np.zeros((CAM.height, CAM.width), np.int32)
     sem[30:60, 70:90] = 3
     sem[30:60, 10:30] = 2
@@ -125,3 +126,26 @@ def test_target_cells_count_the_frames_that_saw_them():
     m.update(wall_depth(2.0), sem, AgentPose(0, 0, 0))
     seen_twice = m.hit_frames >= 2
     assert seen_twice.any() and np.array_equal(seen_twice, m.category(3).astype(bool))
+    cells = m.counted_cells(2)
+    assert cells.shape[0] == seen_twice.sum() and seen_twice[cells[:, 0], cells[:, 1]].all()
+    assert m.counted_cells(3).shape[0] == 0  # no cell seen three times yet
+    kept = m.counted_cells(2, exclude=cells[:5])
+    assert kept.shape[0] == cells.shape[0] - 5 and np.array_equal(kept, cells[5:])
+
+
+def test_query_api_windows_and_the_changed_window():
+    m = make_map()
+    m.update(wall_depth(2.0), None, AgentPose(0, 0, 0))
+    changed = m.take_changed_window()
+    assert changed is not None and m.take_changed_window() is None  # taken once
+    win = m.window_around((m.centre, m.centre), 50)
+    obst = m.obstacle_mask(win)
+    assert obst.dtype == bool and obst.any()  # the wall 2 m ahead (40 cells)
+    assert not m.blocked_mask(win).any()
+    m.mark_blocked(AgentPose(0, 0, 0), 0.15, 0.2, 0.2)
+    assert m.take_changed_window() is not None
+    both = m.obstacle_mask(win, with_blocked=True)
+    assert (both >= obst).all() and both.sum() > obst.sum()
+    rows, cols = np.nonzero(m.blocked)
+    assert m.occupied_count(rows, cols) == rows.size
+    assert m.occupied_count(np.array([-1, m.cells]), np.array([0, 0])) == 0  # outside: ignored

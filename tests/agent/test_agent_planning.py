@@ -7,11 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from nav_agent.contracts import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
 from nav_agent.planning import (
-    FORWARD,
-    STOP,
-    TURN_LEFT,
-    TURN_RIGHT,
     distance_field,
     downsample_any,
     local_action,
@@ -65,12 +62,12 @@ def field_to(goal_rc: tuple[int, int], shape=(60, 60)) -> tuple[np.ndarray, np.n
 @pytest.mark.parametrize(
     ("goal", "heading_deg", "expected"),
     [
-        ((30, 50), 0.0, FORWARD),  # goal straight ahead (+columns)
-        ((30, 50), 10.0, FORWARD),  # 10 degrees off: within the 15 degree band
+        ((30, 50), 0.0, MOVE_FORWARD),  # goal straight ahead (+columns)
+        ((30, 50), 10.0, MOVE_FORWARD),  # 10 degrees off: within the 15 degree band
         ((30, 50), -20.0, TURN_LEFT),  # heading right of the goal: turn left (CCW)
         ((10, 30), 0.0, TURN_LEFT),  # goal at smaller rows = to the left
         ((50, 30), 0.0, TURN_RIGHT),
-        ((30, 5), 170.0, FORWARD),  # facing back toward the goal
+        ((30, 5), 170.0, MOVE_FORWARD),  # facing back toward the goal
     ],
 )
 def test_local_action(goal, heading_deg, expected):

@@ -139,6 +139,20 @@ def test_response_checks():
     check_affinity_response(obj_body, {"affinities": [0.2, 0.3]})
 
 
+def test_info_is_a_get_with_the_same_retries_and_key():
+    seen = []
+
+    def handler(request: httpx.Request) -> httpx.Response:
+        seen.append((request.method, request.url.path, request.headers.get("X-API-Key")))
+        if len(seen) == 1:
+            return httpx.Response(503, json={"detail": "loading"})
+        return httpx.Response(200, json={"model": "m", "backend": "b"})
+
+    c = client(handler, Clock(), api_key="k")
+    assert c.info() == {"model": "m", "backend": "b"}
+    assert seen == [("GET", "/info", "k")] * 2
+
+
 def test_in_process_client_wraps_a_reasoner_object():
     class Fake:
         def affinity(self, body):
@@ -146,7 +160,11 @@ def test_in_process_client_wraps_a_reasoner_object():
                 raise ValueError("frontiers must not be empty")
             return OK
 
+        def info(self):
+            return {"model": "fake", "backend": "none"}
+
     c = InProcessReasonerClient(reasoner=Fake())
     assert c.affinity(BODY) == OK
+    assert c.info()["model"] == "fake"
     with pytest.raises(ReasonerRequestError, match="must not be empty"):
         c.affinity({**BODY, "frontiers": []})

@@ -46,24 +46,27 @@ import numpy as np
 from scipy import ndimage
 
 from nav_agent.categories import load_categories
-from nav_agent.config import AgentConfig, CameraSpec, ConfigError
+from nav_agent.config import AgentConfig, ConfigError
+from nav_agent.contracts import (
+    LOOK_DOWN,
+    LOOK_UP,
+    MOVE_FORWARD,
+    STOP,
+    TURN_LEFT,
+    TURN_RIGHT,
+    SensorSpec,
+)
 from nav_agent.frontiers import (
     Frontier,
-    disc,
     extract_frontiers,
     frontier_distances,
     window_objects,
 )
+from nav_agent.grid import disc
 from nav_agent.mapping import AgentPose, SemanticMap
 from nav_agent.mapping.semantic_map import CATEGORY_OFFSET
 from nav_agent.perception import NoisyDetector
 from nav_agent.planning import (
-    FORWARD,
-    LOOK_DOWN,
-    LOOK_UP,
-    STOP,
-    TURN_LEFT,
-    TURN_RIGHT,
     InflatedObstacles,
     clear_around_agent,
     distance_field,
@@ -95,12 +98,15 @@ class HROAgent:
         self,
         config: AgentConfig | None = None,
         reasoner: ReasonerClient | None = None,
-        sensor_spec: Any = None,
+        sensor_spec: SensorSpec | None = None,
     ) -> None:
-        if sensor_spec is None:
-            raise ConfigError("HROAgent needs the environment's sensor_spec")
+        if not isinstance(sensor_spec, SensorSpec):
+            raise ConfigError(
+                "HROAgent needs the environment's sensor_spec, a nav_agent.contracts.SensorSpec "
+                f"(SensorSpec.from_fields converts another description), got {sensor_spec!r}"
+            )
         self.config = config or AgentConfig()
-        self.camera = CameraSpec.from_sensor_spec(sensor_spec)
+        self.camera = sensor_spec
         self.categories = load_categories()
         n_cat = self.categories.num_categories
         self.semantic_map = SemanticMap(self.config.map, self.camera, n_cat)
@@ -120,13 +126,12 @@ class HROAgent:
     def reset(self, target: int | str | None = None, seed: int | None = None) -> None:
         """Start an episode. `target`: goal index 0..5 (Habitat objectgoal) or a category
         name/alias; None reads `objectgoal` from the first observation."""
-        self.semantic_map.reset()
         self._inflated.reset()
         self.selector.reset(seed)
         if self.detector is not None:
             self.detector.reset(seed)
         self._set_target(target)
-        self.semantic_map.counted_category = self.target_id
+        self.semantic_map.reset(counted_category=self.target_id)
         self.steps = 0
         self.decisions = 0
         self.collisions = 0
@@ -210,7 +215,7 @@ class HROAgent:
             if "objectgoal" not in obs:
                 raise KeyError("no target: call reset(target) or give obs['objectgoal']")
             self._set_target(int(np.asarray(obs["objectgoal"]).reshape(-1)[0]))
-            self.semantic_map.counted_category = self.target_id
+            self.semantic_map.count_category(self.target_id)
         self.pose = AgentPose.from_obs(obs["gps"], obs["compass"])
         self.heading_rad = self.pose.heading_rad
         self._check_collision()
@@ -235,7 +240,7 @@ class HROAgent:
 
     def _check_collision(self) -> None:
         prev = self._prev_pose
-        if prev is None or self._last_action != FORWARD:
+        if prev is None or self._last_action != MOVE_FORWARD:
             return
         moved = math.hypot(self.pose.forward_m - prev.forward_m, self.pose.left_m - prev.left_m)
         p = self.config.planner
@@ -261,13 +266,13 @@ class HROAgent:
             self._drop_goal()
         elif self._consecutive_collisions >= p.recovery_after_collisions and not self._queue:
             turn = self._freer_side()
-            self._queue = [turn] * RECOVERY_TURNS + [FORWARD] * RECOVERY_FORWARDS
+            self._queue = [turn] * RECOVERY_TURNS + [MOVE_FORWARD] * RECOVERY_FORWARDS
 
     def _refresh_inflation(self) -> None:
         m = self.semantic_map
-        if m.last_window is not None:
-            self._inflated.refresh(m.last_window, m.obstacles)
-            m.last_window = None
+        window = m.take_changed_window()
+        if window is not None:
+            self._inflated.refresh(window, m.obstacles)
 
     def _freer_side(self) -> int:
         """TURN_LEFT or TURN_RIGHT, toward the side with fewer obstacle cells within 0.5 m."""

@@ -8,7 +8,6 @@ fields or wrong types with a `ConfigError` naming the field.
 from __future__ import annotations
 
 import dataclasses
-import math
 import types
 import typing
 from dataclasses import dataclass, field
@@ -20,40 +19,6 @@ POLICY_NAMES: tuple[str, ...] = get_args(PolicyName)
 
 class ConfigError(ValueError):
     """A configuration value is missing, unknown or of the wrong type; the message names it."""
-
-
-@dataclass(frozen=True)
-class CameraSpec:
-    """The depth/semantic camera as the agent sees it (built from the env's `sensor_spec`)."""
-
-    width: int
-    height: int
-    hfov_deg: float = 79.0
-    camera_height_m: float = 0.88
-    min_depth_m: float = 0.5
-    max_depth_m: float = 5.0
-
-    @classmethod
-    def from_sensor_spec(cls, spec: Any) -> CameraSpec:
-        """Accept any object (or mapping) with the SensorSpec fields of contract 2."""
-        names = [f.name for f in dataclasses.fields(cls)]
-        get = spec.get if isinstance(spec, dict) else lambda n, d=None: getattr(spec, n, d)
-        values = {n: get(n) for n in names if get(n) is not None}
-        for required in ("width", "height"):
-            if required not in values:
-                raise ConfigError(f"sensor_spec.{required} is missing")
-        cam = cls(**values)
-        if cam.width <= 0 or cam.height <= 0:
-            raise ConfigError(
-                f"sensor_spec width/height must be positive, got {cam.width}x{cam.height}"
-            )
-        if not 0.0 < cam.hfov_deg < 180.0:
-            raise ConfigError(f"sensor_spec.hfov_deg must be in (0, 180), got {cam.hfov_deg}")
-        return cam
-
-    @property
-    def focal_px(self) -> float:
-        return (self.width / 2.0) / math.tan(math.radians(self.hfov_deg) / 2.0)
 
 
 @dataclass(frozen=True)

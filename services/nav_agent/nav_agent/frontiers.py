@@ -1,17 +1,15 @@
-"""Frontier extraction, mixed-criteria scoring, frontier object windows and the final score.
+"""Frontier extraction, path distances and the objects around each frontier.
 
 - Frontier cells: explored cells that are not in the obstacle map dilated by
   `obstacle_dilation_m` and that touch an unexplored cell (8-neighbourhood).
 - Clusters: 8-connected components; clusters under `min_cluster_cells` cells are removed.
 - Frontier point: the cluster cell nearest the cluster's centroid (it lies on the frontier).
-- Mixed criteria: S_MC = alpha * area / max area + beta * (1 - d / max d), with d the FMM
-  path distance from the agent to the frontier point. Nearness, not distance, is scored, so a
-  nearer frontier scores higher; both terms are in [0, 1] and normalised over the frontiers
-  of one decision (linear in d: the farthest frontier gets nearness 0, so a single
-  frontier scores alpha).
+- Path distance: the FMM distance from the agent to the frontier point (or, when that point
+  is unreachable, to the nearest reachable cell of the cluster).
 - Objects of a frontier: categories with a mapped cell in a window_w_m x window_h_m window
   (3 m x 3 m by default) centred on the frontier point, most cells first.
-- Final score: a * affinity / max affinity + (1 - a) * S_MC (affinity term 0 when all are 0).
+
+The scores (S_MC, eq. 1, and the final score, eq. 8) are in `nav_agent.scoring`.
 
 All arrays here are in the coordinates of the array passed in (callers pass crops and add
 the crop offset back).
@@ -26,6 +24,7 @@ import numpy as np
 from scipy import ndimage
 
 from nav_agent.config import FrontierConfig
+from nav_agent.grid import disc
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 
@@ -54,12 +53,6 @@ class Frontier:
             affinity=self.affinity,
             score=self.score,
         )
-
-
-def disc(radius_cells: float) -> np.ndarray:
-    rad = int(np.ceil(radius_cells))
-    rr, cc = np.ogrid[-rad : rad + 1, -rad : rad + 1]
-    return rr * rr + cc * cc <= radius_cells * radius_cells + 1e-9
 
 
 def frontier_cells(
@@ -106,33 +99,20 @@ def extract_frontiers(
     return out
 
 
+def frontier_distance(point: tuple[int, int], cells: np.ndarray, dist_field: np.ndarray) -> float:
+    """Distance of a frontier in an FMM field from the agent (inf = unreachable): that of its
+    point or, if the point is unreachable, of the nearest reachable cell of the cluster."""
+    d = float(dist_field[point])
+    if not np.isfinite(d):
+        cell_d = dist_field[cells[:, 0], cells[:, 1]]
+        d = float(np.min(cell_d)) if cell_d.size else float("inf")
+    return d
+
+
 def frontier_distances(frontiers: Sequence[Frontier], dist_field: np.ndarray) -> None:
-    """Set `distance_m` from an FMM distance field from the agent (inf = unreachable).
-
-    The frontier point's distance is used; if that point is unreachable the nearest reachable
-    cell of the cluster is used instead.
-    """
+    """Set each frontier's `distance_m` from an FMM distance field from the agent."""
     for f in frontiers:
-        d = float(dist_field[f.point])
-        if not np.isfinite(d):
-            cell_d = dist_field[f.cells[:, 0], f.cells[:, 1]]
-            d = float(np.min(cell_d)) if cell_d.size else float("inf")
-        f.distance_m = d
-
-
-def mixed_criteria(
-    areas: Sequence[float], distances: Sequence[float], config: FrontierConfig
-) -> np.ndarray:
-    """alpha * area / max area + beta * (1 - d / max d); nearer and larger score higher."""
-    a = np.asarray(areas, dtype=np.float64)
-    d = np.asarray(distances, dtype=np.float64)
-    if a.size == 0:
-        return a
-    if not np.all(np.isfinite(d)):
-        raise ValueError("mixed criteria needs finite distances (drop unreachable frontiers)")
-    area_term = a / a.max() if a.max() > 0 else np.zeros_like(a)
-    near_term = 1.0 - d / d.max() if d.max() > 0 else np.ones_like(d)
-    return config.area_weight * area_term + config.distance_weight * near_term
+        f.distance_m = frontier_distance(f.point, f.cells, dist_field)
 
 
 def window_objects(
@@ -159,22 +139,3 @@ def window_objects(
     ids = [i + 1 for i in np.flatnonzero(counts) if (i + 1) not in exclude]
     ids.sort(key=lambda cid: (-counts[cid - 1], cid))
     return [names[cid] for cid in ids[: config.max_objects_per_frontier]]
-
-
-def normalised_affinity(affinities: Sequence[float]) -> np.ndarray:
-    aff = np.asarray(affinities, dtype=np.float64)
-    if aff.size == 0:
-        return aff
-    top = aff.max()
-    return aff / top if top > 0 else np.zeros_like(aff)
-
-
-def final_scores(
-    affinities: Sequence[float], mc_scores: Sequence[float], affinity_weight: float
-) -> np.ndarray:
-    """a * affinity / max affinity + (1 - a) * mixed criteria."""
-    mc = np.asarray(mc_scores, dtype=np.float64)
-    aff = normalised_affinity(affinities)
-    if aff.shape != mc.shape:
-        raise ValueError(f"{aff.size} affinities for {mc.size} frontiers")
-    return affinity_weight * aff + (1.0 - affinity_weight) * mc

@@ -5,8 +5,8 @@ best `num_candidates` (n = 4), except `random`, which draws uniformly among all 
 frontiers (seeded).
 
 - `nearest`: the best mixed-criteria frontier; no language model.
-- `hro`: one POST /affinity (method "room") for the candidates; final score
-  a * affinity / max affinity + (1 - a) * S_MC.
+- `hro`: one POST /affinity (method "room") for the candidates; final score (eq. 8,
+  `nav_agent.scoring.final_scores`) a * affinity / max affinity + (1 - a) * S_MC.
 - `object`: the same with method "object" (L3MVN-style flat object-to-object scoring).
 - `rt`: method "room" but without the affinity score: a frontier scores 1 when the argmax
   room of its distribution is one of the response's `target_rooms` (M(target)), else 0; the
@@ -26,13 +26,14 @@ from typing import Any
 import numpy as np
 
 from nav_agent.config import FrontierConfig, PolicyConfig
-from nav_agent.frontiers import Frontier, final_scores, mixed_criteria
+from nav_agent.contracts import ReasonerClient
+from nav_agent.frontiers import Frontier
 from nav_agent.reasoner_client import (
-    ReasonerClient,
     ReasonerError,
     check_affinity_response,
     distribution_labels,
 )
+from nav_agent.scoring import final_scores, mixed_criteria
 
 LM_POLICIES = ("hro", "object", "rt")
 

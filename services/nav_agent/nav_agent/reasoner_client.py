@@ -1,7 +1,8 @@
-"""Clients of the room reasoner's POST /affinity (contract 3), over HTTP or in-process.
+"""Clients of the room reasoner (contract 3), over HTTP or in-process.
 
-Both expose `affinity(body: dict) -> dict` taking and returning the JSON bodies of the HTTP
-endpoint, so the agent's decisions do not depend on the transport.
+Both satisfy `nav_agent.contracts.ReasonerClient`: `affinity(body: dict) -> dict` takes and
+returns the JSON bodies of POST /affinity, so the agent's decisions do not depend on the
+transport, and `info() -> dict` returns GET /info (model, backend) for the run's summary.
 
 - `HTTPReasonerClient`: one pooled `httpx.Client` with explicit connect/read timeouts. A call
   is tried up to `max_attempts` times on connection errors, timeouts, 429 and 503, waiting
@@ -23,11 +24,24 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import Any
 
 import httpx
 
 from nav_agent.config import ReasonerClientConfig
+from nav_agent.contracts import ReasonerClient
+
+__all__ = [
+    "HTTPReasonerClient",
+    "InProcessReasonerClient",
+    "ReasonerClient",
+    "ReasonerError",
+    "ReasonerRequestError",
+    "ReasonerResponseError",
+    "ReasonerUnavailable",
+    "check_affinity_response",
+    "distribution_labels",
+]
 
 RETRY_STATUS = (429, 503)
 
@@ -50,10 +64,6 @@ class ReasonerRequestError(ReasonerError):
 
 class ReasonerResponseError(ReasonerError):
     """The response does not match the request."""
-
-
-class ReasonerClient(Protocol):
-    def affinity(self, body: dict[str, Any]) -> dict[str, Any]: ...
 
 
 def _retry_after_s(response: httpx.Response) -> float | None:
@@ -114,9 +124,13 @@ class HTTPReasonerClient:
         self.close()
 
     def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
-        return self._post("/affinity", body)
+        return self._request("/affinity", body)
 
-    def _post(self, path: str, body: dict[str, Any]) -> dict[str, Any]:
+    def info(self) -> dict[str, Any]:
+        return self._request("/info", None)
+
+    def _request(self, path: str, body: dict[str, Any] | None) -> dict[str, Any]:
+        """POST `body` to `path` (GET when `body` is None) with the bounded retries."""
         cfg = self.config
         now = self._clock()
         if now < self._blocked_until:
@@ -134,7 +148,10 @@ class HTTPReasonerClient:
             retry_after = None
             self.attempts += 1
             try:
-                response = self._client.post(path, json=body)
+                if body is None:
+                    response = self._client.get(path)
+                else:
+                    response = self._client.post(path, json=body)
             except (httpx.TransportError, httpx.TimeoutException) as exc:
                 last = f"{type(exc).__name__}: {exc}"
                 continue
@@ -184,6 +201,12 @@ class InProcessReasonerClient:
             raise ReasonerRequestError(getattr(exc, "status_code", 400), str(exc)) from exc
         if not isinstance(out, dict):
             raise ReasonerResponseError("in-process reasoner returned a non-dict")
+        return out
+
+    def info(self) -> dict[str, Any]:
+        out = self._reasoner.info()
+        if not isinstance(out, dict):
+            raise ReasonerResponseError("in-process reasoner returned a non-dict info")
         return out
 
 

@@ -16,7 +16,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from nav_agent.config import CameraSpec
+from nav_agent.contracts import SensorSpec
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,7 @@ def _pixel_rays(width: int, height: int, focal_px: float, stride: int) -> tuple[
 
 def camera_points(
     depth: np.ndarray,
-    cam: CameraSpec,
+    cam: SensorSpec,
     tilt_rad: float,
     pose: AgentPose,
     stride: int = 1,

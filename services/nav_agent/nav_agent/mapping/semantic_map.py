@@ -19,6 +19,10 @@ binned into cell x height-band voxels (np.bincount, no per-point Python loop):
 
 The new window is fused with the previous map by a cell-wise max (logical or). A separate
 `blocked` layer holds cells found blocked by collisions; planners treat it as obstacles.
+
+Readers use the query methods (`obstacle_mask`, `explored_mask`, `blocked_mask`,
+`labelled_mask`, `counted_cells`, `occupied_count`, `take_changed_window`) rather than the
+arrays: `grid`, `blocked` and `hit_frames` are for reading whole (the video, tests).
 """
 
 from __future__ import annotations
@@ -28,7 +32,9 @@ import math
 import numpy as np
 from scipy import ndimage
 
-from nav_agent.config import CameraSpec, MapConfig
+from nav_agent.config import MapConfig
+from nav_agent.contracts import SensorSpec
+from nav_agent.grid import AnyArray, BoolGrid, Cells, Window, crop, disc_in_window, square_window
 from nav_agent.mapping.projection import AgentPose, camera_points
 
 OBSTACLES = 0
@@ -38,7 +44,7 @@ _CLOSE = np.ones((3, 3), dtype=bool)
 
 
 class SemanticMap:
-    def __init__(self, config: MapConfig, camera: CameraSpec, num_categories: int) -> None:
+    def __init__(self, config: MapConfig, camera: SensorSpec, num_categories: int) -> None:
         self.config = config
         self.camera = camera
         self.num_categories = num_categories
@@ -48,30 +54,94 @@ class SemanticMap:
         self.window_radius = math.ceil(reach_m / config.cell_size_m)
         self.grid = np.zeros((num_categories + 2, self.cells, self.cells), dtype=np.uint8)
         self.blocked = np.zeros((self.cells, self.cells), dtype=bool)
-        self.bbox: tuple[int, int, int, int] | None = None  # explored rows/cols [r0, r1, c0, c1)
+        self.bbox: Window | None = None  # explored rows/cols [r0, r1, c0, c1)
         self.mapped_categories: set[int] = set()
-        self.last_window: tuple[int, int, int, int] | None = None  # cells the last change touched
-        # frames in which each cell was labelled `counted_category` (the agent's target), so
-        # a one-frame false detection can be told from a repeatedly seen object
-        self.counted_category: int | None = None
+        self._changed: Window | None = None  # cells the last change touched, until taken
+        # frames in which each cell was labelled the counted category (the agent's target),
+        # so that a one-frame false detection can be told from a repeatedly seen object
+        self._counted: int | None = None
         self.hit_frames = np.zeros((self.cells, self.cells), dtype=np.uint8)
 
     # ----------------------------------------------------------------- coordinates
-    def reset(self) -> None:
+    def reset(self, counted_category: int | None = None) -> None:
+        """Empty the map; `counted_category` (a category id, the agent's target) gets its
+        frames counted per cell (`hit_frames`, `counted_cells`)."""
         self.grid[:] = 0
         self.blocked[:] = False
         self.bbox = None
         self.mapped_categories.clear()
-        self.last_window = None
+        self._changed = None
         self.hit_frames[:] = 0
+        self._counted = counted_category
+
+    def count_category(self, category_id: int | None) -> None:
+        """Count the frames of this category from now on (the target became known)."""
+        self._counted = category_id
 
     @property
-    def obstacles(self) -> np.ndarray:
+    def obstacles(self) -> AnyArray:
         return self.grid[OBSTACLES]
 
     @property
-    def explored(self) -> np.ndarray:
+    def explored(self) -> AnyArray:
         return self.grid[EXPLORED]
+
+    @property
+    def category_channels(self) -> AnyArray:
+        """Channels of category ids 1..C (index i holds id i + 1), a view."""
+        return self.grid[CATEGORY_OFFSET + 1 :]
+
+    # ----------------------------------------------------------------- queries
+    def window_around(self, cell: tuple[int, int], radius: int) -> Window:
+        return square_window(cell, radius, (self.cells, self.cells))
+
+    def obstacle_mask(self, window: Window, with_blocked: bool = False) -> BoolGrid:
+        """Obstacle cells of the window (a new array); with the collision marks if asked."""
+        mask: BoolGrid = crop(self.obstacles, window).astype(bool)
+        if with_blocked:
+            mask |= crop(self.blocked, window)
+        return mask
+
+    def explored_mask(self, window: Window) -> BoolGrid:
+        mask: BoolGrid = crop(self.explored, window).astype(bool)
+        return mask
+
+    def blocked_mask(self, window: Window) -> BoolGrid:
+        """Cells marked blocked by collisions in the window (a new array)."""
+        mask: BoolGrid = crop(self.blocked, window).copy()
+        return mask
+
+    def labelled_mask(self, window: Window) -> BoolGrid:
+        """Cells of the window labelled with any object category."""
+        mask: BoolGrid = crop(self.category_channels, window).any(axis=0)
+        return mask
+
+    def counted_cells(self, min_frames: int, exclude: Cells | None = None) -> Cells:
+        """(N, 2) cells (row-major order) labelled the counted category in at least
+        `min_frames` frames, without the cells in `exclude`."""
+        if (
+            self._counted is None
+            or self._counted not in self.mapped_categories
+            or self.bbox is None
+        ):
+            return np.zeros((0, 2), dtype=np.int64)
+        r0, r1, c0, c1 = self.bbox
+        seen = self.hit_frames[r0:r1, c0:c1] >= min_frames
+        if exclude is not None and exclude.shape[0]:
+            seen[exclude[:, 0] - r0, exclude[:, 1] - c0] = False
+        rows, cols = np.nonzero(seen)
+        return np.stack([rows + r0, cols + c0], axis=1)
+
+    def occupied_count(self, rows: Cells, cols: Cells) -> int:
+        """How many of these cells (those inside the map) are obstacles or collision marks."""
+        ok = (rows >= 0) & (rows < self.cells) & (cols >= 0) & (cols < self.cells)
+        r, c = rows[ok], cols[ok]
+        return int((self.obstacles[r, c].astype(bool) | self.blocked[r, c]).sum())
+
+    def take_changed_window(self) -> Window | None:
+        """The window the last update or collision mark changed, once (then None)."""
+        window, self._changed = self._changed, None
+        return window
 
     def category(self, category_id: int) -> np.ndarray:
         if not 1 <= category_id <= self.num_categories:
@@ -97,14 +167,6 @@ class SemanticMap:
         c = int(np.clip(c, 0, self.cells - 1))
         return r, c
 
-    def _window(self, r: int, c: int, radius: int) -> tuple[int, int, int, int]:
-        return (
-            max(r - radius, 0),
-            min(r + radius + 1, self.cells),
-            max(c - radius, 0),
-            min(c + radius + 1, self.cells),
-        )
-
     def _grow_bbox(self, r0: int, r1: int, c0: int, c1: int) -> None:
         if self.bbox is None:
             self.bbox = (r0, r1, c0, c1)
@@ -125,7 +187,7 @@ class SemanticMap:
         stride = cfg.pixel_stride
         pc = camera_points(depth, cam, tilt_rad, pose, stride, cfg.far_margin_m)
         ar, ac = self.pose_cell(pose)
-        r0, r1, c0, c1 = self._window(ar, ac, self.window_radius)
+        r0, r1, c0, c1 = self.window_around((ar, ac), self.window_radius)
         wh, ww = r1 - r0, c1 - c0
         n = wh * ww
 
@@ -143,7 +205,7 @@ class SemanticMap:
         explored |= self._free_rays(pc.range_m, pc.bearing, band & ~pc.far, pose, (r0, r1, c0, c1))
         self._mark_disc(explored, ar - r0, ac - c0, cfg.agent_clear_radius_m / res)
 
-        self.last_window = (r0, r1, c0, c1)
+        self._changed = (r0, r1, c0, c1)
         win = np.s_[r0:r1, c0:c1]
         np.bitwise_or(self.grid[OBSTACLES][win], obstacle.reshape(wh, ww), out=self.grid[0][win])
         np.bitwise_or(self.grid[EXPLORED][win], explored, out=self.grid[EXPLORED][win])
@@ -188,7 +250,7 @@ class SemanticMap:
                 ch = self.grid[int(cid) + CATEGORY_OFFSET]
                 np.bitwise_or(ch[r0:r1, c0:c1], hit, out=ch[r0:r1, c0:c1])
                 self.mapped_categories.add(int(cid))
-                if int(cid) == self.counted_category:
+                if int(cid) == self._counted:
                     frames = self.hit_frames[r0:r1, c0:c1]
                     frames[hit & (frames < 255)] += 1
 
@@ -236,16 +298,10 @@ class SemanticMap:
         return out
 
     @staticmethod
-    def _mark_disc(mask: np.ndarray, r: int, c: int, radius_cells: float) -> None:
-        rad = math.ceil(radius_cells)
-        rr, cc = np.ogrid[-rad : rad + 1, -rad : rad + 1]
-        disc = rr * rr + cc * cc <= radius_cells * radius_cells
-        h, w = mask.shape
-        ys, xs = np.nonzero(disc)
-        ys = ys + r - rad
-        xs = xs + c - rad
-        ok = (ys >= 0) & (ys < h) & (xs >= 0) & (xs < w)
-        mask[ys[ok], xs[ok]] = True
+    def _mark_disc(mask: BoolGrid, r: int, c: int, radius_cells: float) -> None:
+        # tolerance 0: this disc was drawn without the rounding allowance (see grid.py)
+        (r0, r1, c0, c1), sub = disc_in_window((r, c), radius_cells, mask.shape, tolerance=0.0)
+        mask[r0:r1, c0:c1] |= sub
 
     def mark_blocked(
         self, pose: AgentPose, depth_m: float, width_m: float, start_m: float = 0.0
@@ -263,7 +319,7 @@ class SemanticMap:
         ok = (rows >= 0) & (rows < self.cells) & (cols >= 0) & (cols < self.cells)
         self.blocked[rows[ok], cols[ok]] = True
         if ok.any():
-            self.last_window = (
+            self._changed = (
                 int(rows[ok].min()),
                 int(rows[ok].max()) + 1,
                 int(cols[ok].min()),

@@ -8,12 +8,6 @@ from nav_agent.planning.fmm import (
     traversable_map,
 )
 from nav_agent.planning.local_policy import (
-    FORWARD,
-    LOOK_DOWN,
-    LOOK_UP,
-    STOP,
-    TURN_LEFT,
-    TURN_RIGHT,
     heading_to,
     line_of_sight,
     local_action,
@@ -22,12 +16,6 @@ from nav_agent.planning.local_policy import (
 from nav_agent.planning.stop_rule import stop_check
 
 __all__ = [
-    "FORWARD",
-    "LOOK_DOWN",
-    "LOOK_UP",
-    "STOP",
-    "TURN_LEFT",
-    "TURN_RIGHT",
     "InflatedObstacles",
     "clear_around_agent",
     "distance_field",

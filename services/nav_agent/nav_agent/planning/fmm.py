@@ -1,9 +1,12 @@
 """Fast Marching Method (scikit-fmm) geodesic distance fields on a traversable grid.
 
-Obstacles are inflated by a disc (the agent's radius plus margin). Unknown cells are
-traversable (optimistic planning, as in SemExp). The agent's own surroundings are cleared of
-inflation (but not of real obstacles beyond its footprint) so that an agent standing close
-to a wall still has a defined distance.
+`traversable_map` is the one traversable grid, used by the agent's planner and by the tests:
+obstacles are inflated by a disc (the agent's radius plus margin); collision marks are added
+without inflation (they already lie where the body was stopped); unknown cells are
+traversable (optimistic planning, as in SemExp); the agent's own surroundings are cleared of
+inflation (but not of real obstacles beyond its footprint) so that an agent standing close to
+a wall still has a defined distance; a coarse cell is traversable when any of its fine cells
+is (so narrow doors stay open after downsampling).
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ import numpy as np
 import skfmm
 from scipy import ndimage
 
-from nav_agent.frontiers import disc
+from nav_agent.grid import disc, disc_in_window
 
 
 def downsample_any(mask: np.ndarray, factor: int) -> np.ndarray:
@@ -62,16 +65,10 @@ def clear_around_agent(
 ) -> None:
     """In place: drop inflation within `clear_radius_cells` of the agent (not real obstacles)
     and everything within `footprint_cells` (the agent stands there)."""
-    h, w = blocked.shape
-    r, c = agent
     for radius, keep_obstacles in ((clear_radius_cells, True), (footprint_cells, False)):
         if radius <= 0:
             continue
-        d = disc(radius)
-        rad = d.shape[0] // 2
-        r0, r1 = max(r - rad, 0), min(r + rad + 1, h)
-        c0, c1 = max(c - rad, 0), min(c + rad + 1, w)
-        sub = d[r0 - (r - rad) : r1 - (r - rad), c0 - (c - rad) : c1 - (c - rad)]
+        (r0, r1, c0, c1), sub = disc_in_window(agent, radius, blocked.shape)
         if keep_obstacles:
             sub = sub & ~obstacles[r0:r1, c0:c1].astype(bool)
         blocked[r0:r1, c0:c1] &= ~sub
@@ -83,19 +80,33 @@ def traversable_map(
     agent: tuple[int, int] | None = None,
     clear_radius_cells: float = 0.0,
     footprint_cells: float = 0.0,
+    *,
+    inflated: np.ndarray | None = None,
+    collision_marks: np.ndarray | None = None,
+    downsample: int = 1,
 ) -> np.ndarray:
-    """Cells the agent's centre may plan through. Around `agent`, inflation is removed within
-    `clear_radius_cells` and even mapped obstacles within `footprint_cells` (the agent stands
-    there, so they are mapping errors or collision marks under its own body)."""
+    """Cells the agent's centre may plan through (see the module docstring).
+
+    `inflated`: the obstacles already inflated by `inflation_cells` (the planner keeps them
+    for the whole map, `InflatedObstacles`), else they are inflated here. `collision_marks`
+    are obstacles that are not inflated. Around `agent`, inflation is removed within
+    `clear_radius_cells` and even obstacles within `footprint_cells` (the agent stands there,
+    so they are mapping errors or collision marks under its own body). `downsample`: block
+    size of the returned coarse grid (any traversable fine cell makes its block traversable).
+    """
     obstacles = obstacles.astype(bool)
-    inflated = (
-        ndimage.binary_dilation(obstacles, structure=disc(inflation_cells))
-        if inflation_cells > 0
-        else obstacles.copy()
-    )
+    if inflated is not None:
+        blocked = inflated.astype(bool)  # a copy: cleared around the agent below
+    elif inflation_cells > 0:
+        blocked = ndimage.binary_dilation(obstacles, structure=disc(inflation_cells))
+    else:
+        blocked = obstacles.copy()
+    if collision_marks is not None:
+        blocked |= collision_marks
+        obstacles = obstacles | collision_marks
     if agent is not None:
-        clear_around_agent(inflated, obstacles, agent, clear_radius_cells, footprint_cells)
-    return ~inflated
+        clear_around_agent(blocked, obstacles, agent, clear_radius_cells, footprint_cells)
+    return downsample_any(~blocked, downsample)
 
 
 def distance_field(traversable: np.ndarray, goal: np.ndarray, cell_size_m: float) -> np.ndarray:

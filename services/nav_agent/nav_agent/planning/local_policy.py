@@ -13,7 +13,8 @@ import math
 
 import numpy as np
 
-STOP, FORWARD, TURN_LEFT, TURN_RIGHT, LOOK_UP, LOOK_DOWN = 0, 1, 2, 3, 4, 5
+from nav_agent.contracts import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT
+from nav_agent.grid import disc_in_window
 
 
 def wrap_angle(a: float) -> float:
@@ -53,25 +54,21 @@ def local_action(
     turn_threshold_deg: float,
 ) -> tuple[int, tuple[int, int] | None]:
     """Next action and the subgoal cell; (STOP, None) when no lower cell is reachable."""
-    h, w = dist.shape
-    rad = math.ceil(lookahead_cells)
-    r, c = agent
-    r0, r1 = max(r - rad, 0), min(r + rad + 1, h)
-    c0, c1 = max(c - rad, 0), min(c + rad + 1, w)
-    rr, cc = np.mgrid[r0:r1, c0:c1]
-    in_disc = (rr - r) ** 2 + (cc - c) ** 2 <= lookahead_cells**2
-    here = dist[r, c]
+    # the look-ahead disc, without the rounding allowance (as recorded; see grid.py)
+    (r0, r1, c0, c1), in_disc = disc_in_window(agent, lookahead_cells, dist.shape, tolerance=0.0)
+    here = dist[agent]
     local = np.where(in_disc, dist[r0:r1, c0:c1], np.inf)
+    width = c1 - c0
     order = np.argsort(local, axis=None)
     for flat in order[:32]:  # the lowest few candidates, nearest-to-goal first
         v = local.flat[flat]
         if not np.isfinite(v) or v >= here:
             break
-        sub = (int(rr.flat[flat]), int(cc.flat[flat]))
+        sub = (r0 + int(flat) // width, c0 + int(flat) % width)
         if sub == agent or not line_of_sight(traversable, agent, sub):
             continue
         err = wrap_angle(heading_to(agent, sub) - heading_rad)
         if abs(err) > math.radians(turn_threshold_deg):
             return (TURN_LEFT if err > 0 else TURN_RIGHT), sub
-        return FORWARD, sub
+        return MOVE_FORWARD, sub
     return STOP, None

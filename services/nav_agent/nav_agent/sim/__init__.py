@@ -18,7 +18,8 @@ Bad input raises ``SceneError`` (names the file and the problem); a missing EGL 
 ``RendererUnavailableError`` naming the system packages to install.
 """
 
-from .config import ACTION_NAMES, SensorSpec, SimConfig
+from ..contracts import ACTION_NAMES, SensorSpec
+from .config import SimConfig
 from .env import ObjectNavEnv
 from .episodes import (
     Episode,

@@ -1,16 +1,17 @@
-"""Simulator settings: agent body, sensor, actions and episode limits (all named constants)."""
+"""Simulator settings: agent body, sensor, actions and episode limits (all named constants).
+
+The action ids and the sensor (`SensorSpec`, the camera defaults) belong to the environment
+contract and live in `nav_agent.contracts`.
+"""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-# Agent body and sensor, the Habitat ObjectNav challenge values.
+from ..contracts import CAMERA_HEIGHT_M, HFOV_DEG, MAX_DEPTH_M, MIN_DEPTH_M, SensorSpec
+
+# Agent body, the Habitat ObjectNav challenge value.
 AGENT_RADIUS_M = 0.18  # cylinder radius
-CAMERA_HEIGHT_M = 0.88  # camera above the floor
-HFOV_DEG = 79.0  # horizontal field of view
-MIN_DEPTH_M = 0.5  # depth readings are clipped to [MIN_DEPTH_M, MAX_DEPTH_M]
-MAX_DEPTH_M = 5.0
 
 # Actions.
 FORWARD_STEP_M = 0.25
@@ -23,26 +24,6 @@ MAX_EPISODE_STEPS = 500
 SUCCESS_DISTANCE_M = 1.0
 GRID_RESOLUTION_M = 0.05  # navigable grid cell size (5 cm, as the SemExp maps)
 COLLISION_SAMPLE_M = 0.025  # spacing of collision checks along a forward step
-
-ACTION_NAMES = ("stop", "move_forward", "turn_left", "turn_right", "look_up", "look_down")
-STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, LOOK_UP, LOOK_DOWN = range(6)
-
-
-@dataclass(frozen=True)
-class SensorSpec:
-    """What the agent needs to build its camera intrinsics (contract 2)."""
-
-    width: int
-    height: int
-    hfov_deg: float = HFOV_DEG
-    camera_height_m: float = CAMERA_HEIGHT_M
-    min_depth_m: float = MIN_DEPTH_M
-    max_depth_m: float = MAX_DEPTH_M
-
-    @property
-    def focal_px(self) -> float:
-        """Focal length in pixels (square pixels)."""
-        return (self.width / 2.0) / math.tan(math.radians(self.hfov_deg) / 2.0)
 
 
 @dataclass(frozen=True)

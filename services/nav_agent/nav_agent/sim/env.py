@@ -6,19 +6,17 @@ import math
 
 import numpy as np
 
-from .config import (
+from ..contracts import (
     ACTION_NAMES,
-    COLLISION_SAMPLE_M,
     LOOK_DOWN,
     LOOK_UP,
-    MAX_TILT_DEG,
     MOVE_FORWARD,
     STOP,
     TURN_LEFT,
     TURN_RIGHT,
     SensorSpec,
-    SimConfig,
 )
+from .config import COLLISION_SAMPLE_M, MAX_TILT_DEG, SimConfig
 from .episodes import Episode
 from .errors import SceneError
 from .render import get_renderer

@@ -1,0 +1,108 @@
+"""The contracts between the environment, the agent and the reasoner, as code.
+
+docs/ARCHITECTURE.md describes them in prose; the simulator (`nav_agent.sim`), the agent
+(`nav_agent.agent`) and the harness (`nav_agent.eval`) import them from here:
+
+- the action ids (Habitat ObjectNav, contract 2), defined only here;
+- `SensorSpec`, the camera an environment offers (the agent builds its intrinsics from it);
+- `Observation` and the `Environment` protocol (`sensor_spec`, `reset`, `step`): the embedded
+  simulator satisfies it, and so can a Habitat-Sim wrapper or a test fake;
+- the `ReasonerClient` protocol (contract 3): `affinity(body)` and `info()`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from nav_agent.config import ConfigError
+
+# Actions (Habitat ObjectNav ids): forward 0.25 m, turns and tilts 30 degrees.
+STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, LOOK_UP, LOOK_DOWN = range(6)
+ACTION_NAMES = ("stop", "move_forward", "turn_left", "turn_right", "look_up", "look_down")
+
+# The Habitat ObjectNav challenge camera: the defaults of SensorSpec.
+HFOV_DEG = 79.0  # horizontal field of view
+CAMERA_HEIGHT_M = 0.88  # camera above the floor
+MIN_DEPTH_M = 0.5  # depth readings are clipped to [MIN_DEPTH_M, MAX_DEPTH_M]
+MAX_DEPTH_M = 5.0
+
+# An observation: "rgb" H x W x 3 uint8, "depth" H x W x 1 float32 metres, "semantic" H x W
+# int32 category ids, "gps" (2,) float32 [forward, right] metres from the start, "compass" (1,)
+# float32 CCW radians, "objectgoal" (1,) int64 goal index (docs/ARCHITECTURE.md, contract 2).
+Observation = Mapping[str, npt.NDArray[Any]]
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """The depth/semantic camera: what the agent needs to build its camera intrinsics."""
+
+    width: int
+    height: int
+    hfov_deg: float = HFOV_DEG
+    camera_height_m: float = CAMERA_HEIGHT_M
+    min_depth_m: float = MIN_DEPTH_M
+    max_depth_m: float = MAX_DEPTH_M
+
+    def __post_init__(self) -> None:
+        if self.width <= 0 or self.height <= 0:
+            raise ConfigError(
+                f"sensor_spec width/height must be positive, got {self.width}x{self.height}"
+            )
+        if not 0.0 < self.hfov_deg < 180.0:
+            raise ConfigError(f"sensor_spec.hfov_deg must be in (0, 180), got {self.hfov_deg}")
+
+    @property
+    def focal_px(self) -> float:
+        """Focal length in pixels (square pixels)."""
+        return (self.width / 2.0) / math.tan(math.radians(self.hfov_deg) / 2.0)
+
+    @classmethod
+    def from_fields(cls, spec: object) -> SensorSpec:
+        """A SensorSpec from a mapping or any object with these fields (e.g. the sensor
+        description of another simulator); missing optional fields take the defaults."""
+        names = [f.name for f in dataclasses.fields(cls)]
+        if isinstance(spec, Mapping):
+            values = {n: spec[n] for n in names if spec.get(n) is not None}
+        else:
+            values = {n: getattr(spec, n) for n in names if getattr(spec, n, None) is not None}
+        for required in ("width", "height"):
+            if required not in values:
+                raise ConfigError(f"sensor_spec.{required} is missing")
+        return cls(**values)
+
+
+class Environment(Protocol):
+    """An ObjectNav episode (contract 2): `reset()` -> first observation, `step(action)` ->
+    (observation, done, info); `info["metrics"]` holds the episode metrics once done."""
+
+    @property
+    def sensor_spec(self) -> SensorSpec: ...
+
+    def reset(self) -> Observation: ...
+
+    def step(self, action: int) -> tuple[Observation, bool, dict[str, Any]]: ...
+
+
+class ReasonerClient(Protocol):
+    """The room reasoner as the agent and the harness use it (contract 3), over HTTP or
+    in-process: JSON bodies in, JSON bodies out; failures raise `ReasonerError`."""
+
+    def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
+        """POST /affinity."""
+        ...
+
+    def info(self) -> dict[str, Any]:
+        """GET /info (model, backend, scoring, ...)."""
+        ...
+
+
+def goal_index(obs: Observation) -> int:
+    """The episode's goal index 0..5 from `obs["objectgoal"]`."""
+    return int(np.asarray(obs["objectgoal"]).reshape(-1)[0])
