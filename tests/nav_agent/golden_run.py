@@ -281,18 +281,20 @@ def run_group(
 
 
 def platform_info() -> dict[str, Any]:
-    """What the recording (or a replay) ran on: CPU features numpy dispatches on, renderer."""
-    from numpy._core._multiarray_umath import __cpu_features__
+    """What a recording (or a replay) ran on: numpy's SIMD dispatch level and the renderer.
+
+    numpy picks its kernels by CPU level (x86-64-v2 / v3 = AVX2 / v4 = AVX-512); the agent's
+    actions are known to change with it only below v3: the tie order of `np.argsort` (the
+    local policy's and the stop rule's candidate order) differs there."""
+    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
 
     from nav_agent.sim.render import gl_context
 
     info = gl_context().info
-    wanted = ("AVX2", "FMA3", "AVX512F", "AVX512_SKX", "AVX512_ICL", "AVX512_SPR")
     return {
         "machine": platform.machine(),
-        "processor": platform.processor() or "unknown",
         "numpy": np.__version__,
-        "numpy_cpu_features": [f for f in wanted if __cpu_features__.get(f)],
+        "numpy_simd": [t for t in __cpu_dispatch__ if __cpu_features__.get(t)],
         "gl_renderer": str(info.get("GL_RENDERER")),
         "gl_version": str(info.get("GL_VERSION")),
     }

@@ -32,8 +32,14 @@ def _platform_note() -> str:
     now = g.platform_info()
     then = GOLDEN["recorded_on"]
     lines = [f"recorded on: {then}", f"replayed on: {now}"]
-    if {k: then.get(k) for k in now} != now:
-        lines.append("the platforms differ (numpy CPU dispatch / renderer): see above")
+    if then.get("numpy_simd") != now["numpy_simd"] or then.get("numpy") != now["numpy"]:
+        lines.append(
+            "numpy (version or SIMD level) differs from the recording's: below x86-64-v3 "
+            "(no AVX2) np.argsort orders ties differently and actions can change; that is "
+            "this machine, not an agent regression"
+        )
+    if then.get("gl_renderer") != now["gl_renderer"] or then.get("gl_version") != now["gl_version"]:
+        lines.append("the renderer differs from the recording's (see the first-frame checks)")
     return "\n".join(lines)
 
 
