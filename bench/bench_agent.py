@@ -22,6 +22,7 @@ import numpy as np
 
 from nav_agent.agent import HROAgent
 from nav_agent.config import AgentConfig, MapConfig
+from nav_agent.contracts import SensorSpec
 
 RESOLUTIONS = ((160, 120), (640, 480))
 MAP_SIZES_M = (24.0, 48.0)
@@ -49,16 +50,7 @@ class SyntheticEnv:
     exactly (no collisions): enough to exercise mapping, frontiers and planning."""
 
     def __init__(self, width: int, height: int) -> None:
-        from types import SimpleNamespace
-
-        self.sensor_spec = SimpleNamespace(
-            width=width,
-            height=height,
-            hfov_deg=79.0,
-            camera_height_m=0.88,
-            min_depth_m=0.5,
-            max_depth_m=5.0,
-        )
+        self.sensor_spec = SensorSpec(width, height)  # the contract's defaults: HFOV 79, 0.88 m
         f = (width / 2) / math.tan(math.radians(79.0) / 2)
         self.xz = (np.arange(width) + 0.5 - width / 2) / f
         self.yz = (np.arange(height) + 0.5 - height / 2) / f

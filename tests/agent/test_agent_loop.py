@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from fake_world import FakeWorld, two_rooms
 
-from nav_agent.agent import Goal, HROAgent
+from nav_agent.agent import Goal, HROAgent, Phase
 from nav_agent.categories import load_categories
 from nav_agent.config import AgentConfig, ConfigError, MapConfig
 from nav_agent.mapping.semantic_map import CATEGORY_OFFSET
@@ -157,10 +157,15 @@ def test_config_from_dict_names_the_bad_field():
 
 
 def _agent_with_target_ahead(cols_ahead: int, **planner) -> tuple[HROAgent, np.ndarray]:
-    """An agent at its start cell with one mapped target cell `cols_ahead` cells ahead."""
+    """An agent at its start cell, past its look around (no initial turns), with one mapped
+    target cell `cols_ahead` cells ahead."""
     env = world()
     cfg = SMALL.with_policy("nearest")
-    cfg = dataclasses.replace(cfg, planner=dataclasses.replace(cfg.planner, **planner))
+    cfg = dataclasses.replace(
+        cfg,
+        planner=dataclasses.replace(cfg.planner, **planner),
+        policy=dataclasses.replace(cfg.policy, initial_spin_turns=0),
+    )
     agent = HROAgent(cfg, None, env.sensor_spec)
     agent.reset("bed")
     r, c = agent.pose_cell
@@ -174,24 +179,24 @@ def test_stop_sight_passes_furniture_but_not_walls():
     m.grid[0, r - 2 : r + 3, c + 8 : c + 11] = 1  # the table the target stands on ...
     m.grid[CATEGORY_OFFSET + CATS.id_of("dining table"), r - 2 : r + 3, c + 8 : c + 11] = 1
     m.blocked[r - 1 : r + 2, c + 4 : c + 6] = True  # ... and a collision mark in front of it
-    assert agent._stop_check(target)[0]
+    assert agent.stop_rule.holds(agent.pose_cell, target)
     strict, _ = _agent_with_target_ahead(12, stop_sight_through_objects=False)
     strict.semantic_map.grid[:] = m.grid
     strict.semantic_map.blocked[:] = m.blocked
-    assert not strict._stop_check(target)[0]
+    assert not strict.stop_rule.holds(strict.pose_cell, target)
     m.grid[0, r - 3 : r + 4, c + 6] = 1  # an unlabelled obstacle (a wall) still hides it
-    assert not agent._stop_check(target)[0]
+    assert not agent.stop_rule.holds(agent.pose_cell, target)
 
 
 def test_target_about_to_be_rejected_stops_when_within_the_relaxed_distance():
     agent, near = _agent_with_target_ahead(16)  # 0.8 m: beyond 0.7 m, within 0.9 m
-    assert not agent._stop_check(near)[0]
-    agent.goal = Goal("target", tuple(near[0]), near)
-    agent._spin_left = 0  # past the initial look around
+    assert not agent.stop_rule.holds(agent.pose_cell, near)
+    agent.goals.set(Goal("target", tuple(near[0]), near))
     agent._drop_goal()  # e.g. the approach stalled
-    assert agent._rejected_target.shape[0] == 0
-    assert agent._choose_action() == 0 and agent.stop_reason == "target"
+    assert agent.memory.rejected.shape[0] == 0 and agent.goal is None
+    assert agent._decide() == 0 and agent.stop_reason == "target"
+    assert agent.phase is Phase.STOPPED
     agent, far = _agent_with_target_ahead(20)  # 1.0 m: rejected as before
-    agent.goal = Goal("target", tuple(far[0]), far)
+    agent.goals.set(Goal("target", tuple(far[0]), far))
     agent._drop_goal()
-    assert agent._rejected_target.shape[0] == 1 and agent.stop_reason is None
+    assert agent.memory.rejected.shape[0] == 1 and agent.stop_reason is None

@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
 
+import numpy as np
+
 NONE_ID = 0
 
 
@@ -65,6 +67,15 @@ class CategoryTable:
     def goal_id(self, goal_index: int) -> int:
         """Category id of goal index 0..5."""
         return self._index[self.goal_names[goal_index]]
+
+    def resolve_target(self, target: int | str) -> int:
+        """Category id of a goal index 0..5 (Habitat objectgoal) or of a name / alias."""
+        if isinstance(target, int | np.integer):
+            idx = int(target)
+            if not 0 <= idx < len(self.goal_names):
+                raise ValueError(f"objectgoal {idx} outside 0..{len(self.goal_names) - 1}")
+            return self.goal_id(idx)
+        return self.id_of(str(target))
 
     def procthor_id(self, object_type: str) -> int:
         """Category id for a ProcTHOR objectType; 0 for types kept only as geometry."""

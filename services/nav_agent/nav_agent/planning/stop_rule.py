@@ -3,6 +3,10 @@
 The agent believes it is next to the target when the nearest mapped target cell with a
 straight line of sight (no obstacle cell between, target cells themselves excluded) is
 within `stop_distance_m` (0.7 m by default, well inside the benchmark's 1 m success radius).
+
+`stop_check` is the rule on arrays; `StopRule` applies it to the agent's map: with
+`stop_sight_through_objects` only unlabelled obstacle cells (walls) block the line of sight,
+not cells labelled with an object (the table the target stands on) nor collision marks.
 """
 
 from __future__ import annotations
@@ -11,6 +15,9 @@ import math
 
 import numpy as np
 
+from nav_agent.config import PlannerConfig
+from nav_agent.grid import Cells
+from nav_agent.mapping.semantic_map import SemanticMap
 from nav_agent.planning.local_policy import line_of_sight
 
 
@@ -41,3 +48,34 @@ def stop_check(
         if line_of_sight(free, (r - r0, c - c0), (int(tr[i]) - r0, int(tc[i]) - c0)):
             return True, float(d[i])
     return False, float(d[order[0]])
+
+
+class StopRule:
+    """The stop rule on the agent's map, around its cell."""
+
+    def __init__(self, semantic_map: SemanticMap, config: PlannerConfig) -> None:
+        self.map = semantic_map
+        self.config = config
+
+    def holds(
+        self, agent: tuple[int, int], target: Cells, stop_distance_m: float | None = None
+    ) -> bool:
+        """Whether a target cell is within `stop_distance_m` (default: the config's) in
+        sight of the agent's cell."""
+        m, p = self.map, self.config
+        distance_m = p.stop_distance_m if stop_distance_m is None else stop_distance_m
+        res = m.config.cell_size_m
+        window = m.window_around(agent, math.ceil(distance_m / res) + 1)
+        r0, r1, c0, c1 = window
+        mask = np.zeros((r1 - r0, c1 - c0), dtype=bool)
+        near = (
+            (target[:, 0] >= r0) & (target[:, 0] < r1) & (target[:, 1] >= c0) & (target[:, 1] < c1)
+        )
+        mask[target[near, 0] - r0, target[near, 1] - c0] = True
+        obstacles = m.obstacle_mask(window)
+        if p.stop_sight_through_objects:
+            obstacles &= ~m.labelled_mask(window)
+        else:
+            obstacles |= m.blocked_mask(window)
+        local = (agent[0] - r0, agent[1] - c0)
+        return stop_check(mask, obstacles, local, res, distance_m)[0]
