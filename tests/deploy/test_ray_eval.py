@@ -38,16 +38,20 @@ def test_ray_run_matches_serial_run(tmp_path: Path, served: str) -> None:
         pytest.skip(f"{HOUSE} is not shipped")
     common: dict[str, Any] = {
         "policy": "hro",
-        "houses": HOUSE,
-        "episodes_per_house": EPISODES,
-        "max_episodes": EPISODES,
-        "max_steps": MAX_STEPS,
-        "reasoner_url": served,
-        "quiet": True,
+        "source": harness.SourceSettings(
+            houses=HOUSE, episodes_per_house=EPISODES, max_episodes=EPISODES, max_steps=MAX_STEPS
+        ),
+        "reasoner": harness.ReasonerSettings(url=served),
     }
-    serial = harness.run_evaluation(harness.RunSpec(out_dir=tmp_path / "serial", **common))
+    serial = harness.run_evaluation(
+        harness.RunSpec(outputs=harness.OutputSettings(tmp_path / "serial", quiet=True), **common)
+    )
     on_ray = harness.run_evaluation(
-        harness.RunSpec(out_dir=tmp_path / "ray", ray_address="local", **common)
+        harness.RunSpec(
+            outputs=harness.OutputSettings(tmp_path / "ray", quiet=True),
+            executor=harness.ExecutorSettings(ray_address="local"),
+            **common,
+        )
     )
     assert serial["episodes"] == on_ray["episodes"] == EPISODES
     expected, got = _records(tmp_path / "serial"), _records(tmp_path / "ray")

@@ -6,23 +6,25 @@ from pathlib import Path
 import pytest
 
 from nav_agent.eval.cli import eval_main
-from nav_agent.eval.harness import RunSpec, run_evaluation
+from nav_agent.eval.harness import (
+    ExecutorSettings,
+    OutputSettings,
+    RunSpec,
+    SourceSettings,
+    run_evaluation,
+)
 from nav_agent.eval.results_file import read_records
 
 HOUSES = Path(__file__).resolve().parents[2] / "services/nav_agent/nav_agent/data/houses"
 
 
-def spec(out: Path, **kw) -> RunSpec:
-    base = dict(
-        out_dir=out,
+def spec(out: Path, max_episodes: int = 2, workers: int = 1) -> RunSpec:
+    return RunSpec(
         policy="nearest",
-        houses=HOUSES,
-        episodes_per_house=1,
-        max_episodes=2,
-        quiet=True,
+        source=SourceSettings(houses=HOUSES, episodes_per_house=1, max_episodes=max_episodes),
+        executor=ExecutorSettings(workers=workers),
+        outputs=OutputSettings(out_dir=out, quiet=True),
     )
-    base.update(kw)
-    return RunSpec(**base)
 
 
 def comparable(path: Path) -> list[dict]:
@@ -92,23 +94,23 @@ def test_cli_usage_errors_name_the_flag(tmp_path, capsys, argv, message):
 def test_ctrl_c_keeps_finished_episodes_and_writes_the_summary(tmp_path, monkeypatch):
     from nav_agent.eval import harness
 
-    real = harness._run_job
+    real = harness.WorkerContext.run_job
     calls = {"n": 0}
 
-    def interrupted_after_one(job):
+    def interrupted_after_one(self, job):
         calls["n"] += 1
         if calls["n"] == 2:
             raise KeyboardInterrupt
-        return real(job)
+        return real(self, job)
 
-    monkeypatch.setattr(harness, "_run_job", interrupted_after_one)
+    monkeypatch.setattr(harness.WorkerContext, "run_job", interrupted_after_one)
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
         run_evaluation(spec(out, max_episodes=2))
     assert len(read_records(out / "episodes.jsonl")) == 1
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] and not summary["complete"] and summary["episodes"] == 1
-    monkeypatch.setattr(harness, "_run_job", real)
+    monkeypatch.setattr(harness.WorkerContext, "run_job", real)
     resumed = run_evaluation(spec(out, max_episodes=2))
     assert resumed["episodes"] == 2 and resumed["complete"]
 

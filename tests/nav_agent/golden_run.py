@@ -207,8 +207,6 @@ class RecordingEnv:
     def __init__(self, env: ObjectNavEnv, agent: HROAgent) -> None:
         self.env = env
         self.agent = agent
-        self.episode = env.episode
-        self.scene = env.scene
         self.actions: list[int] = []
         self.checks: list[str] = []
         self.first_frame = ""
@@ -256,7 +254,7 @@ def run_group(
             agent = HROAgent(agent_config(group), reasoner, env.sensor_spec)
         first_request = len(reasoner.bodies) if reasoner is not None else 0
         rec = RecordingEnv(env, agent)
-        record = run_episode(rec, agent, policy=group.policy)  # type: ignore[arg-type]
+        record = run_episode(rec, agent, episode, policy=group.policy)
         bodies = reasoner.bodies[first_request:] if reasoner is not None else []
         result = {k: _rounded(v) for k, v in record.to_json().items() if k != "wall_s"}
         summary = {k: _rounded(v) for k, v in agent.summary().items()}

@@ -114,10 +114,11 @@ def test_hro_eval_takes_the_key_from_flag_or_env(monkeypatch) -> None:
 
     base = ["--houses", ".", "--out", "x", "--reasoner-url", "http://127.0.0.1:1"]
     args = eval_parser().parse_args([*base, "--reasoner-api-key", "flag-key"])
-    assert spec_from_args(args, "hro").reasoner_api_key == "flag-key"
+    assert spec_from_args(args, "hro").reasoner.api_key == "flag-key"
     monkeypatch.setenv("HRO_API_KEY", "env-key")
     spec = spec_from_args(eval_parser().parse_args(base), "hro")
-    assert spec.reasoner_api_key == "env-key" and "env-key" not in repr(spec)
+    assert spec.reasoner.api_key == "env-key" and "env-key" not in repr(spec)
+    assert spec.settings_json()["reasoner"]["api_key"] == "(set)"
 
 
 def test_rate_limit_gives_429_with_retry_after() -> None:

@@ -21,14 +21,16 @@ from nav_agent.eval.cli_args import (
     parse_resolution,
     validate,
 )
-from nav_agent.eval.harness import (
-    API_KEY_ENV,
-    EPISODES_SPEC,
-    RunSpec,
-    load_source,
-    run_evaluation,
-)
+from nav_agent.eval.harness import API_KEY_ENV, EPISODES_SPEC, load_source, run_evaluation
 from nav_agent.eval.local_service import LocalReasonerService
+from nav_agent.eval.run_spec import (
+    ExecutorSettings,
+    OutputSettings,
+    ReasonerSettings,
+    RunSpec,
+    SensorSettings,
+    SourceSettings,
+)
 from nav_agent.eval.summary import plot_per_category
 from nav_agent.policies import LM_POLICIES
 from nav_agent.sim import SceneError
@@ -40,43 +42,43 @@ def spec_from_args(args: argparse.Namespace, policy: str) -> RunSpec:
     width, height = parse_resolution(args.resolution)
     settings = {k: getattr(args, k) for k in ("backend", "model", "scoring")}
     return RunSpec(
-        out_dir=args.out,
         policy=policy,
-        houses=args.houses,
-        episodes_per_house=args.episodes_per_house,
-        seed=args.seed,
-        min_geodesic_m=args.min_geodesic,
-        gibson_maps=args.gibson_maps,
-        gibson_episodes=args.gibson_episodes,
-        max_episodes=args.max_episodes,
-        reasoner_url=args.reasoner_url,
-        reasoner_api_key=args.reasoner_api_key or os.environ.get(API_KEY_ENV) or None,
-        reasoner_settings={k: v for k, v in settings.items() if v is not None},
-        workers=args.workers,
-        ray_address=args.ray,
-        semantic=args.semantic,
-        video=args.video,
-        video_limit=args.video_limit,
-        width=width,
-        height=height,
-        max_steps=args.max_steps,
-        quiet=args.quiet,
+        source=SourceSettings(
+            houses=args.houses,
+            episodes_per_house=args.episodes_per_house,
+            seed=args.seed,
+            min_geodesic_m=args.min_geodesic,
+            gibson_maps=args.gibson_maps,
+            gibson_episodes=args.gibson_episodes,
+            max_episodes=args.max_episodes,
+            max_steps=args.max_steps,
+        ),
+        reasoner=ReasonerSettings(
+            url=args.reasoner_url,
+            api_key=args.reasoner_api_key or os.environ.get(API_KEY_ENV) or None,
+            settings={k: v for k, v in settings.items() if v is not None},
+        ),
+        executor=ExecutorSettings(workers=args.workers, ray_address=args.ray),
+        sensor=SensorSettings(semantic=args.semantic, width=width, height=height),
+        outputs=OutputSettings(
+            out_dir=args.out, video=args.video, video_limit=args.video_limit, quiet=args.quiet
+        ),
     )
 
 
 @contextlib.contextmanager
 def shared_reasoner(spec: RunSpec, needs_lm: bool) -> Iterator[RunSpec]:
     """Several processes share one reasoner: start a loopback service unless given a URL."""
-    parallel = spec.workers > 1 or spec.ray_address is not None
-    if not needs_lm or spec.reasoner_url is not None or not parallel:
+    parallel = spec.executor.workers > 1 or spec.executor.ray_address is not None
+    if not needs_lm or spec.reasoner.url is not None or not parallel:
         yield spec
         return
     extra: list[str] = []
-    for key, value in spec.reasoner_settings.items():
+    for key, value in spec.reasoner.settings.items():
         extra += [f"--{key}", str(value)]
     with LocalReasonerService(spec.out_dir / "reasoner.log", extra) as url:
-        log.info("started a local reasoner at %s for %d workers", url, spec.workers)
-        yield replace(spec, reasoner_url=url)
+        log.info("started a local reasoner at %s for %d workers", url, spec.executor.workers)
+        yield replace(spec, reasoner=replace(spec.reasoner, url=url))
 
 
 def _print_summary(summary: dict[str, Any], out_dir: Path) -> None:
@@ -116,21 +118,21 @@ def run_compare(base: RunSpec, policies: list[str]) -> int:
     base.out_dir.mkdir(parents=True, exist_ok=True)
     # One episode list for all policies: ProcTHOR lists are generated once, here (Gibson
     # episodes come from their files and need nothing).
-    if base.houses is not None:
-        load_source(replace(base, max_episodes=None))
+    if base.source.houses is not None:
+        load_source(replace(base, source=replace(base.source, max_episodes=None)))
     shared = base.out_dir / EPISODES_SPEC
     summaries: dict[str, dict[str, Any]] = {}
     for policy in policies:
         spec = replace(
             base,
             policy=policy,
-            out_dir=base.out_dir / policy,
-            episodes_file=shared if shared.exists() else None,
+            outputs=replace(base.outputs, out_dir=base.out_dir / policy),
+            source=replace(base.source, episodes_file=shared if shared.exists() else None),
         )
         print(f"== policy {policy}")
         summaries[policy] = run_evaluation(spec)
     (base.out_dir / "comparison.json").write_text(json.dumps(summaries, indent=2) + "\n")
-    table = comparison_markdown(summaries, semantic=base.semantic)
+    table = comparison_markdown(summaries, semantic=base.sensor.semantic)
     (base.out_dir / "comparison.md").write_text(table)
     plot_per_category(summaries, base.out_dir / "per_category.png")
     print(table)

@@ -5,10 +5,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from nav_agent.eval.run_spec import (
+    DEFAULT_EPISODES_PER_HOUSE,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_MIN_GEODESIC_M,
+    DEFAULT_RESOLUTION,
+)
+
 POLICIES = ("hro", "object", "rt", "nearest", "random")
-DEFAULT_EPISODES_PER_HOUSE = 3
 DEFAULT_SEED = 0
-DEFAULT_MIN_GEODESIC_M = 1.0  # the generator's lower bound (issue 3: 1 m to 30 m)
 MAX_MIN_GEODESIC_M = 25.0  # leaves a 5 m band below the generator's 30 m upper bound
 
 
@@ -66,8 +71,12 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--video-limit", type=int, default=None, metavar="N", help="GIFs for the first N only"
     )
-    parser.add_argument("--resolution", default="160x120", help="sensor WIDTHxHEIGHT")
-    parser.add_argument("--max-steps", type=int, default=500)
+    parser.add_argument(
+        "--resolution",
+        default=f"{DEFAULT_RESOLUTION[0]}x{DEFAULT_RESOLUTION[1]}",
+        help="sensor WIDTHxHEIGHT",
+    )
+    parser.add_argument("--max-steps", type=int, default=DEFAULT_MAX_STEPS)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

@@ -14,10 +14,17 @@ import time
 from importlib import resources
 from pathlib import Path
 
-import httpx
-
-from nav_agent.eval.harness import VIDEO_DIR, RunSpec, run_evaluation
+from nav_agent.config import ReasonerClientConfig
+from nav_agent.eval.harness import VIDEO_DIR, run_evaluation
 from nav_agent.eval.local_service import LocalReasonerService
+from nav_agent.eval.run_spec import (
+    OutputSettings,
+    ReasonerSettings,
+    RunSpec,
+    SensorSettings,
+    SourceSettings,
+)
+from nav_agent.reasoner_client import HTTPReasonerClient
 
 DEMO_EPISODES_PER_HOUSE = 1  # one episode in each of the five shipped houses
 DEMO_VIDEOS = 1  # GIF of the first episode only (GIF writing costs ~1 s per 100 frames)
@@ -36,22 +43,19 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     print("== starting the room reasoner on loopback (first run converts the packaged LM)")
     with LocalReasonerService(args.out / "reasoner.log") as url:
-        info = httpx.get(f"{url}/info", timeout=10).json()
+        with HTTPReasonerClient(ReasonerClientConfig(base_url=url)) as client:
+            info = client.info()
         print(
             f"   {url}: backend {info.get('backend')}, model {info.get('model')}, "
             f"scoring {info.get('scoring')}"
         )
         print(f"== running policy {args.policy} on the shipped houses in {houses}")
         spec = RunSpec(
-            out_dir=args.out,
             policy=args.policy,
-            houses=houses,
-            episodes_per_house=args.episodes_per_house,
-            reasoner_url=url,
-            video=True,
-            video_limit=DEMO_VIDEOS,
-            width=DEMO_RESOLUTION[0],
-            height=DEMO_RESOLUTION[1],
+            source=SourceSettings(houses=houses, episodes_per_house=args.episodes_per_house),
+            reasoner=ReasonerSettings(url=url),
+            sensor=SensorSettings(width=DEMO_RESOLUTION[0], height=DEMO_RESOLUTION[1]),
+            outputs=OutputSettings(out_dir=args.out, video=True, video_limit=DEMO_VIDEOS),
         )
         run_evaluation(spec)
     print((args.out / "summary.md").read_text())

@@ -1,4 +1,8 @@
-"""Run one episode: env and agent in a loop until the env says done; optional GIF."""
+"""Run one episode: env and agent in a loop until the env says done; optional GIF.
+
+The env is anything that satisfies `nav_agent.contracts.Environment` (the embedded simulator,
+a Habitat-Sim wrapper); the video needs the embedded simulator (it draws the top-down map).
+"""
 
 from __future__ import annotations
 
@@ -10,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from nav_agent.agent import HROAgent
+from nav_agent.contracts import STOP, Environment, Observation, goal_index
 from nav_agent.eval.records import EpisodeRecord, classify_failure, scene_label
 from nav_agent.sim import Episode, EpisodeRecorder, ObjectNavEnv
 
@@ -27,7 +32,9 @@ def start_frame_to_world(
     return x0 + forward * fx + left * lx, z0 + forward * fz + left * lz
 
 
-def _cells_to_world(agent: HROAgent, episode: Episode, cells: list[tuple[int, int]]) -> list:
+def _cells_to_world(
+    agent: HROAgent, episode: Episode, cells: list[tuple[int, int]]
+) -> list[tuple[float, float]]:
     if not cells:
         return []
     rows = np.array([c[0] for c in cells])
@@ -38,28 +45,36 @@ def _cells_to_world(agent: HROAgent, episode: Episode, cells: list[tuple[int, in
 
 
 def run_episode(
-    env: ObjectNavEnv,
+    env: Environment,
     agent: HROAgent,
+    episode: Episode,
     *,
     policy: str,
     video_path: Path | None = None,
 ) -> EpisodeRecord:
-    episode = env.episode
+    """Reset env and agent, step until done and return the episode's record."""
+    recorder = None
+    if video_path is not None:
+        if not isinstance(env, ObjectNavEnv):
+            raise ValueError("episode videos need the embedded simulator (nav_agent.sim)")
+        recorder = EpisodeRecorder(env.scene, episode.goal)
     started = time.perf_counter()
     obs = env.reset()
-    agent.reset(int(obs["objectgoal"][0]), seed=_episode_seed(episode))
-    recorder = EpisodeRecorder(env.scene, episode.goal) if video_path is not None else None
+    agent.reset(goal_index(obs), seed=_episode_seed(episode))
     done = False
     called_stop = False
     info: dict[str, Any] = {}
+    steps = 0
     while not done:
         action = agent.act(obs)
-        called_stop = action == 0
+        called_stop = action == STOP
         obs, done, info = env.step(action)
-        if recorder is not None and env.steps % VIDEO_EVERY_N_STEPS == 0:
+        steps += 1
+        if recorder is not None and steps % VIDEO_EVERY_N_STEPS == 0:
+            assert isinstance(env, ObjectNavEnv)
             _add_frame(recorder, env, agent, episode, obs)
     metrics = info["metrics"]
-    if recorder is not None:
+    if recorder is not None and video_path is not None:
         recorder.save_gif(video_path)
     success = bool(metrics["success"])
     return EpisodeRecord(
@@ -93,7 +108,7 @@ def _add_frame(
     env: ObjectNavEnv,
     agent: HROAgent,
     episode: Episode,
-    obs: dict[str, Any],
+    obs: Observation,
 ) -> None:
     frontier_cells = [f.point for f in agent.frontiers]
     goal_cells = [agent.goal.point] if agent.goal is not None else []
@@ -103,6 +118,6 @@ def _add_frame(
         obs["rgb"],
         env.trajectory,
         env.pose,
-        frontiers=[(x, z) for x, z in frontiers],
+        frontiers=frontiers,
         chosen_goal=chosen[0] if chosen else None,
     )

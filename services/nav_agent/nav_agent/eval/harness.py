@@ -1,16 +1,18 @@
 """The evaluation run: episodes from a source, a policy, an executor, results and summary.
 
 ``run_evaluation(RunSpec)`` is what ``hro-eval`` calls; ``hro-compare`` calls it once per
-policy on the same episode list. Worker processes rebuild scenes and the agent from the
-picklable ``RunSpec`` (``_worker_init``), so results do not depend on the worker count.
+policy on the same episode list. Each worker holds a `WorkerContext`, rebuilt from the
+picklable ``RunSpec`` (so results do not depend on the worker count): the scenes and
+episodes of the source, the reasoner client and the agent, and the env factory (the embedded
+simulator by default; any `nav_agent.contracts.Environment` works). A serial run calls its
+context directly; a process pool or Ray holds one context per worker process.
 """
 
 from __future__ import annotations
 
 import json
 import logging
-from collections.abc import Container, Iterator
-from dataclasses import asdict, dataclass, field
+from collections.abc import Callable, Container, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -18,13 +20,21 @@ from tqdm import tqdm
 
 from nav_agent.agent import HROAgent
 from nav_agent.config import AgentConfig, ReasonerClientConfig
+from nav_agent.contracts import Environment, ReasonerClient
 from nav_agent.eval.episode_loop import run_episode
 from nav_agent.eval.executors import Executor, ProcessExecutor, SerialExecutor
-from nav_agent.eval.records import EpisodeRecord, scene_label
+from nav_agent.eval.records import EpisodeKey, EpisodeRecord, episode_key
 from nav_agent.eval.results_file import ResultsWriter, read_records
+from nav_agent.eval.run_spec import (
+    ExecutorSettings,
+    OutputSettings,
+    ReasonerSettings,
+    RunSpec,
+    SensorSettings,
+    SourceSettings,
+)
 from nav_agent.eval.summary import summarise, write_summary
-from nav_agent.policies import LM_POLICIES
-from nav_agent.reasoner_client import HTTPReasonerClient, InProcessReasonerClient
+from nav_agent.reasoner_client import HTTPReasonerClient, InProcessReasonerClient, ReasonerError
 from nav_agent.sim import (
     Episode,
     ObjectNavEnv,
@@ -41,6 +51,23 @@ from nav_agent.sim import (
 )
 from nav_agent.sim.procthor import house_files
 
+__all__ = [
+    "API_KEY_ENV",
+    "EPISODES_SPEC",
+    "NOISY_SEMANTIC_RATES",
+    "RESULTS",
+    "VIDEO_DIR",
+    "ExecutorSettings",
+    "OutputSettings",
+    "ReasonerSettings",
+    "RunSpec",
+    "SensorSettings",
+    "SourceSettings",
+    "WorkerContext",
+    "load_source",
+    "run_evaluation",
+]
+
 log = logging.getLogger(__name__)
 
 EPISODES_SPEC = "episodes_spec.json"
@@ -50,39 +77,9 @@ VIDEO_DIR = "videos"
 NOISY_SEMANTIC_RATES = {"drop_rate": 0.2, "confuse_rate": 0.1, "invent_rate": 0.2}
 # Environment variable holding the reasoner's API key (the service reads the same one).
 API_KEY_ENV = "HRO_API_KEY"
+UNREACHABLE_INFO = {"model": "unknown (reasoner unreachable)", "backend": "unknown"}
 
-
-@dataclass(frozen=True)
-class RunSpec:
-    """Everything a worker needs to rebuild its scenes, env and agent (picklable)."""
-
-    out_dir: Path
-    policy: str = "hro"
-    houses: Path | None = None
-    episodes_per_house: int = 3
-    seed: int = 0
-    min_geodesic_m: float = 1.0  # generated episodes: shortest start-to-goal geodesic
-    gibson_maps: Path | None = None
-    gibson_episodes: Path | None = None
-    max_episodes: int | None = None
-    episodes_file: Path | None = None  # a stored episode list to use instead of generating
-    reasoner_url: str | None = None  # None: in-process reasoner (LM policies only)
-    reasoner_api_key: str | None = field(default=None, repr=False)  # never written to run.json
-    reasoner_settings: dict[str, Any] = field(default_factory=dict)  # backend/model/scoring
-    workers: int = 1
-    ray_address: str | None = None  # "local" or a cluster address
-    semantic: str = "gt"
-    video: bool = False
-    video_limit: int | None = None  # GIFs for the first N episodes of the list only
-    width: int = 160
-    height: int = 120
-    max_steps: int = 500
-    quiet: bool = False
-    agent_overrides: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def uses_reasoner(self) -> bool:
-        return self.policy in LM_POLICIES
+EnvFactory = Callable[[Scene, Episode], Environment]
 
 
 # --------------------------------------------------------------------------- episodes
@@ -96,22 +93,25 @@ def load_source(
     house is usable."""
     quiet = problems is None  # workers re-load the source: the run itself has logged it
     problems = [] if problems is None else problems
-    if spec.gibson_maps is not None:
-        assert spec.gibson_episodes is not None
-        scenes, episodes = load_gibson(spec.gibson_maps, spec.gibson_episodes)
+    src = spec.source
+    if src.gibson_maps is not None:
+        if src.gibson_episodes is None:
+            raise SceneError(src.gibson_maps, "Gibson maps need their episode folder too")
+        scenes, episodes = load_gibson(src.gibson_maps, src.gibson_episodes)
     else:
-        assert spec.houses is not None
-        scenes = _load_houses_reporting(spec.houses, problems, quiet)
-        stored = spec.episodes_file or spec.out_dir / EPISODES_SPEC
+        if src.houses is None:
+            raise SceneError(spec.out_dir, "the run has no episode source (houses or Gibson)")
+        scenes = _load_houses_reporting(src.houses, problems, quiet)
+        stored = src.episodes_file or spec.out_dir / EPISODES_SPEC
         if stored.exists():
             episodes = load_episodes(stored)
         else:
-            generated = _generate_reporting(scenes, spec, problems, quiet)
-            episodes = select_per_scene(generated, spec.episodes_per_house, spec.seed)
+            generated = _generate_reporting(scenes, src, problems, quiet)
+            episodes = select_per_scene(generated, src.episodes_per_house, src.seed)
             spec.out_dir.mkdir(parents=True, exist_ok=True)
             save_episodes(stored, episodes)
-    if spec.max_episodes is not None:
-        episodes = episodes[: spec.max_episodes]
+    if src.max_episodes is not None:
+        episodes = episodes[: src.max_episodes]
     return scene_index(scenes), episodes
 
 
@@ -133,7 +133,7 @@ def _load_houses_reporting(path: Path, problems: list[str], quiet: bool) -> list
 
 
 def _generate_reporting(
-    scenes: list[Scene], spec: RunSpec, problems: list[str], quiet: bool
+    scenes: list[Scene], src: SourceSettings, problems: list[str], quiet: bool
 ) -> list[Episode]:
     """Episodes per scene; a scene whose geometry cannot be built (no navigable cell, bad
     layout) or that yields no episode is reported and left out."""
@@ -141,7 +141,7 @@ def _generate_reporting(
     for scene in scenes:
         try:
             found = generate_episodes(
-                [scene], spec.episodes_per_house, spec.seed, min_geodesic_m=spec.min_geodesic_m
+                [scene], src.episodes_per_house, src.seed, min_geodesic_m=src.min_geodesic_m
             )
         except SceneError as exc:
             problems.append(f"house skipped: {exc}")
@@ -163,22 +163,10 @@ def _generate_reporting(
 
 
 # --------------------------------------------------------------------------- workers
-@dataclass
-class _WorkerState:
-    spec: RunSpec
-    scenes: dict[tuple[str, int], Scene]
-    episodes: dict[tuple[str, int, str], Episode]
-    agent: HROAgent | None = None
-    in_process: Any = None  # the InProcessReasoner, when the LM runs in this process
-    order: dict[tuple[str, int, str], int] = field(default_factory=dict)  # position in the list
-
-
-_STATE: _WorkerState | None = None
-
-
-def _agent_config(spec: RunSpec) -> AgentConfig:
+def agent_config(spec: RunSpec) -> AgentConfig:
+    """The agent's configuration for the run: defaults, `--semantic noisy`, the overrides."""
     raw = AgentConfig().to_dict()
-    if spec.semantic == "noisy":
+    if spec.sensor.semantic == "noisy":
         raw["noise"].update(NOISY_SEMANTIC_RATES)
     for dotted, value in spec.agent_overrides.items():  # "section.key" overrides win
         section, _, key = dotted.partition(".")
@@ -187,96 +175,129 @@ def _agent_config(spec: RunSpec) -> AgentConfig:
     return AgentConfig.from_dict(raw)
 
 
-def _make_reasoner(spec: RunSpec) -> Any:
+def make_reasoner_client(spec: RunSpec) -> ReasonerClient | None:
+    """The run's reasoner client: the service at the URL, else the LM in this process."""
     if not spec.uses_reasoner:
         return None
-    if spec.reasoner_url is not None:
-        return HTTPReasonerClient(
-            ReasonerClientConfig(base_url=spec.reasoner_url, api_key=spec.reasoner_api_key)
-        )
+    r = spec.reasoner
+    if r.url is not None:
+        return HTTPReasonerClient(ReasonerClientConfig(base_url=r.url, api_key=r.api_key))
     from room_reasoner.config import Settings
     from room_reasoner.inprocess import InProcessReasoner
 
-    settings = Settings.from_env().with_overrides(**spec.reasoner_settings)
-    return InProcessReasoner(settings)
+    settings = Settings.from_env().with_overrides(**r.settings)
+    return InProcessReasonerClient(reasoner=InProcessReasoner(settings))
 
 
-def _worker_init(spec: RunSpec) -> None:
-    global _STATE
-    scenes, episodes = load_source(spec)
-    index = {(ep.scene, ep.floor_id, str(ep.episode_id)): ep for ep in episodes}
-    order = {key: i for i, key in enumerate(index)}
-    _STATE = _WorkerState(spec=spec, scenes=scenes, episodes=index, order=order)
+class WorkerContext:
+    """One worker's scenes, episodes, reasoner client and agent (built at the first episode
+    and reused), and the env factory."""
 
+    def __init__(self, spec: RunSpec, make_env: EnvFactory | None = None) -> None:
+        self.spec = spec
+        self.scenes, episodes = load_source(spec)
+        self.episodes = {episode_key(ep): ep for ep in episodes}
+        self.order = {key: i for i, key in enumerate(self.episodes)}  # position in the list
+        self.make_env: EnvFactory = make_env or self.simulator_env
+        self.client: ReasonerClient | None = None
+        self.agent: HROAgent | None = None
 
-def _agent(state: _WorkerState, env: ObjectNavEnv) -> HROAgent:
-    if state.agent is None:
-        config = _agent_config(state.spec)
-        reasoner = _make_reasoner(state.spec)
-        if reasoner is not None and not isinstance(reasoner, HTTPReasonerClient):
-            state.in_process = reasoner
-            reasoner = InProcessReasonerClient(reasoner=reasoner)
-        state.agent = HROAgent(config, reasoner, env.sensor_spec)
-    return state.agent
+    def simulator_env(self, scene: Scene, episode: Episode) -> Environment:
+        sensor, steps = self.spec.sensor, self.spec.source.max_steps
+        config = SimConfig(width=sensor.width, height=sensor.height, max_steps=steps)
+        return ObjectNavEnv(scene, episode, config)
 
+    def _agent(self, env: Environment) -> HROAgent:
+        if self.agent is None:
+            self.client = make_reasoner_client(self.spec)
+            self.agent = HROAgent(agent_config(self.spec), self.client, env.sensor_spec)
+        return self.agent
 
-def _run_job(job: tuple[str, int, str]) -> dict[str, Any]:
-    """One episode in the worker; returns the record (or an error) as a JSON dict."""
-    state = _STATE
-    if state is None:
-        raise RuntimeError("worker not initialised")
-    spec = state.spec
-    episode = state.episodes[job]
-    scene = state.scenes[(episode.scene, episode.floor_id)]
-    config = SimConfig(width=spec.width, height=spec.height, max_steps=spec.max_steps)
-    env = ObjectNavEnv(scene, episode, config)
-    video = None
-    if spec.video and (spec.video_limit is None or state.order[job] < spec.video_limit):
+    def _video_path(self, key: EpisodeKey, episode: Episode) -> Path | None:
+        out = self.spec.outputs
+        if not out.video or (out.video_limit is not None and self.order[key] >= out.video_limit):
+            return None
         name = f"{episode.scene}_{episode.episode_id}".replace(":", "_").replace("/", "_")
-        video = spec.out_dir / VIDEO_DIR / f"{name}.gif"
-    try:
-        record = run_episode(env, _agent(state, env), policy=spec.policy, video_path=video)
-    except SceneError as exc:  # a broken episode is reported; the others go on
-        return {"job": list(job), "error": str(exc)}
-    return {"job": list(job), "record": record.to_json()}
+        return out.out_dir / VIDEO_DIR / f"{name}.gif"
+
+    def run_job(self, key: EpisodeKey) -> dict[str, Any]:
+        """One episode; returns its record (or the error) as a JSON dict."""
+        episode = self.episodes[key]
+        env = self.make_env(self.scenes[episode.key], episode)
+        video = self._video_path(key, episode)
+        try:
+            record = run_episode(
+                env, self._agent(env), episode, policy=self.spec.policy, video_path=video
+            )
+        except SceneError as exc:  # a broken episode is reported; the others go on
+            return {"job": list(key), "error": str(exc)}
+        return {"job": list(key), "record": record.to_json()}
+
+    def reasoner_info(self) -> dict[str, str] | None:
+        """Model and backend from this worker's client; None before the first LM episode."""
+        if self.client is None:
+            return None
+        return _info_of(self.client)
+
+
+# The context of this worker process, for process pools and Ray (which call module-level
+# functions); a serial run holds its context itself and never sets it.
+_pool_context: WorkerContext | None = None
+
+
+def _init_pool_worker(spec: RunSpec) -> None:
+    global _pool_context
+    _pool_context = WorkerContext(spec)
+
+
+def _run_pool_job(key: EpisodeKey) -> dict[str, Any]:
+    if _pool_context is None:
+        raise RuntimeError("worker not initialised")
+    return _pool_context.run_job(key)
 
 
 # --------------------------------------------------------------------------- the run
-def _executor(spec: RunSpec) -> Executor:
-    if spec.ray_address is not None:
+def _executor(spec: RunSpec) -> tuple[Executor, Callable[[EpisodeKey], Any], WorkerContext | None]:
+    """The executor, the job function it runs and (for a serial run) the context."""
+    ex = spec.executor
+    if ex.ray_address is not None:
         from nav_agent.eval.ray_executor import RayExecutor
 
-        address = None if spec.ray_address == "local" else spec.ray_address
-        return RayExecutor(
+        address = None if ex.ray_address == "local" else ex.ray_address
+        ray = RayExecutor(
             address,
-            num_cpus=spec.workers if address is None else None,
-            initializer=_worker_init,
+            num_cpus=ex.workers if address is None else None,
+            initializer=_init_pool_worker,
             initargs=(spec,),
         )
-    if spec.workers == 1:
-        _worker_init(spec)
-        return SerialExecutor()
-    return ProcessExecutor(spec.workers, initializer=_worker_init, initargs=(spec,))
+        return ray, _run_pool_job, None
+    if ex.workers == 1:
+        context = WorkerContext(spec)
+        return SerialExecutor(), context.run_job, context
+    pool = ProcessExecutor(ex.workers, initializer=_init_pool_worker, initargs=(spec,))
+    return pool, _run_pool_job, None
 
 
-def _reasoner_info(spec: RunSpec) -> dict[str, str]:
-    """Model and backend for the summary, from the service or the in-process reasoner."""
+def _info_of(client: ReasonerClient) -> dict[str, str]:
+    try:
+        info = client.info()
+    except ReasonerError:
+        return dict(UNREACHABLE_INFO)
+    return {"model": str(info.get("model")), "backend": str(info.get("backend"))}
+
+
+def reasoner_info(spec: RunSpec, context: WorkerContext | None) -> dict[str, str]:
+    """Model and backend for the summary, through a reasoner client: the service's GET /info
+    (a fresh client, not one in cooldown), or the in-process reasoner of a serial run."""
     if not spec.uses_reasoner:
         return {"model": "none", "backend": "none"}
-    if spec.reasoner_url is not None:
-        import httpx
-
-        try:
-            headers = {"X-API-Key": spec.reasoner_api_key} if spec.reasoner_api_key else {}
-            url = f"{spec.reasoner_url.rstrip('/')}/info"
-            info = httpx.get(url, timeout=10.0, headers=headers).json()
-            return {"model": str(info.get("model")), "backend": str(info.get("backend"))}
-        except (httpx.HTTPError, ValueError):
-            return {"model": "unknown (reasoner unreachable)", "backend": "unknown"}
-    state = _STATE
-    if state is not None and state.in_process is not None:
-        info = state.in_process.info()
-        return {"model": str(info.get("model")), "backend": str(info.get("backend"))}
+    r = spec.reasoner
+    if r.url is not None:
+        with HTTPReasonerClient(ReasonerClientConfig(base_url=r.url, api_key=r.api_key)) as c:
+            return _info_of(c)
+    info = context.reasoner_info() if context is not None else None
+    if info is not None:
+        return info
     previous = spec.out_dir / "summary.json"  # a resumed run with nothing left to do
     if previous.exists():
         try:
@@ -287,15 +308,11 @@ def _reasoner_info(spec: RunSpec) -> dict[str, str]:
     return {"model": "unknown", "backend": "in-process"}
 
 
-def _record_key(episode: Episode) -> tuple[str, str]:
-    """The key its record will have (``EpisodeRecord.key``)."""
-    return (scene_label(episode.scene, episode.floor_id), str(episode.episode_id))
-
-
-def _pending_jobs(episodes: list[Episode], done: Container[tuple[str, str]]) -> Iterator[tuple]:
+def _pending_jobs(episodes: Iterable[Episode], done: Container[EpisodeKey]) -> Iterator[EpisodeKey]:
     for ep in episodes:
-        if _record_key(ep) not in done:
-            yield (ep.scene, ep.floor_id, str(ep.episode_id))
+        key = episode_key(ep)
+        if key not in done:
+            yield key
 
 
 def run_evaluation(spec: RunSpec) -> dict[str, Any]:
@@ -304,22 +321,24 @@ def run_evaluation(spec: RunSpec) -> dict[str, Any]:
     problems: list[str] = []
     _, episodes = load_source(spec, problems)
     results_path = spec.out_dir / RESULTS
-    keys = [_record_key(e) for e in episodes]
+    keys = [episode_key(e) for e in episodes]
     wanted = set(keys)
-    records: dict[tuple[str, str], EpisodeRecord] = {
+    records: dict[EpisodeKey, EpisodeRecord] = {
         r.key: r for r in read_records(results_path) if r.key in wanted
     }
     errors: list[str] = list(problems)
-    settings = asdict(spec)
-    settings["reasoner_api_key"] = "(set)" if spec.reasoner_api_key else None  # no secrets
-    (spec.out_dir / "run.json").write_text(json.dumps(_jsonable(settings), indent=2) + "\n")
-    bar = tqdm(total=len(episodes), initial=len(records), disable=spec.quiet, unit="ep")
+    (spec.out_dir / "run.json").write_text(json.dumps(spec.settings_json(), indent=2) + "\n")
+    bar = tqdm(total=len(episodes), initial=len(records), disable=spec.outputs.quiet, unit="ep")
     _show(bar, records.values())
-    executor = _executor(spec) if len(records) < len(episodes) else SerialExecutor()
+    context: WorkerContext | None = None
+    executor: Executor = SerialExecutor()
+    job: Callable[[EpisodeKey], Any] = _run_pool_job
+    if len(records) < len(episodes):
+        executor, job, context = _executor(spec)
     interrupted = False
     try:
         with ResultsWriter(results_path) as writer:
-            for result in executor.run(_run_job, _pending_jobs(episodes, set(records))):
+            for result in executor.run(job, _pending_jobs(episodes, set(records))):
                 if "error" in result:
                     errors.append(result["error"])
                     log.error("episode %s skipped: %s", result["job"], result["error"])
@@ -334,7 +353,7 @@ def run_evaluation(spec: RunSpec) -> dict[str, Any]:
         interrupted = True
         log.warning("interrupted: %d episodes kept in %s", len(records), results_path)
     finally:
-        info = _reasoner_info(spec)
+        info = reasoner_info(spec, context)
         executor.close()
         bar.close()
     ordered = [records[k] for k in keys if k in records]
@@ -342,7 +361,7 @@ def run_evaluation(spec: RunSpec) -> dict[str, Any]:
         ordered,
         policy=spec.policy,
         **info,
-        semantic=spec.semantic,
+        semantic=spec.sensor.semantic,
         planned_episodes=len(episodes),
         skipped_episodes=errors,
         complete=len(ordered) == len(episodes),
@@ -360,13 +379,3 @@ def _show(bar: tqdm, records: Any) -> None:
         sr = sum(r.success for r in recs) / len(recs)
         spl = sum(r.spl for r in recs) / len(recs)
         bar.set_postfix_str(f"SR {100 * sr:.1f}% SPL {100 * spl:.1f}%")
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, Path):
-        return str(value)
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    return value

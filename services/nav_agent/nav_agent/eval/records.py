@@ -1,9 +1,16 @@
-"""One finished episode, as written to ``episodes.jsonl``."""
+"""One finished episode, as written to ``episodes.jsonl``, and the one key of an episode.
+
+`EpisodeKey` (scene label, episode id) identifies an episode everywhere in the harness: the
+job a worker runs, the record in the results file, the resume check.
+"""
 
 from __future__ import annotations
 
 from dataclasses import MISSING, asdict, dataclass, fields
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, NamedTuple
+
+if TYPE_CHECKING:
+    from nav_agent.sim import Episode
 
 Failure = Literal["success", "timeout", "wrong_stop", "collision_stuck"]
 FAILURES: tuple[Failure, ...] = ("success", "timeout", "wrong_stop", "collision_stuck")
@@ -37,8 +44,8 @@ class EpisodeRecord:
             raise ValueError(f"spl must lie in [0, 1], got {self.spl}")
 
     @property
-    def key(self) -> tuple[str, str]:
-        return (self.scene, str(self.episode_id))
+    def key(self) -> EpisodeKey:
+        return EpisodeKey(self.scene, str(self.episode_id))
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -56,6 +63,16 @@ class EpisodeRecord:
 def scene_label(scene: str, floor_id: int) -> str:
     """The ``scene`` field of a record: the scene name, with ``:floor`` for floors above 0."""
     return scene if floor_id == 0 else f"{scene}:{floor_id}"
+
+
+class EpisodeKey(NamedTuple):
+    scene: str  # `scene_label`: the scene name, with ":floor" above floor 0
+    episode_id: str
+
+
+def episode_key(episode: Episode) -> EpisodeKey:
+    """The key of an episode, equal to its record's `EpisodeRecord.key`."""
+    return EpisodeKey(scene_label(episode.scene, episode.floor_id), str(episode.episode_id))
 
 
 def classify_failure(*, success: bool, called_stop: bool, stuck: bool) -> Failure:
