@@ -35,6 +35,7 @@ from scipy import ndimage
 from nav_agent.config import MapConfig
 from nav_agent.contracts import SensorSpec
 from nav_agent.grid import AnyArray, BoolGrid, Cells, Window, crop, disc_in_window, square_window
+from nav_agent.mapping.free_space import free_ray_cells
 from nav_agent.mapping.projection import AgentPose, camera_points
 
 OBSTACLES = 0
@@ -202,7 +203,16 @@ class SemanticMap:
         obstacle = np.bincount(local[obs_pts], minlength=n) >= cfg.obstacle_min_points
         explored = np.bincount(local[inside], minlength=n) > 0
         explored = ndimage.binary_closing(explored.reshape(wh, ww), structure=_CLOSE)
-        explored |= self._free_rays(pc.range_m, pc.bearing, band & ~pc.far, pose, (r0, r1, c0, c1))
+        explored |= free_ray_cells(
+            pc.range_m,
+            pc.bearing,
+            band & ~pc.far,
+            pose,
+            (r0, r1, c0, c1),
+            cfg,
+            self.window_radius + 1,
+            self.to_cells,
+        )
         self._mark_disc(explored, ar - r0, ac - c0, cfg.agent_clear_radius_m / res)
 
         self._changed = (r0, r1, c0, c1)
@@ -253,49 +263,6 @@ class SemanticMap:
                 if int(cid) == self._counted:
                     frames = self.hit_frames[r0:r1, c0:c1]
                     frames[hit & (frames < 255)] += 1
-
-    def _free_rays(
-        self,
-        rng: np.ndarray,
-        bearing: np.ndarray,
-        obstacle_band: np.ndarray,
-        pose: AgentPose,
-        window: tuple[int, int, int, int],
-    ) -> np.ndarray:
-        """Cells swept by rays from the camera to the first obstacle in each bearing bin."""
-        cfg = self.config
-        res = cfg.cell_size_m
-        r0, r1, c0, c1 = window
-        out = np.zeros((r1 - r0, c1 - c0), dtype=bool)
-        if rng.size == 0:
-            return out
-        bin_w = math.radians(cfg.ray_bin_deg)
-        nbins = math.ceil(2 * math.pi / bin_w)
-        nr = self.window_radius + 1
-        b = np.clip(((bearing + math.pi) / bin_w).astype(np.int64), 0, nbins - 1)
-        rc = np.clip((rng / res).astype(np.int64), 0, nr - 1)
-        flat = b * nr + rc
-        any_hist = np.bincount(flat, minlength=nbins * nr).reshape(nbins, nr) > 0
-        obs_hist = np.bincount(flat[obstacle_band], minlength=nbins * nr).reshape(nbins, nr) > 0
-        has_any = any_hist.any(axis=1)
-        has_obs = obs_hist.any(axis=1)
-        first_obs = np.argmax(obs_hist, axis=1)
-        farthest = nr - 1 - np.argmax(any_hist[:, ::-1], axis=1)
-        free_cells = np.where(has_obs, first_obs, np.where(has_any, farthest + 1, 0))
-        active = np.flatnonzero(free_cells > 0)
-        if active.size == 0:
-            return out
-        free_m = free_cells[active] * res
-        steps = np.arange(0.0, free_m.max(), res / 2.0)
-        ang = (active + 0.5) * bin_w - math.pi + pose.heading_rad
-        s = steps[None, :]
-        keep = s < free_m[:, None]
-        fwd = pose.forward_m + s * np.cos(ang)[:, None]
-        left = pose.left_m + s * np.sin(ang)[:, None]
-        rows, cols = self.to_cells(fwd[keep], left[keep])
-        ok = (rows >= r0) & (rows < r1) & (cols >= c0) & (cols < c1)
-        out[rows[ok] - r0, cols[ok] - c0] = True
-        return out
 
     @staticmethod
     def _mark_disc(mask: BoolGrid, r: int, c: int, radius_cells: float) -> None:

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..grid import disc
+
 LIGHT_DIR = np.array([0.4, 0.8, 0.3]) / np.linalg.norm([0.4, 0.8, 0.3])
 AMBIENT = 0.55  # shade = AMBIENT + (1 - AMBIENT) * |n . light|
 
@@ -152,7 +154,6 @@ def _runs(rows: np.ndarray) -> list[tuple[int, int, int]]:
 
 
 def disk(radius_cells: float) -> np.ndarray:
-    """Boolean disk structuring element: cells whose centre lies within radius_cells."""
-    r = math.ceil(radius_cells)
-    yy, xx = np.mgrid[-r : r + 1, -r : r + 1]
-    return (xx * xx + yy * yy) <= radius_cells * radius_cells + 1e-9
+    """Boolean disk structuring element: cells whose centre lies within radius_cells (the
+    package's one disc, `nav_agent.grid.disc`)."""
+    return disc(radius_cells)

@@ -261,27 +261,10 @@ def _wall_pieces(wall: WallSpec) -> list[tuple[float, float, float, float]]:
     return pieces
 
 
-def _build_house(
-    rooms: list[tuple[str, np.ndarray]], walls: list[WallSpec], boxes: list[BoxSpec]
-) -> SceneGeometry:
-    table = load_categories()
+def _add_walls(mesh: MeshBuilder, walls: list[WallSpec], frame: GridFrame) -> np.ndarray:
+    """Add the wall pieces to the mesh; returns the wall lines' cells minus door openings."""
     res = GRID_RESOLUTION_M
-    corners = np.concatenate([poly for _, poly in rooms])
-    lo = corners.min(axis=0) - GRID_MARGIN_M
-    hi = corners.max(axis=0) + GRID_MARGIN_M
-    shape = (math.ceil((hi[0] - lo[0]) / res), math.ceil((hi[1] - lo[1]) / res))
-    frame = GridFrame(float(lo[0]), float(lo[1]), res, shape)
-    xs, zs = frame.cell_centers()
-    centers = np.stack(np.meshgrid(xs, zs, indexing="ij"), axis=-1).reshape(-1, 2)
-    floor = np.zeros(shape, dtype=bool)
-    for _, poly in rooms:
-        floor |= PolygonPath(poly).contains_points(centers).reshape(shape)
-    wall_height = max((w.height for w in walls), default=DEFAULT_WALL_HEIGHT_M)
-
-    mesh = MeshBuilder()
-    mesh.add_grid_tops(floor, frame, 0.0, FLOOR_RGB, 0)
-    mesh.add_grid_tops(floor, frame, wall_height, CEILING_RGB, 0)
-    obstacles = np.zeros(shape, dtype=bool)
+    wall_cells = np.zeros(frame.shape, dtype=bool)
     for wall in walls:
         (ax, az), (bx, bz) = wall.p0, wall.p1
         length = math.dist(wall.p0, wall.p1)
@@ -306,8 +289,17 @@ def _build_house(
             keep &= ~((t > a) & (t < b))
         pts = np.stack([ax + ux * t[keep], az + uz * t[keep]], axis=1)
         cells = frame.cells_of(pts)
-        obstacles[cells[:, 0], cells[:, 1]] = True
+        wall_cells[cells[:, 0], cells[:, 1]] = True
+    return wall_cells
 
+
+def _add_boxes(
+    mesh: MeshBuilder, boxes: list[BoxSpec], frame: GridFrame, obstacles: np.ndarray
+) -> tuple[np.ndarray, dict[int, np.ndarray]]:
+    """Add the object boxes to the mesh and, in place, the low ones to `obstacles`; returns
+    the category label of each cell and each goal's cells."""
+    table = load_categories()
+    shape = frame.shape
     colors = category_colors()
     labels = np.zeros(shape, dtype=np.int16)
     goal_cells = {g: np.zeros(shape, dtype=bool) for g in range(len(table.goal_names))}
@@ -324,6 +316,31 @@ def _build_house(
             labels[cells[:, 0], cells[:, 1]] = box.category
             if box.category in goal_of_id:
                 goal_cells[goal_of_id[box.category]][cells[:, 0], cells[:, 1]] = True
+    return labels, goal_cells
+
+
+def _build_house(
+    rooms: list[tuple[str, np.ndarray]], walls: list[WallSpec], boxes: list[BoxSpec]
+) -> SceneGeometry:
+    res = GRID_RESOLUTION_M
+    corners = np.concatenate([poly for _, poly in rooms])
+    lo = corners.min(axis=0) - GRID_MARGIN_M
+    hi = corners.max(axis=0) + GRID_MARGIN_M
+    shape = (math.ceil((hi[0] - lo[0]) / res), math.ceil((hi[1] - lo[1]) / res))
+    frame = GridFrame(float(lo[0]), float(lo[1]), res, shape)
+    xs, zs = frame.cell_centers()
+    centers = np.stack(np.meshgrid(xs, zs, indexing="ij"), axis=-1).reshape(-1, 2)
+    floor = np.zeros(shape, dtype=bool)
+    for _, poly in rooms:
+        floor |= PolygonPath(poly).contains_points(centers).reshape(shape)
+    wall_height = max((w.height for w in walls), default=DEFAULT_WALL_HEIGHT_M)
+
+    mesh = MeshBuilder()
+    mesh.add_grid_tops(floor, frame, 0.0, FLOOR_RGB, 0)
+    mesh.add_grid_tops(floor, frame, wall_height, CEILING_RGB, 0)
+    wall_cells = _add_walls(mesh, walls, frame)  # wall lines minus door openings
+    obstacles = wall_cells.copy()
+    labels, goal_cells = _add_boxes(mesh, boxes, frame, obstacles)
 
     # A cell is blocked when its centre lies within the agent radius of an obstacle cell's
     # extent (approximated by the cell centre distance <= radius + half a cell).
