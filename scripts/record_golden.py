@@ -1,11 +1,11 @@
 """Record the navigation agent's golden run: tests/nav_agent/golden/golden_episodes.json.
 
-    .venv/bin/python scripts/record_golden.py [--shared DIR] [--groups shipped/hro,...]
+    .venv/bin/python scripts/record_golden.py [--shared-data DIR] [--groups shipped/hro,...]
 
 `tests/nav_agent/test_golden_replay.py` replays every recorded episode and fails on any
 changed action. Regenerate the file ONLY when the agent's behaviour is meant to change, in a
 commit that says which behaviour changed and why; a restructuring must pass the replay
-unchanged. The recording needs ../shared (dev houses, Gibson maps): without it the script
+unchanged. The recording needs ../shared/data (dev houses, Gibson maps): without it the script
 stops rather than write a file that lacks those groups (`--groups` records a subset and keeps
 the other groups of the existing file).
 """
@@ -24,13 +24,15 @@ TESTS = Path(__file__).resolve().parents[1] / "tests" / "nav_agent"
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--shared", type=Path, help="the shared data folder (default ../shared)")
+    parser.add_argument(
+        "--shared-data", type=Path, help="the shared data folder (default ../shared/data)"
+    )
     parser.add_argument("--groups", help="comma-separated group names (default: all)")
     args = parser.parse_args(argv)
-    if args.shared is not None:
-        os.environ["HRO_SHARED_DIR"] = str(args.shared)
+    if args.shared_data is not None:
+        os.environ["HRO_SHARED_DATA"] = str(args.shared_data)
     sys.path.insert(0, str(TESTS))
-    import golden_run as g  # needs HRO_SHARED_DIR set first
+    import golden_run as g  # reads HRO_SHARED_DATA: set it first
 
     names = [n.strip() for n in args.groups.split(",")] if args.groups else None
     known = {grp.name for grp in g.GROUPS}
@@ -40,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     missing = [g.shared_file(f) for f in (g.DEV_FILE, g.GIBSON_FILE)]
     missing = [p for p in missing if not p.exists()]
     if any(grp.needs_shared for grp in groups) and missing:
-        parser.error(f"shared data not found: {', '.join(map(str, missing))} (give --shared)")
+        parser.error(f"shared data not found: {', '.join(map(str, missing))} (give --shared-data)")
     out: dict = {"groups": {}}
     if names is not None and g.GOLDEN_FILE.exists():
         out = g.load_golden()

@@ -11,7 +11,8 @@ harness worker does, so that state left over from a previous episode would show.
 - `shipped/nearest`, `shipped/hro`: one episode per shipped house (the generator's seed-0
   episode of the goal in `SHIPPED_GOALS`), policy `nearest`, and policy `hro` with
   `FakeRoomReasoner`;
-- `dev/nearest`, `dev/hro`: a few houses of ``../shared/data/houses/procthor-dev``;
+- `dev/nearest`, `dev/hro`: a few houses of ``../shared/data/houses/procthor-dev``
+  (``$HRO_SHARED_DATA/houses/procthor-dev`` when set);
 - `noisy/hro`: one shipped-house episode with the harness's ``--semantic noisy`` rates;
 - `gibson/nearest`: one episode in a Gibson scene of ``../shared/data/gibson/train_info.pbz2``.
 
@@ -51,9 +52,11 @@ from nav_agent.sim import (
 from nav_agent.sim.episodes import episode_from_json, generate_scene_episodes
 from nav_agent.sim.procthor import example_houses_path
 
-REPO = Path(__file__).resolve().parents[2]
-# ../shared next to the checkout; HRO_SHARED_DIR points elsewhere (e.g. from a git worktree).
-SHARED = Path(os.environ.get("HRO_SHARED_DIR") or REPO / ".." / "shared")
+# ../shared/data beside the checkout; HRO_SHARED_DATA points elsewhere (e.g. from a worktree)
+SHARED_DATA = Path(
+    os.environ.get("HRO_SHARED_DATA")
+    or Path(__file__).resolve().parents[2] / ".." / "shared" / "data"
+)
 GOLDEN_FILE = Path(__file__).resolve().parent / "golden" / "golden_episodes.json"
 FORMAT_VERSION = 1
 
@@ -153,7 +156,7 @@ GROUPS = (
 
 
 def shared_file(relative: str) -> Path:
-    return SHARED / "data" / relative
+    return SHARED_DATA / relative
 
 
 def load_scenes(source: str) -> list[Scene]:

@@ -5,7 +5,7 @@ A failure names the episode, the first differing step and, from the stored check
 whether the renderer already gave a different first frame (a machine difference: Mesa
 llvmpipe or the CPU, not an agent regression), whether the agent's map differed on an
 identical first frame, or whether only the decisions changed. The groups that need
-../shared (dev houses, Gibson) skip when it is absent; HRO_SHARED_DIR points elsewhere.
+../shared/data (dev houses, Gibson) skip when it is absent; HRO_SHARED_DATA points elsewhere.
 
 Regenerate the recording only in a commit meant to change behaviour (see the script).
 """
@@ -56,7 +56,7 @@ def test_golden_replay(name: str, scene_cache: dict[str, dict]) -> None:
     if group.needs_shared:
         path = g.shared_file(g.DEV_FILE if group.source == "dev" else g.GIBSON_FILE)
         if not path.exists():
-            pytest.skip(f"shared data not present: {path} (set HRO_SHARED_DIR to ../shared)")
+            pytest.skip(f"shared data not present: {path} (set HRO_SHARED_DATA to .../shared/data)")
     if group.source not in scene_cache:
         scene_cache[group.source] = {s.key: s for s in g.load_scenes(group.source)}
     episodes = g.golden_episodes(entry)

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
 from nav_agent.sim.assets import load_asset_table
 
-SHARED = Path(__file__).resolve().parents[2] / ".." / "shared" / "data"
+# ../shared/data beside the checkout; HRO_SHARED_DATA points elsewhere (e.g. from a worktree)
+SHARED = Path(
+    os.environ.get("HRO_SHARED_DATA")
+    or Path(__file__).resolve().parents[3] / ".." / "shared" / "data"
+)
 WALL_HEIGHT = 2.5
 
 

@@ -1,5 +1,6 @@
 """End-to-end harness behaviour on tiny runs of the shipped example houses."""
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from nav_agent.eval.harness import (
 )
 from nav_agent.eval.results_file import read_records
 
-HOUSES = Path(__file__).resolve().parents[2] / "services/nav_agent/nav_agent/data/houses"
+HOUSES = Path(__file__).resolve().parents[3] / "services/nav_agent/nav_agent/data/houses"
 
 
 def spec(out: Path, max_episodes: int = 2, workers: int = 1) -> RunSpec:
@@ -73,6 +74,10 @@ def test_cli_writes_the_documented_files(tmp_path, capsys):
     ):  # fmt: skip
         assert key in row
     assert "SR" in capsys.readouterr().out
+    settings = json.loads((out / "run.json").read_text())  # the settings, grouped
+    assert settings["policy"] == "random" and settings["source"]["max_episodes"] == 1
+    assert settings["sensor"] == {"semantic": "gt", "width": 160, "height": 120}
+    assert settings["reasoner"]["api_key"] is None and settings["outputs"]["out_dir"] == str(out)
 
 
 @pytest.mark.parametrize(
@@ -131,3 +136,56 @@ def test_compare_runs_every_policy_on_the_same_episodes(tmp_path, capsys):
     assert "semantic labels: ground truth" in table
     assert set(json.loads((out / "comparison.json").read_text())) == {"nearest", "random"}
     assert (out / "per_category.png").exists()
+
+
+class WrappedEnv:
+    """Only the Environment protocol of the simulator (not an ObjectNavEnv)."""
+
+    def __init__(self, env) -> None:
+        self._env = env
+        self.sensor_spec = env.sensor_spec
+
+    def reset(self):
+        return self._env.reset()
+
+    def step(self, action: int):
+        return self._env.step(action)
+
+
+def test_a_worker_runs_any_environment_of_the_protocol(tmp_path):
+    from nav_agent.eval.harness import WorkerContext
+
+    run = spec(tmp_path / "w", max_episodes=1)
+    plain = WorkerContext(run)
+    wrapped = WorkerContext(
+        run, make_env=lambda scene, ep: WrappedEnv(plain.simulator_env(scene, ep))
+    )
+    (key,) = plain.episodes
+    a, b = plain.run_job(key), wrapped.run_job(key)
+    a["record"].pop("wall_s"), b["record"].pop("wall_s")
+    assert a == b and a["job"] == list(key)
+
+
+def test_reasoner_info_comes_through_the_client(tmp_path):
+    from nav_agent.eval import harness
+    from nav_agent.eval.local_service import free_port
+
+    class FakeClient:
+        def info(self):
+            return {"model": "fake-lm", "backend": "fake"}
+
+    run = RunSpec(
+        policy="hro",
+        source=SourceSettings(houses=HOUSES, episodes_per_house=1, max_episodes=1),
+        outputs=OutputSettings(out_dir=tmp_path / "i", quiet=True),
+    )
+    context = harness.WorkerContext(run)
+    assert harness.reasoner_info(run, context)["backend"] == "in-process"  # no LM loaded yet
+    context.client = FakeClient()
+    assert harness.reasoner_info(run, context) == {"model": "fake-lm", "backend": "fake"}
+    gone = dataclasses.replace(
+        run, reasoner=harness.ReasonerSettings(url=f"http://127.0.0.1:{free_port()}")
+    )
+    assert harness.reasoner_info(gone, None) == harness.UNREACHABLE_INFO
+    nearest = dataclasses.replace(run, policy="nearest")
+    assert harness.reasoner_info(nearest, context) == {"model": "none", "backend": "none"}

@@ -1,4 +1,4 @@
-"""The agent's closed loop on a small ray-cast grid world (tests/agent/fake_world.py)."""
+"""The agent's closed loop on a small ray-cast grid world (fake_world.py)."""
 
 from __future__ import annotations
 
