@@ -154,13 +154,16 @@ class AgentConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> AgentConfig:
-        return _build(cls, data, "config")
+        config: AgentConfig = _build(cls, data, "config")
+        return config
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
     def with_policy(self, name: str) -> AgentConfig:
-        return dataclasses.replace(self, policy=dataclasses.replace(self.policy, name=name))
+        """This configuration with another policy (validated like any other field)."""
+        policy = dataclasses.replace(self.policy, name=typing.cast(PolicyName, name))
+        return dataclasses.replace(self, policy=policy)
 
 
 def _check_type(value: Any, tp: Any, where: str) -> Any:

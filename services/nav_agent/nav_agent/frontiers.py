@@ -69,7 +69,8 @@ def frontier_cells(
     border = np.zeros_like(free)
     border[[0, -1], :] = True
     border[:, [0, -1]] = True
-    return free & (unknown_next | border)
+    mask: np.ndarray = free & (unknown_next | border)
+    return mask
 
 
 def extract_frontiers(
@@ -138,4 +139,4 @@ def window_objects(
     counts = win.reshape(win.shape[0], -1).sum(axis=1, dtype=np.int64)
     ids = [i + 1 for i in np.flatnonzero(counts) if (i + 1) not in exclude]
     ids.sort(key=lambda cid: (-counts[cid - 1], cid))
-    return [names[cid] for cid in ids[: config.max_objects_per_frontier]]
+    return [names[int(cid)] for cid in ids[: config.max_objects_per_frontier]]

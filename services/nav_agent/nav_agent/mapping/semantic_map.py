@@ -28,6 +28,7 @@ arrays: `grid`, `blocked` and `hit_frames` are for reading whole (the video, tes
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 from scipy import ndimage
@@ -81,16 +82,19 @@ class SemanticMap:
 
     @property
     def obstacles(self) -> AnyArray:
-        return self.grid[OBSTACLES]
+        channel: AnyArray = self.grid[OBSTACLES]
+        return channel
 
     @property
     def explored(self) -> AnyArray:
-        return self.grid[EXPLORED]
+        channel: AnyArray = self.grid[EXPLORED]
+        return channel
 
     @property
     def category_channels(self) -> AnyArray:
         """Channels of category ids 1..C (index i holds id i + 1), a view."""
-        return self.grid[CATEGORY_OFFSET + 1 :]
+        channels: AnyArray = self.grid[CATEGORY_OFFSET + 1 :]
+        return channels
 
     # ----------------------------------------------------------------- queries
     def window_around(self, cell: tuple[int, int], radius: int) -> Window:
@@ -114,7 +118,7 @@ class SemanticMap:
 
     def labelled_mask(self, window: Window) -> BoolGrid:
         """Cells of the window labelled with any object category."""
-        mask: BoolGrid = crop(self.category_channels, window).any(axis=0)
+        mask = cast(BoolGrid, crop(self.category_channels, window).any(axis=0))
         return mask
 
     def counted_cells(self, min_frames: int, exclude: Cells | None = None) -> Cells:
@@ -147,7 +151,8 @@ class SemanticMap:
     def category(self, category_id: int) -> np.ndarray:
         if not 1 <= category_id <= self.num_categories:
             raise ValueError(f"category id {category_id} outside 1..{self.num_categories}")
-        return self.grid[category_id + CATEGORY_OFFSET]
+        channel: AnyArray = self.grid[category_id + CATEGORY_OFFSET]
+        return channel
 
     def to_cells(self, forward: np.ndarray, left: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         res = self.config.cell_size_m
@@ -163,9 +168,9 @@ class SemanticMap:
         return fwd, left
 
     def pose_cell(self, pose: AgentPose) -> tuple[int, int]:
-        r, c = self.to_cells(np.array(pose.forward_m), np.array(pose.left_m))
-        r = int(np.clip(r, 0, self.cells - 1))
-        c = int(np.clip(c, 0, self.cells - 1))
+        rows, cols = self.to_cells(np.array(pose.forward_m), np.array(pose.left_m))
+        r = int(np.clip(rows, 0, self.cells - 1))
+        c = int(np.clip(cols, 0, self.cells - 1))
         return r, c
 
     def _grow_bbox(self, r0: int, r1: int, c0: int, c1: int) -> None:

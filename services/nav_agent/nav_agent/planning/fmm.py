@@ -11,6 +11,8 @@ is (so narrow doors stay open after downsampling).
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 import skfmm
 from scipy import ndimage
@@ -21,11 +23,13 @@ from nav_agent.grid import disc, disc_in_window
 def downsample_any(mask: np.ndarray, factor: int) -> np.ndarray:
     """Block-wise logical or; the array is padded with False up to a multiple of `factor`."""
     if factor == 1:
-        return mask.astype(bool)
+        same: np.ndarray = mask.astype(bool)
+        return same
     h, w = mask.shape
     ph, pw = -h % factor, -w % factor
     m = np.pad(mask.astype(bool), ((0, ph), (0, pw)))
-    return m.reshape(m.shape[0] // factor, factor, m.shape[1] // factor, factor).any(axis=(1, 3))
+    blocks = m.reshape(m.shape[0] // factor, factor, m.shape[1] // factor, factor)
+    return cast(np.ndarray, blocks.any(axis=(1, 3)))
 
 
 class InflatedObstacles:

@@ -32,8 +32,9 @@ def parse_asset_table(raw: object, source: str | Path) -> AssetTable:
             for k, v in raw["assets"].items()  # type: ignore[index]
         }
         types = {
-            str(k): (float(v[0]), float(v[1]), float(v[2])) for k, v in raw["type_sizes"].items()
-        }  # type: ignore[index]
+            str(k): (float(v[0]), float(v[1]), float(v[2]))
+            for k, v in raw["type_sizes"].items()  # type: ignore[index]
+        }
     except (KeyError, TypeError, ValueError, IndexError) as exc:
         raise SceneError(source, f"malformed asset size table ({exc!r})") from exc
     return AssetTable(assets, types)

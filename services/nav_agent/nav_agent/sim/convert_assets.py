@@ -69,7 +69,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     args.out.write_text(json.dumps(table, separators=(",", ":"), sort_keys=True))
-    print(f"{args.out}: {len(table['assets'])} assets, {len(table['type_sizes'])} object types")
+    n_assets, n_types = (len(table[k]) for k in ("assets", "type_sizes"))  # type: ignore[arg-type]
+    print(f"{args.out}: {n_assets} assets, {n_types} object types")
     return 0
 
 

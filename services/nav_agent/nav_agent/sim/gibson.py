@@ -74,7 +74,7 @@ def _floor_map(
     try:
         sem = np.asarray(entry["sem_map"])  # type: ignore[index]
         origin = np.asarray(entry["origin"], dtype=np.float64).reshape(2)  # type: ignore[index]
-        floor_height = float(entry.get("floor_height", 0.0))  # type: ignore[union-attr]
+        floor_height = float(entry.get("floor_height", 0.0))  # type: ignore[attr-defined]
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise SceneError(
             path, f"{where}: needs sem_map, origin and floor_height ({exc!r})"

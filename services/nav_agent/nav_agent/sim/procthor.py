@@ -14,6 +14,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.path import Path as PolygonPath
@@ -146,6 +147,7 @@ def _parse_objects(
             )
         asset_id = obj.get("assetId")
         known = assets.lookup(str(asset_id)) if asset_id is not None else None
+        object_type: object
         if known is not None:
             object_type, size = known
         else:
@@ -378,7 +380,7 @@ def read_house_file(path: str | Path) -> list[tuple[str, dict]]:
             stem = stem[: -len(suffix)]
             break
     if ".jsonl" in path.name:
-        out = []
+        out: list[tuple[str, dict[str, Any]]] = []
         for line_no, line in enumerate(text.splitlines(), start=1):
             if not line.strip():
                 continue

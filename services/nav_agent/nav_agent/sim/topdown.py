@@ -52,7 +52,7 @@ def render_topdown(
     img[has] = colors[labels[has]]
     img = np.transpose(img, (1, 0, 2))  # rows = z, columns = x
     pil = Image.fromarray(np.ascontiguousarray(img)).resize(
-        (img.shape[1] * scale, img.shape[0] * scale), Image.NEAREST
+        (img.shape[1] * scale, img.shape[0] * scale), Image.Resampling.NEAREST
     )
     draw = ImageDraw.Draw(pil)
     frame = geo.frame
@@ -118,7 +118,7 @@ class EpisodeRecorder:
         )
         h = rgb.shape[0]
         width = max(1, round(top.shape[1] * h / top.shape[0]))
-        top = np.asarray(Image.fromarray(top).resize((width, h), Image.NEAREST))
+        top = np.asarray(Image.fromarray(top).resize((width, h), Image.Resampling.NEAREST))
         self.frames.append(np.concatenate([rgb, top], axis=1))
 
     def save_gif(self, out: str | Path) -> Path:
@@ -128,5 +128,5 @@ class EpisodeRecorder:
             raise ValueError("no frames recorded")
         out = Path(out)
         out.parent.mkdir(parents=True, exist_ok=True)
-        imageio.mimsave(out, self.frames, duration=GIF_FRAME_SECONDS, loop=0)
+        imageio.mimsave(out, list(self.frames), duration=GIF_FRAME_SECONDS, loop=0)
         return out
