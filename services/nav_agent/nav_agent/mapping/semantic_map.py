@@ -45,6 +45,12 @@ CATEGORY_OFFSET = 1  # channel of category id c is c + CATEGORY_OFFSET (c >= 1)
 _CLOSE = np.ones((3, 3), dtype=bool)
 
 
+def _mark_disc(mask: BoolGrid, r: int, c: int, radius_cells: float) -> None:
+    # tolerance 0: this disc was drawn without the rounding allowance (see grid.py)
+    (r0, r1, c0, c1), sub = disc_in_window((r, c), radius_cells, mask.shape, tolerance=0.0)
+    mask[r0:r1, c0:c1] |= sub
+
+
 class SemanticMap:
     def __init__(self, config: MapConfig, camera: SensorSpec, num_categories: int) -> None:
         self.config = config
@@ -218,7 +224,7 @@ class SemanticMap:
             self.window_radius + 1,
             self.to_cells,
         )
-        self._mark_disc(explored, ar - r0, ac - c0, cfg.agent_clear_radius_m / res)
+        _mark_disc(explored, ar - r0, ac - c0, cfg.agent_clear_radius_m / res)
 
         self._changed = (r0, r1, c0, c1)
         win = np.s_[r0:r1, c0:c1]
@@ -268,12 +274,6 @@ class SemanticMap:
                 if int(cid) == self._counted:
                     frames = self.hit_frames[r0:r1, c0:c1]
                     frames[hit & (frames < 255)] += 1
-
-    @staticmethod
-    def _mark_disc(mask: BoolGrid, r: int, c: int, radius_cells: float) -> None:
-        # tolerance 0: this disc was drawn without the rounding allowance (see grid.py)
-        (r0, r1, c0, c1), sub = disc_in_window((r, c), radius_cells, mask.shape, tolerance=0.0)
-        mask[r0:r1, c0:c1] |= sub
 
     def mark_blocked(
         self, pose: AgentPose, depth_m: float, width_m: float, start_m: float = 0.0
