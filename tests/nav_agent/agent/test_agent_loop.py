@@ -11,6 +11,7 @@ from fake_world import FakeWorld, two_rooms
 from nav_agent.agent import Goal, HROAgent, Phase
 from nav_agent.categories import load_categories
 from nav_agent.config import AgentConfig, ConfigError, MapConfig
+from nav_agent.contracts import TURN_LEFT
 from nav_agent.mapping.semantic_map import CATEGORY_OFFSET
 from nav_agent.reasoner_client import ReasonerUnavailable
 
@@ -200,3 +201,17 @@ def test_target_about_to_be_rejected_stops_when_within_the_relaxed_distance():
     agent.goals.set(Goal("target", tuple(far[0]), far))
     agent._drop_goal()
     assert agent.memory.rejected.shape[0] == 1 and agent.stop_reason is None
+
+
+def test_a_target_reached_but_out_of_sight_is_looked_at_then_rejected():
+    """At the approach region without the stop rule (a wall between): turn, then give up after
+    `target_give_up_steps` and reject the cells (no relaxed stop: the wall hides them)."""
+    agent, target = _agent_with_target_ahead(6, target_give_up_steps=3)  # 0.3 m ahead
+    r, c = agent.pose_cell
+    agent.semantic_map.grid[0, r - 4 : r + 5, c + 3] = 1  # a wall 0.15 m ahead
+    assert not agent.stop_rule.holds(agent.pose_cell, target)
+    agent.goals.aim_at_target(target)
+    assert [agent._follow_goal() for _ in range(2)] == [TURN_LEFT, TURN_LEFT]
+    assert agent._follow_goal() is None  # the third stalled step: given up
+    assert agent.goal is None and agent.memory.rejected.tolist() == target.tolist()
+    assert agent.stop_reason is None and agent.phase is not Phase.STOPPED
