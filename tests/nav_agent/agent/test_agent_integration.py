@@ -83,7 +83,7 @@ def _free_port() -> int:
 @pytest.fixture(scope="module")
 def http_url():
     uvicorn = pytest.importorskip("uvicorn")
-    from room_reasoner.app import create_app
+    from room_reasoner.http.app import create_app
 
     port = _free_port()
     server = uvicorn.Server(
