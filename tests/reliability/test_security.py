@@ -11,12 +11,12 @@ from reliability_support import FakeBackend
 from nav_agent.config import ReasonerClientConfig
 from nav_agent.eval.cli_args import eval_parser
 from nav_agent.reasoner_client import HTTPReasonerClient, ReasonerRequestError
-from room_reasoner import cli as reasoner_cli
-from room_reasoner.app import create_app
 from room_reasoner.config import Settings, SettingsError
+from room_reasoner.domain.schemas import MAX_BODY_BYTES
 from room_reasoner.errors import BackendUnavailable
-from room_reasoner.schemas import MAX_BODY_BYTES
-from room_reasoner.security import MAX_TRACKED_CLIENTS, TokenBuckets
+from room_reasoner.http import create_app
+from room_reasoner.http.security import MAX_TRACKED_CLIENTS, TokenBuckets
+from room_reasoner.launch import cli as reasoner_cli
 
 KEY = "s3cret-key-for-tests"
 BODY = {"target": "bed", "frontiers": [{"objects": ["bed", "lamp"]}]}
@@ -114,10 +114,11 @@ def test_hro_eval_takes_the_key_from_flag_or_env(monkeypatch) -> None:
 
     base = ["--houses", ".", "--out", "x", "--reasoner-url", "http://127.0.0.1:1"]
     args = eval_parser().parse_args([*base, "--reasoner-api-key", "flag-key"])
-    assert spec_from_args(args, "hro").reasoner_api_key == "flag-key"
+    assert spec_from_args(args, "hro").reasoner.api_key == "flag-key"
     monkeypatch.setenv("HRO_API_KEY", "env-key")
     spec = spec_from_args(eval_parser().parse_args(base), "hro")
-    assert spec.reasoner_api_key == "env-key" and "env-key" not in repr(spec)
+    assert spec.reasoner.api_key == "env-key" and "env-key" not in repr(spec)
+    assert spec.settings_json()["reasoner"]["api_key"] == "(set)"
 
 
 def test_rate_limit_gives_429_with_retry_after() -> None:

@@ -19,16 +19,24 @@ binned into cell x height-band voxels (np.bincount, no per-point Python loop):
 
 The new window is fused with the previous map by a cell-wise max (logical or). A separate
 `blocked` layer holds cells found blocked by collisions; planners treat it as obstacles.
+
+Readers use the query methods (`obstacle_mask`, `explored_mask`, `blocked_mask`,
+`labelled_mask`, `counted_cells`, `occupied_count`, `take_changed_window`) rather than the
+arrays: `grid`, `blocked` and `hit_frames` are for reading whole (the video, tests).
 """
 
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 from scipy import ndimage
 
-from nav_agent.config import CameraSpec, MapConfig
+from nav_agent.config import MapConfig
+from nav_agent.contracts import SensorSpec
+from nav_agent.grid import AnyArray, BoolGrid, Cells, Window, crop, disc_in_window, square_window
+from nav_agent.mapping.free_space import free_ray_cells
 from nav_agent.mapping.projection import AgentPose, camera_points
 
 OBSTACLES = 0
@@ -37,8 +45,14 @@ CATEGORY_OFFSET = 1  # channel of category id c is c + CATEGORY_OFFSET (c >= 1)
 _CLOSE = np.ones((3, 3), dtype=bool)
 
 
+def _mark_disc(mask: BoolGrid, r: int, c: int, radius_cells: float) -> None:
+    # tolerance 0: this disc was drawn without the rounding allowance (see grid.py)
+    (r0, r1, c0, c1), sub = disc_in_window((r, c), radius_cells, mask.shape, tolerance=0.0)
+    mask[r0:r1, c0:c1] |= sub
+
+
 class SemanticMap:
-    def __init__(self, config: MapConfig, camera: CameraSpec, num_categories: int) -> None:
+    def __init__(self, config: MapConfig, camera: SensorSpec, num_categories: int) -> None:
         self.config = config
         self.camera = camera
         self.num_categories = num_categories
@@ -48,35 +62,103 @@ class SemanticMap:
         self.window_radius = math.ceil(reach_m / config.cell_size_m)
         self.grid = np.zeros((num_categories + 2, self.cells, self.cells), dtype=np.uint8)
         self.blocked = np.zeros((self.cells, self.cells), dtype=bool)
-        self.bbox: tuple[int, int, int, int] | None = None  # explored rows/cols [r0, r1, c0, c1)
+        self.bbox: Window | None = None  # explored rows/cols [r0, r1, c0, c1)
         self.mapped_categories: set[int] = set()
-        self.last_window: tuple[int, int, int, int] | None = None  # cells the last change touched
-        # frames in which each cell was labelled `counted_category` (the agent's target), so
-        # a one-frame false detection can be told from a repeatedly seen object
-        self.counted_category: int | None = None
+        self._changed: Window | None = None  # cells the last change touched, until taken
+        # frames in which each cell was labelled the counted category (the agent's target),
+        # so that a one-frame false detection can be told from a repeatedly seen object
+        self._counted: int | None = None
         self.hit_frames = np.zeros((self.cells, self.cells), dtype=np.uint8)
 
     # ----------------------------------------------------------------- coordinates
-    def reset(self) -> None:
+    def reset(self, counted_category: int | None = None) -> None:
+        """Empty the map; `counted_category` (a category id, the agent's target) gets its
+        frames counted per cell (`hit_frames`, `counted_cells`)."""
         self.grid[:] = 0
         self.blocked[:] = False
         self.bbox = None
         self.mapped_categories.clear()
-        self.last_window = None
+        self._changed = None
         self.hit_frames[:] = 0
+        self._counted = counted_category
+
+    def count_category(self, category_id: int | None) -> None:
+        """Count the frames of this category from now on (the target became known)."""
+        self._counted = category_id
 
     @property
-    def obstacles(self) -> np.ndarray:
-        return self.grid[OBSTACLES]
+    def obstacles(self) -> AnyArray:
+        channel: AnyArray = self.grid[OBSTACLES]
+        return channel
 
     @property
-    def explored(self) -> np.ndarray:
-        return self.grid[EXPLORED]
+    def explored(self) -> AnyArray:
+        channel: AnyArray = self.grid[EXPLORED]
+        return channel
+
+    @property
+    def category_channels(self) -> AnyArray:
+        """Channels of category ids 1..C (index i holds id i + 1), a view."""
+        channels: AnyArray = self.grid[CATEGORY_OFFSET + 1 :]
+        return channels
+
+    # ----------------------------------------------------------------- queries
+    def window_around(self, cell: tuple[int, int], radius: int) -> Window:
+        return square_window(cell, radius, (self.cells, self.cells))
+
+    def obstacle_mask(self, window: Window, with_blocked: bool = False) -> BoolGrid:
+        """Obstacle cells of the window (a new array); with the collision marks if asked."""
+        mask: BoolGrid = crop(self.obstacles, window).astype(bool)
+        if with_blocked:
+            mask |= crop(self.blocked, window)
+        return mask
+
+    def explored_mask(self, window: Window) -> BoolGrid:
+        mask: BoolGrid = crop(self.explored, window).astype(bool)
+        return mask
+
+    def blocked_mask(self, window: Window) -> BoolGrid:
+        """Cells marked blocked by collisions in the window (a new array)."""
+        mask: BoolGrid = crop(self.blocked, window).copy()
+        return mask
+
+    def labelled_mask(self, window: Window) -> BoolGrid:
+        """Cells of the window labelled with any object category."""
+        mask = cast(BoolGrid, crop(self.category_channels, window).any(axis=0))
+        return mask
+
+    def counted_cells(self, min_frames: int, exclude: Cells | None = None) -> Cells:
+        """(N, 2) cells (row-major order) labelled the counted category in at least
+        `min_frames` frames, without the cells in `exclude`."""
+        if (
+            self._counted is None
+            or self._counted not in self.mapped_categories
+            or self.bbox is None
+        ):
+            return np.zeros((0, 2), dtype=np.int64)
+        r0, r1, c0, c1 = self.bbox
+        seen = self.hit_frames[r0:r1, c0:c1] >= min_frames
+        if exclude is not None and exclude.shape[0]:
+            seen[exclude[:, 0] - r0, exclude[:, 1] - c0] = False
+        rows, cols = np.nonzero(seen)
+        return np.stack([rows + r0, cols + c0], axis=1)
+
+    def occupied_count(self, rows: Cells, cols: Cells) -> int:
+        """How many of these cells (those inside the map) are obstacles or collision marks."""
+        ok = (rows >= 0) & (rows < self.cells) & (cols >= 0) & (cols < self.cells)
+        r, c = rows[ok], cols[ok]
+        return int((self.obstacles[r, c].astype(bool) | self.blocked[r, c]).sum())
+
+    def take_changed_window(self) -> Window | None:
+        """The window the last update or collision mark changed, once (then None)."""
+        window, self._changed = self._changed, None
+        return window
 
     def category(self, category_id: int) -> np.ndarray:
         if not 1 <= category_id <= self.num_categories:
             raise ValueError(f"category id {category_id} outside 1..{self.num_categories}")
-        return self.grid[category_id + CATEGORY_OFFSET]
+        channel: AnyArray = self.grid[category_id + CATEGORY_OFFSET]
+        return channel
 
     def to_cells(self, forward: np.ndarray, left: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         res = self.config.cell_size_m
@@ -92,18 +174,10 @@ class SemanticMap:
         return fwd, left
 
     def pose_cell(self, pose: AgentPose) -> tuple[int, int]:
-        r, c = self.to_cells(np.array(pose.forward_m), np.array(pose.left_m))
-        r = int(np.clip(r, 0, self.cells - 1))
-        c = int(np.clip(c, 0, self.cells - 1))
+        rows, cols = self.to_cells(np.array(pose.forward_m), np.array(pose.left_m))
+        r = int(np.clip(rows, 0, self.cells - 1))
+        c = int(np.clip(cols, 0, self.cells - 1))
         return r, c
-
-    def _window(self, r: int, c: int, radius: int) -> tuple[int, int, int, int]:
-        return (
-            max(r - radius, 0),
-            min(r + radius + 1, self.cells),
-            max(c - radius, 0),
-            min(c + radius + 1, self.cells),
-        )
 
     def _grow_bbox(self, r0: int, r1: int, c0: int, c1: int) -> None:
         if self.bbox is None:
@@ -125,7 +199,7 @@ class SemanticMap:
         stride = cfg.pixel_stride
         pc = camera_points(depth, cam, tilt_rad, pose, stride, cfg.far_margin_m)
         ar, ac = self.pose_cell(pose)
-        r0, r1, c0, c1 = self._window(ar, ac, self.window_radius)
+        r0, r1, c0, c1 = self.window_around((ar, ac), self.window_radius)
         wh, ww = r1 - r0, c1 - c0
         n = wh * ww
 
@@ -140,10 +214,19 @@ class SemanticMap:
         obstacle = np.bincount(local[obs_pts], minlength=n) >= cfg.obstacle_min_points
         explored = np.bincount(local[inside], minlength=n) > 0
         explored = ndimage.binary_closing(explored.reshape(wh, ww), structure=_CLOSE)
-        explored |= self._free_rays(pc.range_m, pc.bearing, band & ~pc.far, pose, (r0, r1, c0, c1))
-        self._mark_disc(explored, ar - r0, ac - c0, cfg.agent_clear_radius_m / res)
+        explored |= free_ray_cells(
+            pc.range_m,
+            pc.bearing,
+            band & ~pc.far,
+            pose,
+            (r0, r1, c0, c1),
+            cfg,
+            self.window_radius + 1,
+            self.to_cells,
+        )
+        _mark_disc(explored, ar - r0, ac - c0, cfg.agent_clear_radius_m / res)
 
-        self.last_window = (r0, r1, c0, c1)
+        self._changed = (r0, r1, c0, c1)
         win = np.s_[r0:r1, c0:c1]
         np.bitwise_or(self.grid[OBSTACLES][win], obstacle.reshape(wh, ww), out=self.grid[0][win])
         np.bitwise_or(self.grid[EXPLORED][win], explored, out=self.grid[EXPLORED][win])
@@ -188,64 +271,9 @@ class SemanticMap:
                 ch = self.grid[int(cid) + CATEGORY_OFFSET]
                 np.bitwise_or(ch[r0:r1, c0:c1], hit, out=ch[r0:r1, c0:c1])
                 self.mapped_categories.add(int(cid))
-                if int(cid) == self.counted_category:
+                if int(cid) == self._counted:
                     frames = self.hit_frames[r0:r1, c0:c1]
                     frames[hit & (frames < 255)] += 1
-
-    def _free_rays(
-        self,
-        rng: np.ndarray,
-        bearing: np.ndarray,
-        obstacle_band: np.ndarray,
-        pose: AgentPose,
-        window: tuple[int, int, int, int],
-    ) -> np.ndarray:
-        """Cells swept by rays from the camera to the first obstacle in each bearing bin."""
-        cfg = self.config
-        res = cfg.cell_size_m
-        r0, r1, c0, c1 = window
-        out = np.zeros((r1 - r0, c1 - c0), dtype=bool)
-        if rng.size == 0:
-            return out
-        bin_w = math.radians(cfg.ray_bin_deg)
-        nbins = math.ceil(2 * math.pi / bin_w)
-        nr = self.window_radius + 1
-        b = np.clip(((bearing + math.pi) / bin_w).astype(np.int64), 0, nbins - 1)
-        rc = np.clip((rng / res).astype(np.int64), 0, nr - 1)
-        flat = b * nr + rc
-        any_hist = np.bincount(flat, minlength=nbins * nr).reshape(nbins, nr) > 0
-        obs_hist = np.bincount(flat[obstacle_band], minlength=nbins * nr).reshape(nbins, nr) > 0
-        has_any = any_hist.any(axis=1)
-        has_obs = obs_hist.any(axis=1)
-        first_obs = np.argmax(obs_hist, axis=1)
-        farthest = nr - 1 - np.argmax(any_hist[:, ::-1], axis=1)
-        free_cells = np.where(has_obs, first_obs, np.where(has_any, farthest + 1, 0))
-        active = np.flatnonzero(free_cells > 0)
-        if active.size == 0:
-            return out
-        free_m = free_cells[active] * res
-        steps = np.arange(0.0, free_m.max(), res / 2.0)
-        ang = (active + 0.5) * bin_w - math.pi + pose.heading_rad
-        s = steps[None, :]
-        keep = s < free_m[:, None]
-        fwd = pose.forward_m + s * np.cos(ang)[:, None]
-        left = pose.left_m + s * np.sin(ang)[:, None]
-        rows, cols = self.to_cells(fwd[keep], left[keep])
-        ok = (rows >= r0) & (rows < r1) & (cols >= c0) & (cols < c1)
-        out[rows[ok] - r0, cols[ok] - c0] = True
-        return out
-
-    @staticmethod
-    def _mark_disc(mask: np.ndarray, r: int, c: int, radius_cells: float) -> None:
-        rad = math.ceil(radius_cells)
-        rr, cc = np.ogrid[-rad : rad + 1, -rad : rad + 1]
-        disc = rr * rr + cc * cc <= radius_cells * radius_cells
-        h, w = mask.shape
-        ys, xs = np.nonzero(disc)
-        ys = ys + r - rad
-        xs = xs + c - rad
-        ok = (ys >= 0) & (ys < h) & (xs >= 0) & (xs < w)
-        mask[ys[ok], xs[ok]] = True
 
     def mark_blocked(
         self, pose: AgentPose, depth_m: float, width_m: float, start_m: float = 0.0
@@ -263,7 +291,7 @@ class SemanticMap:
         ok = (rows >= 0) & (rows < self.cells) & (cols >= 0) & (cols < self.cells)
         self.blocked[rows[ok], cols[ok]] = True
         if ok.any():
-            self.last_window = (
+            self._changed = (
                 int(rows[ok].min()),
                 int(rows[ok].max()) + 1,
                 int(cols[ok].min()),
