@@ -126,3 +126,81 @@ def test_degraded_on_failure_and_no_call_without_objects():
     for f in unreachable:
         f.distance_m = float("inf")
     assert sel.choose(unreachable, "bed").chosen is None
+
+
+# -- decision rules and the oracle ------------------------------------------------------------
+class EvidenceReasoner:
+    """Weak evidence for the target room on f1 (sink), none on f3 (no objects)."""
+
+    def __init__(self) -> None:
+        self.bodies: list[dict] = []
+
+    def affinity(self, body):
+        self.bodies.append(body)
+        aff = [
+            0.05 if f["objects"] == ["sofa"] else 0.3 if f["objects"] else 1 / 7
+            for f in body["frontiers"]
+        ]
+        return {
+            "target": body["target"],
+            "target_rooms": ["bedroom"],
+            "affinities": aff,
+            "distributions": [[a, 1 - a] for a in aff],
+            "labels": ["bedroom", "kitchen"],
+            "evidence": [bool(f["objects"]) for f in body["frontiers"]],
+        }
+
+
+def empty_far_frontiers() -> list[Frontier]:
+    # f0 best by S_MC with evidence against; f1 weak evidence; f2 no objects
+    spec = [(40, 1.0, ["sofa"]), (30, 2.0, ["sink"]), (38, 1.2, [])]
+    out = []
+    for i, (a, d, objs) in enumerate(spec):
+        f = Frontier(cells=np.array([[i, 0]]), point=(i, 0), area=a, distance_m=d)
+        f.objects = objs
+        f.position_m = (float(i), 0.0)
+        out.append(f)
+    return out
+
+
+def choose_with(rule: str, name: str = "hro"):
+    client = EvidenceReasoner()
+    sel = FrontierSelector(
+        PolicyConfig(name=name, affinity_weight=0.6, decision_rule=rule), FrontierConfig(), client
+    )
+    return client, sel.choose(empty_far_frontiers(), "bed")
+
+
+def test_paper_rule_prefers_weak_evidence_over_a_frontier_without_objects():
+    _, d = choose_with("paper")
+    assert d.frontier.point == (1, 0)  # 0.3 > 1/7: the weak evidence wins
+
+
+def test_prior_and_ratio_rules_score_no_evidence_by_the_prior():
+    # prior affinity of bedroom (renormalised over bedroom, kitchen) = 0.442 / 0.604 > 0.3
+    for rule in ("prior", "ratio"):
+        _, d = choose_with(rule)
+        assert d.frontier.point == (2, 0), rule
+
+
+def test_object_baseline_keeps_the_paper_rule():
+    _, d = choose_with("prior", name="object")
+    assert d.frontier.point == (1, 0)
+
+
+def test_oracle_room_is_asked_without_objects_and_gets_each_window():
+    client = EvidenceReasoner()
+    sel = FrontierSelector(PolicyConfig(name="oracle-room"), FrontierConfig(), client)
+    fs = empty_far_frontiers()
+    for f in fs:
+        f.objects = []
+    d = sel.choose(fs, "bed")
+    assert d.reasoner_called and len(client.bodies) == 1
+    body = client.bodies[0]
+    assert body["method"] == "room"
+    assert [f["window"]["centre_m"] for f in body["frontiers"]] == [
+        [0.0, 0.0],
+        [2.0, 0.0],
+        [1.0, 0.0],
+    ]
+    assert body["frontiers"][0]["window"]["size_m"] == [3.0, 3.0]

@@ -35,3 +35,59 @@ def test_final_score_formula():
     assert final_scores([0, 0], [0.3, 0.7], 0.6) == pytest.approx([0.12, 0.28])
     with pytest.raises(ValueError, match="affinities"):
         final_scores([1.0], [0.2, 0.3], 0.5)
+
+
+# -- decision rules (how a frontier without objects is scored) -------------------------------
+def test_prior_affinity_is_eq7_on_the_room_prior() -> None:
+    from nav_agent.scoring import HOUSE_ROOM_PRIOR, prior_affinity
+
+    labels = ["living room", "bedroom", "bathroom", "kitchen", "dining room"]
+    total = sum(HOUSE_ROOM_PRIOR.values())
+    assert prior_affinity(labels, ["bedroom"]) == pytest.approx(HOUSE_ROOM_PRIOR["bedroom"] / total)
+    # max over M(g), not the sum
+    assert prior_affinity(labels, ["bedroom", "living room"]) == pytest.approx(
+        HOUSE_ROOM_PRIOR["bedroom"] / total
+    )
+    # a target room without prior mass: the uniform 1 / |R|
+    assert prior_affinity(labels, ["dining room"]) == pytest.approx(1 / 5)
+    assert prior_affinity(["a", "b"], ["a"], prior={"a": 3.0, "b": 1.0}) == pytest.approx(0.75)
+
+
+def test_paper_rule_is_eq8_whatever_the_evidence() -> None:
+    from nav_agent.scoring import affinity_term
+
+    aff = [0.3, 1 / 7, 0.1]
+    t = affinity_term("paper", aff, [True, False, True], prior_aff=0.44)
+    assert t == pytest.approx([1.0, (1 / 7) / 0.3, 0.1 / 0.3])
+
+
+def test_prior_rule_gives_a_frontier_without_objects_the_prior_affinity() -> None:
+    from nav_agent.scoring import affinity_term
+
+    aff = [0.3, 1 / 7, 0.1]
+    t = affinity_term("prior", aff, [True, False, True], prior_aff=0.44)
+    # the empty frontier (0.44) now outranks weak evidence (0.3) and evidence against (0.1)
+    assert t == pytest.approx([0.3 / 0.44, 1.0, 0.1 / 0.44])
+    with pytest.raises(ValueError, match="evidence flags"):
+        affinity_term("prior", aff, [True], prior_aff=0.44)
+
+
+def test_ratio_rule_is_a_bounded_likelihood_ratio() -> None:
+    from nav_agent.scoring import affinity_term
+
+    aff = [0.88, 1 / 7, 0.11]
+    t = affinity_term("ratio", aff, [True, False, True], prior_aff=0.44)
+    # lambda = 2, 1 (no evidence), 0.25 -> lambda / (1 + lambda); no max-normalisation
+    assert t == pytest.approx([2 / 3, 0.5, 0.2])
+    with pytest.raises(ValueError, match="> 0"):
+        affinity_term("ratio", aff, [True, False, True], prior_aff=0.0)
+    with pytest.raises(ValueError, match="unknown decision rule"):
+        affinity_term("odds", aff, [True, False, True], prior_aff=0.44)
+
+
+def test_mix_scores_is_eq8_with_any_term() -> None:
+    from nav_agent.scoring import mix_scores
+
+    assert mix_scores([0.5, 1.0], [1.0, 0.0], 0.6) == pytest.approx([0.7, 0.6])
+    with pytest.raises(ValueError, match="frontiers"):
+        mix_scores([0.5], [1.0, 0.0], 0.6)

@@ -13,8 +13,11 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any, Literal, get_args, get_origin
 
-PolicyName = Literal["hro", "object", "rt", "nearest", "random"]
+PolicyName = Literal["hro", "object", "rt", "nearest", "random", "oracle-room"]
 POLICY_NAMES: tuple[str, ...] = get_args(PolicyName)
+# Decision rules of nav_agent.scoring (the formulas are there).
+DecisionRule = Literal["paper", "prior", "ratio"]
+DECISION_RULES: tuple[str, ...] = get_args(DecisionRule)
 
 
 class ConfigError(ValueError):
@@ -102,6 +105,9 @@ class PolicyConfig:
 
     name: PolicyName = "hro"
     affinity_weight: float = 0.6  # a in  a * affinity/max + (1 - a) * mixed-criteria
+    # How the affinity becomes eq. 8's affinity term (nav_agent.scoring): "paper" (S_aff / max),
+    # "prior" (no objects -> the room prior's affinity) or "ratio" (S_aff relative to it).
+    decision_rule: DecisionRule = "paper"
     decision_interval_steps: int = 10  # k: decide again every k steps (or on reaching the goal)
     initial_spin_turns: int = 12  # turn_left x 12 = a full look around before the first decision
     seed: int = 0  # seed of the random policy
@@ -245,6 +251,11 @@ def validate(cfg: AgentConfig) -> None:
     need(pol.decision_interval_steps >= 1, "policy.decision_interval_steps", "must be >= 1")
     need(pol.initial_spin_turns >= 0, "policy.initial_spin_turns", "must be >= 0")
     need(pol.name in POLICY_NAMES, "policy.name", f"must be one of {list(POLICY_NAMES)}")
+    need(
+        pol.decision_rule in DECISION_RULES,
+        "policy.decision_rule",
+        f"must be one of {list(DECISION_RULES)}",
+    )
     for rate in ("drop_rate", "confuse_rate"):
         need(0.0 <= getattr(n, rate) <= 1.0, f"noise.{rate}", "must be in [0, 1]")
     need(n.invent_rate >= 0.0, "noise.invent_rate", "must be >= 0")

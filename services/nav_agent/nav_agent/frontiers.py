@@ -41,6 +41,7 @@ class Frontier:
     mc_score: float = 0.0
     affinity: float | None = None  # raw reasoner affinity (rt: 1/0 room match)
     score: float = 0.0
+    position_m: tuple[float, float] | None = None  # the point in start-frame metres (fwd, left)
 
     def shifted(self, dr: int, dc: int) -> Frontier:
         return Frontier(
@@ -52,6 +53,7 @@ class Frontier:
             mc_score=self.mc_score,
             affinity=self.affinity,
             score=self.score,
+            position_m=self.position_m,
         )
 
 

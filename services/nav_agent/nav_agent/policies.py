@@ -5,12 +5,20 @@ best `num_candidates` (n = 4), except `random`, which draws uniformly among all 
 frontiers (seeded).
 
 - `nearest`: the best mixed-criteria frontier; no language model.
-- `hro`: one POST /affinity (method "room") for the candidates; final score (eq. 8,
-  `nav_agent.scoring.final_scores`) a * affinity / max affinity + (1 - a) * S_MC.
+- `hro`: one POST /affinity (method "room") for the candidates; final score (eq. 8)
+  a * term + (1 - a) * S_MC, with the affinity term of `PolicyConfig.decision_rule`
+  (`nav_agent.scoring.affinity_term`: `paper` = affinity / max affinity, `prior`, `ratio`).
 - `object`: the same with method "object" (L3MVN-style flat object-to-object scoring).
 - `rt`: method "room" but without the affinity score: a frontier scores 1 when the argmax
   room of its distribution is one of the response's `target_rooms` (M(target)), else 0; the
-  final score mixes it with S_MC like `hro`.
+  final score mixes it with S_MC like `hro` (rule `paper`: the match is not a probability).
+- `oracle-room`: like `hro`, but the client is an oracle that knows the true room type of each
+  candidate's object window (the harness builds it from the scene's room polygons,
+  `nav_agent.eval.oracle`); the body carries each window's centre and size in start-frame
+  metres, and the oracle is asked even when no candidate has objects.
+
+`object` uses rule `paper` whatever the configuration (the L3MVN-style baseline as published);
+`hro` and `oracle-room` use the configured rule.
 
 When every candidate has an empty object list, the reasoner is not called: all frontiers
 would get the same distribution and the same affinity, so the ranking is the mixed-criteria
@@ -33,9 +41,12 @@ from nav_agent.reasoner_client import (
     check_affinity_response,
     distribution_labels,
 )
-from nav_agent.scoring import final_scores, mixed_criteria
+from nav_agent.scoring import affinity_term, mix_scores, mixed_criteria, prior_affinity
 
-LM_POLICIES = ("hro", "object", "rt")
+ORACLE_POLICY = "oracle-room"
+SERVICE_POLICIES = ("hro", "object", "rt")  # the policies that ask the room reasoner service
+LM_POLICIES = (*SERVICE_POLICIES, ORACLE_POLICY)  # the policies with a reasoner client
+RULE_POLICIES = ("hro", "oracle-room")  # the policies that use PolicyConfig.decision_rule
 
 
 @dataclass
@@ -107,17 +118,14 @@ class FrontierSelector:
             return decision
         if name not in LM_POLICIES:
             raise ValueError(f"unknown policy {name!r}")
-        if not any(f.objects for f in cands):
+        oracle = name == "oracle-room"
+        if not oracle and not any(f.objects for f in cands):
             return decision
         if self.client is None:
             decision.degraded = True
             decision.error = "no reasoner client configured"
             return decision
-        body = {
-            "target": target,
-            "frontiers": [{"objects": list(f.objects)} for f in cands],
-            "method": "object" if name == "object" else "room",
-        }
+        body = self._body(cands, target)
         decision.reasoner_called = True
         self.calls += 1
         try:
@@ -131,10 +139,42 @@ class FrontierSelector:
             decision.degraded = True
             decision.error = str(exc)
             return decision
-        scores = final_scores(aff, [f.mc_score for f in cands], self.policy.affinity_weight)
+        term = self._affinity_term(response, aff, cands)
+        scores = mix_scores(term, [f.mc_score for f in cands], self.policy.affinity_weight)
         for f, a, s in zip(cands, aff, scores, strict=True):
             f.affinity = float(a)
             f.score = float(s)
         decision.target_rooms = list(response.get("target_rooms") or [])
         decision.chosen = int(np.argmax(scores))  # ties: the better mixed-criteria frontier
         return decision
+
+    def _body(self, cands: list[Frontier], target: str) -> dict[str, Any]:
+        """The POST /affinity body; for the oracle each frontier's window in start-frame
+        metres (centre [forward, left], size [along forward, along left])."""
+        name = self.policy.name
+        frontiers: list[dict[str, Any]] = [{"objects": list(f.objects)} for f in cands]
+        if name == "oracle-room":
+            size = [self.frontier_config.window_w_m, self.frontier_config.window_h_m]
+            for entry, f in zip(frontiers, cands, strict=True):
+                if f.position_m is None:
+                    raise ValueError("oracle-room needs each frontier's position_m")
+                entry["window"] = {"centre_m": list(f.position_m), "size_m": size}
+        return {
+            "target": target,
+            "frontiers": frontiers,
+            "method": "object" if name == "object" else "room",
+        }
+
+    def _affinity_term(
+        self, response: dict[str, Any], aff: list[float], cands: list[Frontier]
+    ) -> list[float]:
+        """Eq. 8's affinity term under the decision rule (rule `paper` for object and rt)."""
+        rule = self.policy.decision_rule if self.policy.name in RULE_POLICIES else "paper"
+        evidence = response.get("evidence")
+        if not isinstance(evidence, list) or len(evidence) != len(cands):
+            evidence = [bool(f.objects) for f in cands]
+        prior = 0.0
+        if rule != "paper":
+            labels = list(distribution_labels(response) or [])
+            prior = prior_affinity(labels, list(response.get("target_rooms") or []))
+        return [float(t) for t in affinity_term(rule, aff, [bool(e) for e in evidence], prior)]

@@ -1,21 +1,44 @@
 """The agent's side of the paper's frontier scoring: eq. 1 (mixed criteria) and eq. 8 (the
-final score). The service computes the affinity of each frontier (eq. 7); the agent
-normalises it over the decision's frontiers and mixes it with S_MC here.
+final score). The service computes the affinity of each frontier (eq. 7); the agent turns it
+into an affinity term by one of the decision rules below and mixes it with S_MC here.
 
-All scores are over the frontiers of one decision: each term is normalised by its maximum
-over those frontiers, so every term lies in [0, 1].
+All scores are over the frontiers of one decision: S_MC's terms are normalised by their
+maximum over those frontiers; every affinity term lies in [0, 1].
+
+Decision rules (`PolicyConfig.decision_rule`; they differ in how a frontier without
+evidence, i.e. without objects in its window, is scored):
+
+- `paper` (`paper_affinity_term`): eq. 8 as published, S_aff / max S_aff; a frontier without
+  objects gets the service's no-evidence posterior (uniform over the |R| rooms), so any weak
+  evidence for a target room outranks it.
+- `prior` (`prior_affinity_term`): a frontier without objects gets the affinity of the room
+  prior of houses, S_aff(P_0) = max_{r in M(g)} P_0(r) (`prior_affinity`), then / max.
+- `ratio` (`ratio_affinity_term`): the evidence relative to that prior, the likelihood ratio
+  lambda = S_aff(O) / S_aff(P_0) (1 without objects), mapped to lambda / (1 + lambda) in
+  (0, 1): 1/2 for no evidence, above for evidence for M(g), below for evidence against; no
+  normalisation by the decision's best frontier.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
 
-from nav_agent.config import FrontierConfig
+from nav_agent.config import DECISION_RULES, FrontierConfig
 
 Scores = npt.NDArray[np.float64]
+
+# P_0(r), the room prior of houses: the share of floor area of each room type over the tuning
+# houses (procthor-large train + procthor-dev train, 501 rooms; `python scripts/tune_policy.py
+# --room-prior` recomputes it). Rooms ProcTHOR does not have get 0.
+HOUSE_ROOM_PRIOR: dict[str, float] = {
+    "bedroom": 0.442,
+    "living room": 0.210,
+    "bathroom": 0.186,
+    "kitchen": 0.162,
+}
 
 
 def mixed_criteria(
@@ -52,6 +75,80 @@ def normalised_affinity(affinities: Sequence[float]) -> Scores:
     return out
 
 
+def prior_affinity(
+    labels: Sequence[str],
+    target_rooms: Sequence[str],
+    prior: Mapping[str, float] = HOUSE_ROOM_PRIOR,
+) -> float:
+    """Eq. 7 applied to the room prior: S_aff(g, P_0) = max_{r in M(g)} P_0(r), with P_0
+    renormalised over the decision's candidate rooms `labels`. When no target room has prior
+    mass (or the prior covers none of the labels) the uniform 1 / |R| is used instead."""
+    mass = {r: float(prior.get(r, 0.0)) for r in labels}
+    total = sum(mass.values())
+    best = max((mass.get(r, 0.0) for r in target_rooms), default=0.0)
+    if total <= 0 or best <= 0:
+        return 1.0 / max(len(labels), 1)
+    return best / total
+
+
+def paper_affinity_term(affinities: Sequence[float]) -> Scores:
+    """Rule `paper`: S_aff(f_i) / max_f S_aff(f) (eq. 8), whatever the evidence."""
+    return normalised_affinity(affinities)
+
+
+def prior_affinity_term(
+    affinities: Sequence[float], evidence: Sequence[bool], prior_aff: float
+) -> Scores:
+    """Rule `prior`: a_i = S_aff(f_i) if f_i has objects, else S_aff(P_0) (`prior_affinity`);
+    then a_i / max_f a_f as in eq. 8."""
+    aff = np.asarray(affinities, dtype=np.float64)
+    has = np.asarray(evidence, dtype=bool)
+    if aff.shape != has.shape:
+        raise ValueError(f"{has.size} evidence flags for {aff.size} affinities")
+    return normalised_affinity(np.where(has, aff, prior_aff).tolist())
+
+
+def ratio_affinity_term(
+    affinities: Sequence[float], evidence: Sequence[bool], prior_aff: float
+) -> Scores:
+    """Rule `ratio`: lambda_i = S_aff(f_i) / S_aff(P_0) if f_i has objects, else 1 (no
+    evidence: posterior = prior); the term is lambda_i / (1 + lambda_i)."""
+    aff = np.asarray(affinities, dtype=np.float64)
+    has = np.asarray(evidence, dtype=bool)
+    if aff.shape != has.shape:
+        raise ValueError(f"{has.size} evidence flags for {aff.size} affinities")
+    if prior_aff <= 0:
+        raise ValueError(f"the prior affinity must be > 0, got {prior_aff}")
+    lam = np.where(has, aff / prior_aff, 1.0)
+    out: Scores = lam / (1.0 + lam)
+    return out
+
+
+def affinity_term(
+    rule: str, affinities: Sequence[float], evidence: Sequence[bool], prior_aff: float
+) -> Scores:
+    """The affinity term of eq. 8 under decision rule `rule` (see the module docstring)."""
+    if rule == "paper":
+        return paper_affinity_term(affinities)
+    if rule == "prior":
+        return prior_affinity_term(affinities, evidence, prior_aff)
+    if rule == "ratio":
+        return ratio_affinity_term(affinities, evidence, prior_aff)
+    raise ValueError(f"unknown decision rule {rule!r}; choose from {list(DECISION_RULES)}")
+
+
+def mix_scores(
+    term: Sequence[float] | Scores, mc_scores: Sequence[float], affinity_weight: float
+) -> Scores:
+    """S(f_i) = a * term(f_i) + (1 - a) * S_MC(f_i): eq. 8 with any rule's affinity term."""
+    t = np.asarray(term, dtype=np.float64)
+    mc = np.asarray(mc_scores, dtype=np.float64)
+    if t.shape != mc.shape:
+        raise ValueError(f"{t.size} affinities for {mc.size} frontiers")
+    scores: Scores = affinity_weight * t + (1.0 - affinity_weight) * mc
+    return scores
+
+
 def final_scores(
     affinities: Sequence[float], mc_scores: Sequence[float], affinity_weight: float
 ) -> Scores:
@@ -62,9 +159,4 @@ def final_scores(
     S_aff = the reasoner's affinity (eq. 7; for policy `rt` the 1/0 room match),
     S_MC = eq. 1, a = `PolicyConfig.affinity_weight`.
     """
-    mc = np.asarray(mc_scores, dtype=np.float64)
-    aff = normalised_affinity(affinities)
-    if aff.shape != mc.shape:
-        raise ValueError(f"{aff.size} affinities for {mc.size} frontiers")
-    scores: Scores = affinity_weight * aff + (1.0 - affinity_weight) * mc
-    return scores
+    return mix_scores(paper_affinity_term(affinities), mc_scores, affinity_weight)

@@ -134,7 +134,13 @@ def test_compare_runs_every_policy_on_the_same_episodes(tmp_path, capsys):
     table = (out / "comparison.md").read_text()
     assert "| nearest | 2 |" in table and "| random | 2 |" in table
     assert "semantic labels: ground truth" in table
-    assert set(json.loads((out / "comparison.json").read_text())) == {"nearest", "random"}
+    doc = json.loads((out / "comparison.json").read_text())
+    assert set(doc) == {"nearest", "random", "paired"}
+    assert [(r["policy_a"], r["policy_b"], r["metric"], r["n"]) for r in doc["paired"]] == [
+        ("nearest", "random", "sr", 2),
+        ("nearest", "random", "spl", 2),
+    ]
+    assert "| nearest | random | SPL | 2 |" in table
     assert (out / "per_category.png").exists()
 
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+
 from nav_agent.agent.frontier_memory import FrontierMemory
 from nav_agent.agent.timings import StepTimings
 from nav_agent.config import FrontierConfig
@@ -49,5 +51,7 @@ class FrontierDecider:
                 f.objects = window_objects(
                     m.category_channels, f.point, self.config, res, self.category_names
                 )
+                fwd, left = m.to_metres(np.array(f.point[0]), np.array(f.point[1]))
+                f.position_m = (float(fwd), float(left))
         with timings.part("reasoner"):
             return self.selector.choose(reachable, target)

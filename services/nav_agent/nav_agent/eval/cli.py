@@ -13,15 +13,29 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from nav_agent.config import ConfigError
 from nav_agent.eval.cli_args import (
     UsageError,
     compare_parser,
     eval_parser,
+    parse_overrides,
     parse_policies,
     parse_resolution,
     validate,
 )
-from nav_agent.eval.harness import API_KEY_ENV, EPISODES_SPEC, load_source, run_evaluation
+from nav_agent.eval.compare import (
+    paired_json,
+    paired_markdown,
+    paired_rows,
+    read_policy_records,
+)
+from nav_agent.eval.harness import (
+    API_KEY_ENV,
+    EPISODES_SPEC,
+    agent_config,
+    load_source,
+    run_evaluation,
+)
 from nav_agent.eval.local_service import LocalReasonerService
 from nav_agent.eval.run_spec import (
     ExecutorSettings,
@@ -32,7 +46,7 @@ from nav_agent.eval.run_spec import (
     SourceSettings,
 )
 from nav_agent.eval.summary import plot_per_category
-from nav_agent.policies import LM_POLICIES
+from nav_agent.policies import SERVICE_POLICIES
 from nav_agent.sim import SceneError
 
 log = logging.getLogger("hro-eval")
@@ -41,10 +55,17 @@ log = logging.getLogger("hro-eval")
 def spec_from_args(args: argparse.Namespace, policy: str) -> RunSpec:
     width, height = parse_resolution(args.resolution)
     settings = {k: getattr(args, k) for k in ("backend", "model", "scoring")}
+    houses = args.houses
+    if houses is not None:
+        houses = houses[0] if len(houses) == 1 else tuple(houses)
+    overrides = parse_overrides(getattr(args, "set", []) or [])
+    if getattr(args, "decision_rule", None) is not None:
+        overrides["policy.decision_rule"] = args.decision_rule
     return RunSpec(
         policy=policy,
+        agent_overrides=overrides,
         source=SourceSettings(
-            houses=args.houses,
+            houses=houses,
             episodes_per_house=args.episodes_per_house,
             seed=args.seed,
             min_geodesic_m=args.min_geodesic,
@@ -95,14 +116,16 @@ def _run_main(argv: list[str] | None, compare: bool) -> int:
         validate(args)
         policies = parse_policies(args.policies) if compare else [args.policy]
         base = spec_from_args(args, policies[0])
-        needs_lm = any(p in LM_POLICIES for p in policies)
+        for policy in policies:  # a bad --set or --decision-rule fails before any episode
+            agent_config(replace(base, policy=policy))
+        needs_lm = any(p in SERVICE_POLICIES for p in policies)
         with shared_reasoner(base, needs_lm) as base:
             if not compare:
                 summary = run_evaluation(base)
                 _print_summary(summary, base.out_dir)
                 return 0
             return run_compare(base, policies)
-    except UsageError as exc:
+    except (UsageError, ConfigError) as exc:
         parser.error(str(exc))
     except SceneError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -131,8 +154,12 @@ def run_compare(base: RunSpec, policies: list[str]) -> int:
         )
         print(f"== policy {policy}")
         summaries[policy] = run_evaluation(spec)
-    (base.out_dir / "comparison.json").write_text(json.dumps(summaries, indent=2) + "\n")
+    rows = paired_rows(read_policy_records(base.out_dir, policies), policies)
+    doc: dict[str, Any] = {**summaries, "paired": paired_json(rows)}
+    (base.out_dir / "comparison.json").write_text(json.dumps(doc, indent=2) + "\n")
     table = comparison_markdown(summaries, semantic=base.sensor.semantic)
+    if rows:
+        table += "\n" + paired_markdown(rows)
     (base.out_dir / "comparison.md").write_text(table)
     plot_per_category(summaries, base.out_dir / "per_category.png")
     print(table)

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
+from typing import Any
 
 from nav_agent.eval.run_spec import (
     DEFAULT_EPISODES_PER_HOUSE,
@@ -12,7 +14,9 @@ from nav_agent.eval.run_spec import (
     DEFAULT_RESOLUTION,
 )
 
-POLICIES = ("hro", "object", "rt", "nearest", "random")
+POLICIES = ("hro", "object", "rt", "nearest", "random", "oracle-room")
+DEFAULT_COMPARE_POLICIES = ("hro", "object", "rt", "nearest", "random")  # run anywhere
+DECISION_RULES = ("paper", "prior", "ratio")  # nav_agent.scoring (formulas there)
 DEFAULT_SEED = 0
 MAX_MIN_GEODESIC_M = 25.0  # leaves a 5 m band below the generator's 30 m upper bound
 
@@ -24,7 +28,11 @@ class UsageError(Exception):
 def _add_common(parser: argparse.ArgumentParser) -> None:
     src = parser.add_argument_group("episode source (one of)")
     src.add_argument(
-        "--houses", type=Path, help="ProcTHOR house .json, JSON list, .jsonl.gz or folder"
+        "--houses",
+        type=Path,
+        nargs="+",
+        help="ProcTHOR house .json, JSON list, .jsonl.gz or folder (several: their houses "
+        "together, named SOURCE.HOUSE)",
     )
     src.add_argument("--episodes-per-house", type=int, default=DEFAULT_EPISODES_PER_HOUSE)
     src.add_argument("--seed", type=int, default=DEFAULT_SEED, help="episode generator seed")
@@ -66,6 +74,11 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         metavar="ADDRESS",
         help="run episodes as Ray tasks (local Ray when no address is given)",
     )
+    _add_run(parser)
+
+
+def _add_run(parser: argparse.ArgumentParser) -> None:
+    """Sensor, outputs and episode length."""
     parser.add_argument("--semantic", choices=("gt", "noisy"), default="gt")
     parser.add_argument("--video", action="store_true", help="write a GIF per episode")
     parser.add_argument(
@@ -78,6 +91,24 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--max-steps", type=int, default=DEFAULT_MAX_STEPS)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_agent(parser)
+
+
+def _add_agent(parser: argparse.ArgumentParser) -> None:
+    """The agent's decision rule and any other config override."""
+    parser.add_argument(
+        "--decision-rule",
+        choices=DECISION_RULES,
+        default=None,
+        help="how hro/oracle-room score a frontier without objects (config policy.decision_rule)",
+    )
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="agent config override, e.g. policy.affinity_weight=0.4 (VALUE as JSON); repeatable",
+    )
 
 
 def eval_parser() -> argparse.ArgumentParser:
@@ -94,7 +125,11 @@ def compare_parser() -> argparse.ArgumentParser:
         prog="hro-compare", description="Run several policies on the same episodes."
     )
     _add_common(parser)
-    parser.add_argument("--policies", default=",".join(POLICIES), help="comma-separated list")
+    parser.add_argument(
+        "--policies",
+        default=",".join(DEFAULT_COMPARE_POLICIES),
+        help=f"comma-separated list of {', '.join(POLICIES)} (oracle-room: ProcTHOR only)",
+    )
     return parser
 
 
@@ -116,6 +151,23 @@ def parse_policies(text: str) -> list[str]:
     return names
 
 
+def parse_overrides(items: list[str]) -> dict[str, Any]:
+    """`--set SECTION.KEY=VALUE` items -> {"section.key": value}; VALUE is JSON (a bare word
+    is taken as a string). The agent config validates the keys and types."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        section, dot, field = key.strip().partition(".")
+        if not sep or not dot or not section or not field:
+            raise UsageError(f"--set {item!r}: expected SECTION.KEY=VALUE")
+        try:
+            value = json.loads(text)
+        except json.JSONDecodeError:
+            value = text
+        out[f"{section}.{field}"] = value
+    return out
+
+
 def validate(args: argparse.Namespace) -> None:
     """Check the flag combination and that input paths exist; raise UsageError naming the flag."""
     has_houses = args.houses is not None
@@ -125,7 +177,7 @@ def validate(args: argparse.Namespace) -> None:
     if has_gibson and (args.gibson_maps is None or args.gibson_episodes is None):
         raise UsageError("--gibson-maps and --gibson-episodes go together")
     for flag, path in (
-        ("--houses", args.houses),
+        *(("--houses", p) for p in (args.houses or [])),
         ("--gibson-maps", args.gibson_maps),
         ("--gibson-episodes", args.gibson_episodes),
     ):
@@ -148,8 +200,13 @@ def validate(args: argparse.Namespace) -> None:
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out: {args.out} exists and is not a folder")
     parse_resolution(args.resolution)
+    parse_overrides(args.set)
     lm_policies = {"hro", "object", "rt"}
     wanted = {getattr(args, "policy", None), *str(getattr(args, "policies", "")).split(",")}
+    if "oracle-room" in wanted and has_gibson:
+        raise UsageError(
+            "policy oracle-room needs ProcTHOR room polygons (--houses); Gibson maps have none"
+        )
     remote_ray = args.ray is not None and args.ray != "local"
     if remote_ray and args.reasoner_url is None and wanted & lm_policies:
         raise UsageError(

@@ -19,10 +19,11 @@ from typing import Any
 from tqdm import tqdm
 
 from nav_agent.agent import HROAgent
-from nav_agent.config import AgentConfig, ReasonerClientConfig
+from nav_agent.config import AgentConfig, ConfigError, ReasonerClientConfig
 from nav_agent.contracts import Environment, ReasonerClient
 from nav_agent.eval.episode_loop import run_episode
 from nav_agent.eval.executors import Executor, ProcessExecutor, SerialExecutor
+from nav_agent.eval.oracle import ORACLE_INFO, OracleRoomReasoner, OracleUnavailable
 from nav_agent.eval.records import EpisodeKey, EpisodeRecord, episode_key
 from nav_agent.eval.results_file import ResultsWriter, read_records
 from nav_agent.eval.run_spec import (
@@ -34,6 +35,7 @@ from nav_agent.eval.run_spec import (
     SourceSettings,
 )
 from nav_agent.eval.summary import summarise, write_summary
+from nav_agent.policies import ORACLE_POLICY
 from nav_agent.reasoner_client import HTTPReasonerClient, InProcessReasonerClient, ReasonerError
 from nav_agent.sim import (
     Episode,
@@ -49,7 +51,7 @@ from nav_agent.sim import (
     scene_index,
     select_per_scene,
 )
-from nav_agent.sim.procthor import house_files
+from nav_agent.sim.procthor import HOUSE_SUFFIXES, house_files
 
 __all__ = [
     "API_KEY_ENV",
@@ -99,9 +101,20 @@ def load_source(
             raise SceneError(src.gibson_maps, "Gibson maps need their episode folder too")
         scenes, episodes = load_gibson(src.gibson_maps, src.gibson_episodes)
     else:
-        if src.houses is None:
+        paths = src.house_paths()
+        if not paths:
             raise SceneError(spec.out_dir, "the run has no episode source (houses or Gibson)")
-        scenes = _load_houses_reporting(src.houses, problems, quiet)
+        scenes = []
+        for path in paths:
+            found = _load_houses_reporting(path, problems, quiet)
+            if len(paths) > 1:  # several sources: "{source}.{house}" keeps the names apart
+                for scene in found:
+                    scene.name = f"{source_label(path)}.{scene.name}"
+            scenes.extend(found)
+        names = [s.key for s in scenes]
+        if len(set(names)) != len(names):
+            dup = sorted({n for n in names if names.count(n) > 1})[:3]
+            raise SceneError(paths[0], f"house names occur twice in --houses: {dup}")
         stored = src.episodes_file or spec.out_dir / EPISODES_SPEC
         if stored.exists():
             episodes = load_episodes(stored)
@@ -113,6 +126,19 @@ def load_source(
     if src.max_episodes is not None:
         episodes = episodes[: src.max_episodes]
     return scene_index(scenes), episodes
+
+
+def source_label(path: Path) -> str:
+    """A house source's name in scene names: the folder's name, or for a file its folder and
+    its name without the house suffix (procthor-dev/val.jsonl.gz -> procthor-dev-val)."""
+    if path.is_dir():
+        return path.name
+    stem = path.name
+    for suffix in sorted(HOUSE_SUFFIXES, key=len, reverse=True):
+        if stem.endswith(suffix):
+            stem = stem[: -len(suffix)]
+            break
+    return f"{path.parent.name}-{stem}"
 
 
 def _load_houses_reporting(path: Path, problems: list[str], quiet: bool) -> list[Scene]:
@@ -170,6 +196,8 @@ def agent_config(spec: RunSpec) -> AgentConfig:
         raw["noise"].update(NOISY_SEMANTIC_RATES)
     for dotted, value in spec.agent_overrides.items():  # "section.key" overrides win
         section, _, key = dotted.partition(".")
+        if not isinstance(raw.get(section), dict):
+            raise ConfigError(f"config: unknown section {section!r} in override {dotted!r}")
         raw[section][key] = value
     raw["policy"]["name"] = spec.policy
     return AgentConfig.from_dict(raw)
@@ -179,6 +207,8 @@ def make_reasoner_client(spec: RunSpec) -> ReasonerClient | None:
     """The run's reasoner client: the service at the URL, else the LM in this process."""
     if not spec.uses_reasoner:
         return None
+    if spec.policy == ORACLE_POLICY:  # true room types from the scene, never the service
+        return OracleRoomReasoner()
     r = spec.reasoner
     if r.url is not None:
         return HTTPReasonerClient(ReasonerClientConfig(base_url=r.url, api_key=r.api_key))
@@ -223,13 +253,16 @@ class WorkerContext:
     def run_job(self, key: EpisodeKey) -> dict[str, Any]:
         """One episode; returns its record (or the error) as a JSON dict."""
         episode = self.episodes[key]
-        env = self.make_env(self.scenes[episode.key], episode)
+        scene = self.scenes[episode.key]
+        env = self.make_env(scene, episode)
         video = self._video_path(key, episode)
         try:
-            record = run_episode(
-                env, self._agent(env), episode, policy=self.spec.policy, video_path=video
-            )
-        except SceneError as exc:  # a broken episode is reported; the others go on
+            agent = self._agent(env)
+            begin = getattr(self.client, "begin_episode", None)  # the oracle reads the scene
+            if begin is not None:
+                begin(scene, episode)
+            record = run_episode(env, agent, episode, policy=self.spec.policy, video_path=video)
+        except (SceneError, OracleUnavailable) as exc:  # reported; the other episodes go on
             return {"job": list(key), "error": str(exc)}
         return {"job": list(key), "record": record.to_json()}
 
@@ -291,6 +324,8 @@ def reasoner_info(spec: RunSpec, context: WorkerContext | None) -> dict[str, str
     (a fresh client, not one in cooldown), or the in-process reasoner of a serial run."""
     if not spec.uses_reasoner:
         return {"model": "none", "backend": "none"}
+    if spec.policy == ORACLE_POLICY:
+        return dict(ORACLE_INFO)
     r = spec.reasoner
     if r.url is not None:
         with HTTPReasonerClient(ReasonerClientConfig(base_url=r.url, api_key=r.api_key)) as c:

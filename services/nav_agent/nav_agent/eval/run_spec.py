@@ -26,7 +26,9 @@ DEFAULT_RESOLUTION = (160, 120)  # sensor width x height: cheap to render and to
 
 @dataclass(frozen=True)
 class SourceSettings:
-    houses: Path | None = None  # ProcTHOR house .json, JSON list, .jsonl.gz or folder
+    # ProcTHOR house .json, JSON list, .jsonl.gz or folder; several (a tuple): their scenes
+    # are named "{source}.{house}" (harness.source_label) so equal house names do not collide
+    houses: Path | tuple[Path, ...] | None = None
     episodes_per_house: int = DEFAULT_EPISODES_PER_HOUSE
     seed: int = 0  # episode generator seed
     min_geodesic_m: float = DEFAULT_MIN_GEODESIC_M  # generated: shortest start-to-goal geodesic
@@ -35,6 +37,12 @@ class SourceSettings:
     max_episodes: int | None = None
     episodes_file: Path | None = None  # a stored episode list to use instead of generating
     max_steps: int = DEFAULT_MAX_STEPS  # per episode
+
+    def house_paths(self) -> list[Path]:
+        """The house sources as a list (empty for Gibson)."""
+        if self.houses is None:
+            return []
+        return list(self.houses) if isinstance(self.houses, tuple) else [self.houses]
 
 
 @dataclass(frozen=True)
