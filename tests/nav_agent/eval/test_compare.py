@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 import pytest
@@ -142,3 +143,24 @@ def test_oracle_room_runs_through_the_harness(tmp_path):
     assert summary["backend"] == "oracle" and summary["episodes"] == 1
     (rec,) = read_records(tmp_path / "run" / "episodes.jsonl")
     assert rec.reasoner_calls > 0 and not rec.degraded
+
+
+def test_comparison_rebuilt_from_finished_runs(tmp_path, capsys):
+    from nav_agent.eval.compare import main
+    from nav_agent.eval.results_file import ResultsWriter
+    from nav_agent.eval.summary import summarise, write_summary
+
+    for name, spl in (("hro_prior", 0.9), ("nearest", 0.6)):
+        recs = [record(i, True, spl, name) for i in range(8)]
+        with ResultsWriter(tmp_path / name / "episodes.jsonl") as w:
+            for r in recs:
+                w.append(r)
+        summary = summarise(recs, policy=name, model="m", backend="b", semantic="gt")
+        write_summary(tmp_path / name, summary)
+    assert main([str(tmp_path), "hro_prior", "nearest"]) == 0
+    table = (tmp_path / "comparison.md").read_text()
+    assert "| hro_prior | nearest | SPL | 8 | +30.0 * |" in table
+    doc = json.loads((tmp_path / "comparison.json").read_text())
+    assert set(doc) == {"hro_prior", "nearest", "paired"}
+    with pytest.raises(SystemExit):
+        main([str(tmp_path), "hro_prior", "missing"])

@@ -154,16 +154,23 @@ def run_compare(base: RunSpec, policies: list[str]) -> int:
         )
         print(f"== policy {policy}")
         summaries[policy] = run_evaluation(spec)
-    rows = paired_rows(read_policy_records(base.out_dir, policies), policies)
+    print(write_comparison(base.out_dir, summaries, base.sensor.semantic))
+    return 0
+
+
+def write_comparison(out_dir: Path, summaries: dict[str, dict[str, Any]], semantic: str) -> str:
+    """comparison.{json,md} (summaries and the paired table) and per_category.png of the runs
+    in out_dir/{name}/ for each name of `summaries`; returns the markdown."""
+    names = list(summaries)
+    rows = paired_rows(read_policy_records(out_dir, names), names)
     doc: dict[str, Any] = {**summaries, "paired": paired_json(rows)}
-    (base.out_dir / "comparison.json").write_text(json.dumps(doc, indent=2) + "\n")
-    table = comparison_markdown(summaries, semantic=base.sensor.semantic)
+    (out_dir / "comparison.json").write_text(json.dumps(doc, indent=2) + "\n")
+    table = comparison_markdown(summaries, semantic=semantic)
     if rows:
         table += "\n" + paired_markdown(rows)
-    (base.out_dir / "comparison.md").write_text(table)
-    plot_per_category(summaries, base.out_dir / "per_category.png")
-    print(table)
-    return 0
+    (out_dir / "comparison.md").write_text(table)
+    plot_per_category(summaries, out_dir / "per_category.png")
+    return table
 
 
 def comparison_markdown(summaries: dict[str, dict[str, Any]], semantic: str) -> str:

@@ -6,10 +6,17 @@ For each pair of policies (A before B in the ``--policies`` order) and each of S
 and its 95 % percentile-bootstrap interval. ``hro-compare`` prints the table, appends it to
 ``comparison.md`` and stores the rows under the key ``"paired"`` of ``comparison.json``
 (beside the per-policy summaries).
+
+``python -m nav_agent.eval.compare DIR NAME [NAME ...]`` rebuilds those files from finished
+runs in ``DIR/NAME/`` (runs made separately, e.g. `hro` with the tuned flags beside
+baselines run earlier on the same ``episodes_spec.json``), without running an episode.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
+import sys
 from collections.abc import Mapping, Sequence
 from itertools import combinations
 from pathlib import Path
@@ -71,3 +78,30 @@ def paired_markdown(rows: Sequence[PairedDifference]) -> str:
 
 def paired_json(rows: Sequence[PairedDifference]) -> list[dict[str, Any]]:
     return [r.to_json() for r in rows]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m nav_agent.eval.compare",
+        description="Rebuild comparison.md/json from finished runs DIR/NAME/ (no episode runs).",
+    )
+    parser.add_argument("dir", type=Path)
+    parser.add_argument("names", nargs="+", help="run folders under DIR, in table order")
+    args = parser.parse_args(argv)
+    summaries: dict[str, dict[str, Any]] = {}
+    for name in args.names:
+        path = args.dir / name / "summary.json"
+        if not path.exists():
+            parser.error(f"{path} does not exist (run that policy first)")
+        summaries[name] = json.loads(path.read_text())
+    semantics = {s.get("semantic", "gt") for s in summaries.values()}
+    if len(semantics) != 1:
+        parser.error(f"the runs mix semantic settings {sorted(semantics)}")
+    from nav_agent.eval.cli import write_comparison
+
+    print(write_comparison(args.dir, summaries, semantics.pop()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
