@@ -5,7 +5,10 @@
         --min-geodesic 4 --max-episodes 40 --out runs/tune
     python scripts/tune_policy.py --room-prior --houses ...   # P_0 of nav_agent.scoring
 
-One episode list is generated for the whole search (``OUT/episodes_spec.json``); every
+One episode list is generated for the whole search (``OUT/episodes_spec.json``; with
+``--max-episodes N``, N episodes evenly spaced over the generated list, so that every source
+is sampled; ``--episodes-only`` writes that list and stops, e.g. to prepare a held-out
+``hro-compare`` folder); every
 configuration runs policy ``hro`` on it (``OUT/{rule}_a{a}_n{n}/``, resumable like
 ``hro-eval``), and ``nearest`` runs once as the reference. ``--search coordinate`` (default)
 tries every rule at the first a and n, then every a with the best rule, then every n with the
@@ -41,6 +44,7 @@ from nav_agent.eval.run_spec import (
     RunSpec,
     SourceSettings,
 )
+from nav_agent.sim import load_episodes, save_episodes
 from nav_agent.sim.procthor import house_files, read_house_file
 
 RULES = ("paper", "prior", "ratio")
@@ -88,6 +92,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--model", default=None)
     p.add_argument("--scoring", default=None)
     p.add_argument("--room-prior", action="store_true", help="print P_0 of the houses and exit")
+    p.add_argument("--episodes-only", action="store_true", help="write the episode list, stop")
     args = p.parse_args(argv)
     if not args.room_prior and args.out is None:
         p.error("--out is required (except with --room-prior)")
@@ -123,6 +128,14 @@ def room_prior(paths: list[Path]) -> dict[str, float]:
     return {k: round(v / total, 3) for k, v in area.most_common()}
 
 
+def evenly_spaced(items: list[Any], n: int | None) -> list[Any]:
+    """n items at evenly spaced positions of the list (all when n is None or >= len)."""
+    if n is None or n >= len(items):
+        return list(items)
+    idx = np.linspace(0, len(items) - 1, n).round().astype(int)
+    return [items[i] for i in idx]
+
+
 def base_spec(args: argparse.Namespace) -> RunSpec:
     houses = args.houses[0] if len(args.houses) == 1 else tuple(args.houses)
     settings = {k: getattr(args, k) for k in ("backend", "model", "scoring")}
@@ -133,7 +146,6 @@ def base_spec(args: argparse.Namespace) -> RunSpec:
             episodes_per_house=args.episodes_per_house,
             seed=args.seed,
             min_geodesic_m=args.min_geodesic,
-            max_episodes=args.max_episodes,
         ),
         reasoner=ReasonerSettings(
             url=args.reasoner_url, settings={k: v for k, v in settings.items() if v}
@@ -250,7 +262,13 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     base = base_spec(args)
     base.out_dir.mkdir(parents=True, exist_ok=True)
-    load_source(replace(base, source=replace(base.source, max_episodes=None)))  # one list
+    stored = base.out_dir / EPISODES_SPEC
+    if not stored.exists():
+        _, episodes = load_source(replace(base, source=replace(base.source, max_episodes=None)))
+        save_episodes(stored, evenly_spaced(episodes, args.max_episodes))
+    if args.episodes_only:
+        print(f"{len(load_episodes(stored))} episodes in {stored}")
+        return 0
     (base.out_dir / "command.txt").write_text(" ".join(sys.argv) + "\n")  # for the record
     with shared_reasoner(base, needs_lm=True) as spec:
         run_one(spec, "nearest", "nearest", {})

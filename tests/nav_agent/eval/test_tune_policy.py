@@ -63,7 +63,7 @@ def fake_run(base, policy, name, overrides):
 
 def test_coordinate_search_and_choice(tune, tmp_path, monkeypatch):
     monkeypatch.setattr(tune, "run_one", fake_run)
-    monkeypatch.setattr(tune, "load_source", lambda spec: None)
+    monkeypatch.setattr(tune, "load_source", lambda spec: ({}, []))
     out = tmp_path / "tune"
     assert (
         tune.main(
@@ -112,3 +112,9 @@ def test_bad_flags_are_named(tune, tmp_path):
         tune.main(["--houses", str(HOUSES), "--out", str(tmp_path), "--rules", "odds"])
     with pytest.raises(SystemExit):
         tune.main(["--houses", str(tmp_path / "none"), "--out", str(tmp_path)])
+
+
+def test_evenly_spaced_samples_every_source(tune):
+    assert tune.evenly_spaced(list(range(10)), 4) == [0, 3, 6, 9]
+    assert tune.evenly_spaced(list(range(3)), 5) == [0, 1, 2]
+    assert tune.evenly_spaced(list(range(3)), None) == [0, 1, 2]
