@@ -162,5 +162,6 @@ def test_comparison_rebuilt_from_finished_runs(tmp_path, capsys):
     assert "| hro_prior | nearest | SPL | 8 | +30.0 * |" in table
     doc = json.loads((tmp_path / "comparison.json").read_text())
     assert set(doc) == {"hro_prior", "nearest", "paired"}
+    assert (tmp_path / "paired.png").stat().st_size > 0
     with pytest.raises(SystemExit):
         main([str(tmp_path), "hro_prior", "missing"])

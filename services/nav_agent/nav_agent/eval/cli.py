@@ -27,6 +27,7 @@ from nav_agent.eval.compare import (
     paired_json,
     paired_markdown,
     paired_rows,
+    plot_paired,
     read_policy_records,
 )
 from nav_agent.eval.harness import (
@@ -159,7 +160,8 @@ def run_compare(base: RunSpec, policies: list[str]) -> int:
 
 
 def write_comparison(out_dir: Path, summaries: dict[str, dict[str, Any]], semantic: str) -> str:
-    """comparison.{json,md} (summaries and the paired table) and per_category.png of the runs
+    """comparison.{json,md} (summaries and the paired table), per_category.png and paired.png
+    (the paired differences with their intervals) of the runs
     in out_dir/{name}/ for each name of `summaries`; returns the markdown."""
     names = list(summaries)
     rows = paired_rows(read_policy_records(out_dir, names), names)
@@ -168,6 +170,7 @@ def write_comparison(out_dir: Path, summaries: dict[str, dict[str, Any]], semant
     table = comparison_markdown(summaries, semantic=semantic)
     if rows:
         table += "\n" + paired_markdown(rows)
+        plot_paired(rows, out_dir / "paired.png")
     (out_dir / "comparison.md").write_text(table)
     plot_per_category(summaries, out_dir / "per_category.png")
     return table

@@ -76,6 +76,31 @@ def paired_markdown(rows: Sequence[PairedDifference]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def plot_paired(rows: Sequence[PairedDifference], path: Path) -> None:
+    """Forest plot: each pair's SR and SPL difference (points) with its 95 % interval."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    metrics = [m for m in PAIRED_METRICS if any(r.metric == m for r in rows)]
+    fig, axes = plt.subplots(1, len(metrics), figsize=(5 * len(metrics), 0.45 * len(rows) + 1.5))
+    for ax, metric in zip(list(getattr(axes, "flat", [axes])), metrics, strict=True):
+        sel = [r for r in rows if r.metric == metric]
+        ys = list(range(len(sel)))[::-1]
+        for y, r in zip(ys, sel, strict=True):
+            colour = "tab:green" if r.lo > 0 else "tab:red" if r.hi < 0 else "tab:gray"
+            ax.plot([100 * r.lo, 100 * r.hi], [y, y], color=colour, lw=2)
+            ax.plot([100 * r.mean], [y], "o", color=colour)
+        ax.axvline(0.0, color="black", lw=0.8)
+        ax.set_yticks(ys, [f"{r.policy_a} - {r.policy_b}" for r in sel])
+        ax.set_xlabel(f"{metric.upper()} difference (points, 95 % interval)")
+        ax.set_title(f"Paired {metric.upper()} differences (n = {sel[0].n if sel else 0})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def paired_json(rows: Sequence[PairedDifference]) -> list[dict[str, Any]]:
     return [r.to_json() for r in rows]
 
