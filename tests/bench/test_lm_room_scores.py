@@ -11,6 +11,7 @@ import lm_room_scores as lms
 import numpy as np
 import pytest
 import torch
+from fp32_tolerance import model_tolerance
 from transformers import GPT2Config, GPT2LMHeadModel, GPT2TokenizerFast
 
 from room_reasoner.domain.prompts import ROOM_TEMPLATE, PromptScore, room_prompt
@@ -18,10 +19,10 @@ from room_reasoner.runtime.lm_scoring import score_prompts_packed
 
 ROOMS = ("living room", "bedroom", "hallway")
 TINY_SEED = 1234
-# Both paths compute fp32 log-softmax over the same 50k-token vocabulary from hidden states of
-# the same tokens, one through a 4-D packed mask and one right-padded: the logits agree to
-# ~1e-6, logsumexp over 5e4 terms adds ~1e-6 more; 1e-4 leaves a wide margin.
-LOGPROB_TOL = 1e-4
+# Both paths compute an fp32 log-softmax over the same 50k-token vocabulary from hidden states
+# of the same tokens, one through a 4-D packed mask and one right-padded: other summation
+# orders, tolerance from the rounding arithmetic (tests/fp32_tolerance.py).
+SEQ_LEN = 32  # longer than any prompt here
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +58,8 @@ def test_prefix_only_equals_the_packed_first_token_score(
     direct = lms.prefix_first_token_logprobs(model, tok, texts, lms.first_token_ids(tok, ROOMS))
     assert direct.shape == (2, 3)
     expected = np.array([s.cont_logprob for s in packed]).reshape(2, 3)
-    assert np.allclose(direct, expected, atol=LOGPROB_TOL)
+    tol = model_tolerance(model, float(np.abs(expected).max()), seq_len=SEQ_LEN)
+    assert np.allclose(direct, expected, rtol=0, atol=tol)
 
 
 def test_score_cache_round_trip_and_model_check(tmp_path: Path) -> None:

@@ -7,6 +7,7 @@ import math
 
 import pytest
 import torch
+from fp32_tolerance import model_tolerance
 
 from room_reasoner.domain.equations import lm_score
 from room_reasoner.domain.prompts import Prompt, room_prompt
@@ -15,6 +16,19 @@ from room_reasoner.runtime.lm_scoring import score_prompts, score_prompts_packed
 
 ROOMS = ["living room", "bedroom", "bathroom", "kitchen", "dining room", "office", "hallway"]
 OBJECTS = [("bed", "lamp"), ("toilet",), ("chair", "desk", "laptop", "monitor", "printer")]
+
+
+# The fast paths reorder fp32 sums (a head on some positions, another batch layout): the
+# tolerances come from the rounding arithmetic (fp32_tolerance), so they hold on any x86 CPU.
+SEQ_LEN = 32  # longer than any prompt here
+
+
+def assert_close(model, a, b) -> None:
+    """Total and continuation log-probabilities of two PromptScores agree within rounding."""
+    total = model_tolerance(model, b.total_logprob, seq_len=SEQ_LEN, tokens=b.total_tokens)
+    assert a.total_logprob == pytest.approx(b.total_logprob, abs=total)
+    cont = model_tolerance(model, b.cont_logprob, seq_len=SEQ_LEN, tokens=b.cont_tokens)
+    assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=cont)
 
 
 def prompts() -> list[Prompt]:
@@ -30,8 +44,7 @@ def test_gathered_head_equals_full_logits(tiny_gpt2, fn) -> None:
     fast = fn(model, tok, prompts(), 8, gather_head=True)
     for a, b in zip(fast, full, strict=True):
         assert (a.total_tokens, a.cont_tokens) == (b.total_tokens, b.cont_tokens)
-        assert a.total_logprob == pytest.approx(b.total_logprob, abs=1e-5)
-        assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=1e-5)
+        assert_close(model, a, b)
 
 
 @pytest.mark.parametrize("fn", [score_prompts, score_prompts_packed])
@@ -40,7 +53,8 @@ def test_continuation_only_scores_equal_the_full_ones(tiny_gpt2, fn) -> None:
     full = fn(model, tok, prompts(), 64)
     cont = fn(model, tok, prompts(), 64, totals=False)
     for a, b in zip(cont, full, strict=True):
-        assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=1e-5)
+        cont = model_tolerance(model, b.cont_logprob, seq_len=SEQ_LEN, tokens=b.cont_tokens)
+        assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=cont)
         assert a.cont_tokens == b.cont_tokens and math.isnan(a.total_logprob)
         with pytest.raises(ValueError, match="sentence_mean needs"):
             lm_score(a, "sentence_mean")
@@ -84,5 +98,4 @@ def test_head_in_small_chunks_gives_the_same_scores(tiny_gpt2, monkeypatch) -> N
     monkeypatch.setattr(scoring, "HEAD_CHUNK_POSITIONS", 3)  # many chunks, ragged last one
     chunked = score_prompts_packed(model, tok, prompts(), 64)
     for a, b in zip(chunked, whole, strict=True):
-        assert a.total_logprob == pytest.approx(b.total_logprob, abs=1e-5)
-        assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=1e-5)
+        assert_close(model, a, b)

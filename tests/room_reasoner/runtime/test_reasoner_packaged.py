@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 import torch
 from fastapi.testclient import TestClient
+from fp32_tolerance import model_tolerance
 
 from room_reasoner.config import DEFAULT_ROOMS, Settings
 from room_reasoner.domain.equations import lm_score
@@ -71,7 +72,10 @@ def test_real_model_batched_loss_equals_hf_loss(packaged_backend) -> None:
         ids = tokenizer(prompt.text, return_tensors="pt").input_ids
         with torch.inference_mode():
             loss = float(model(input_ids=ids, labels=ids).loss)
-        assert lm_score(score, "sentence_mean") == pytest.approx(-loss, abs=1e-5)
+        # fp32 rounding of two summation orders (fp32_tolerance): ~1.9e-4 here; on an AMD EPYC
+        # the two differ by 1.4e-5 (an absolute 1e-5 failed there), a real bug by > 1e-2.
+        tol = model_tolerance(model, -loss, seq_len=ids.shape[1])
+        assert lm_score(score, "sentence_mean") == pytest.approx(-loss, abs=tol)
 
 
 @pytest.mark.slow

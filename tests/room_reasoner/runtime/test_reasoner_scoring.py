@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import pytest
 import torch
+from fp32_tolerance import model_tolerance
 
 from room_reasoner.domain.equations import lm_score
 from room_reasoner.domain.labels import canonical_objects
@@ -9,6 +10,15 @@ from room_reasoner.domain.prompts import Prompt, room_prompt
 from room_reasoner.runtime.lm_scoring import continuation_mask, score_prompts, score_prompts_packed
 
 ROOMS = ["living room", "bedroom", "bathroom", "kitchen", "dining room", "office", "hallway"]
+
+
+# Batched/packed against one-at-a-time: fp32 sums in other orders; tolerances from the
+# rounding arithmetic (fp32_tolerance), so that they hold on any x86 CPU.
+SEQ_LEN = 32  # longer than any prompt here
+
+
+def tol(model, value: float, tokens: int = 1) -> float:
+    return model_tolerance(model, value, seq_len=SEQ_LEN, tokens=tokens)
 
 
 def hf_loss(model, tokenizer, text: str) -> float:
@@ -29,7 +39,7 @@ def test_batched_sentence_mean_equals_unbatched_hf_loss(tiny_gpt2) -> None:
     scores = score_prompts(model, tokenizer, prompts, max_batch=8)
     for prompt, score in zip(prompts, scores, strict=True):
         expected = -hf_loss(model, tokenizer, prompt.text)
-        assert lm_score(score, "sentence_mean") == pytest.approx(expected, abs=1e-5)
+        assert lm_score(score, "sentence_mean") == pytest.approx(expected, abs=tol(model, expected))
 
 
 @pytest.mark.parametrize("max_batch", [1, 5, 64])
@@ -41,9 +51,11 @@ def test_packed_prefixes_equal_hf_loss_and_unpacked(tiny_gpt2, max_batch: int) -
     plain = score_prompts(model, tokenizer, prompts, max_batch=8)
     for prompt, a, b in zip(prompts, packed, plain, strict=True):
         assert (a.total_tokens, a.cont_tokens) == (b.total_tokens, b.cont_tokens)
-        assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=1e-4)
+        assert a.cont_logprob == pytest.approx(
+            b.cont_logprob, abs=tol(model, b.cont_logprob, b.cont_tokens)
+        )
         expected = -hf_loss(model, tokenizer, prompt.text)
-        assert lm_score(a, "sentence_mean") == pytest.approx(expected, abs=1e-5)
+        assert lm_score(a, "sentence_mean") == pytest.approx(expected, abs=tol(model, expected))
 
 
 def test_batch_size_does_not_change_scores(tiny_gpt2) -> None:
@@ -53,7 +65,9 @@ def test_batch_size_does_not_change_scores(tiny_gpt2) -> None:
     many = score_prompts(model, tokenizer, prompts, max_batch=64)
     for a, b in zip(one, many, strict=True):
         assert a.total_tokens == b.total_tokens and a.cont_tokens == b.cont_tokens
-        assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=1e-4)
+        assert a.cont_logprob == pytest.approx(
+            b.cont_logprob, abs=tol(model, b.cont_logprob, b.cont_tokens)
+        )
 
 
 def test_continuation_tokens_are_the_room_tokens(tiny_gpt2) -> None:
