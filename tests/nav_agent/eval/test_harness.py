@@ -189,3 +189,40 @@ def test_reasoner_info_comes_through_the_client(tmp_path):
     assert harness.reasoner_info(gone, None) == harness.UNREACHABLE_INFO
     nearest = dataclasses.replace(run, policy="nearest")
     assert harness.reasoner_info(nearest, context) == {"model": "none", "backend": "none"}
+
+
+def test_cli_refuses_to_mix_runs_with_other_settings(tmp_path, capsys):
+    """A re-run into an existing --out resumes only with the same result settings; otherwise
+    it stops before touching the folder and names every differing setting."""
+    out = tmp_path / "run"
+    base = ["--houses", str(HOUSES), "--episodes-per-house", "1", "--out", str(out), "--quiet"]
+    first = [*base, "--policy", "random", "--max-steps", "3", "--max-episodes", "1"]
+    assert eval_main(first) == 0
+    records = (out / "episodes.jsonl").read_text()
+    capsys.readouterr()
+    changed = [
+        *base, "--policy", "nearest", "--seed", "7", "--max-steps", "4",
+        "--semantic", "noisy", "--max-episodes", "1",
+    ]  # fmt: skip
+    assert eval_main(changed) == 2
+    err = capsys.readouterr().err
+    assert "other settings" in err
+    for named in (
+        "policy: stored 'random', now 'nearest'",
+        "seed: stored 0, now 7",
+        "max_steps: stored 3, now 4",
+        "semantic: stored 'gt', now 'noisy'",
+    ):
+        assert named in err
+    assert "episodes_per_house" not in err and "max_episodes" not in err  # the same ones
+    assert (out / "episodes.jsonl").read_text() == records  # nothing run, nothing appended
+    # an LM policy: the reasoner settings count too (refused before any model is loaded)
+    assert eval_main([*first[:-4], "--policy", "hro", "--scoring", "room_mean"]) == 2
+    err = capsys.readouterr().err
+    assert "policy: stored 'random', now 'hro'" in err and "reasoner_scoring" in err
+    assert eval_main([*base, "--policy", "random", "--episodes-per-house", "2"]) == 2
+    assert "episodes_per_house: stored 1, now 2" in capsys.readouterr().err
+    # the same settings resume; --max-episodes only takes a longer prefix of the same list
+    assert eval_main([*first[:-1], "2"]) == 0
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    assert len(lines) == 2 and lines[0] == records.strip()

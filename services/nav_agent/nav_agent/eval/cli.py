@@ -23,6 +23,7 @@ from nav_agent.eval.cli_args import (
 )
 from nav_agent.eval.harness import API_KEY_ENV, EPISODES_SPEC, load_source, run_evaluation
 from nav_agent.eval.local_service import LocalReasonerService
+from nav_agent.eval.run_settings import RunSettingsMismatch
 from nav_agent.eval.run_spec import (
     ExecutorSettings,
     OutputSettings,
@@ -78,7 +79,7 @@ def shared_reasoner(spec: RunSpec, needs_lm: bool) -> Iterator[RunSpec]:
         extra += [f"--{key}", str(value)]
     with LocalReasonerService(spec.out_dir / "reasoner.log", extra) as url:
         log.info("started a local reasoner at %s for %d workers", url, spec.executor.workers)
-        yield replace(spec, reasoner=replace(spec.reasoner, url=url))
+        yield replace(spec, reasoner=replace(spec.reasoner, url=url, local_service=True))
 
 
 def _print_summary(summary: dict[str, Any], out_dir: Path) -> None:
@@ -104,7 +105,7 @@ def _run_main(argv: list[str] | None, compare: bool) -> int:
             return run_compare(base, policies)
     except UsageError as exc:
         parser.error(str(exc))
-    except SceneError as exc:
+    except (SceneError, RunSettingsMismatch) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -25,6 +25,7 @@ from nav_agent.eval.episode_loop import run_episode
 from nav_agent.eval.executors import Executor, ProcessExecutor, SerialExecutor
 from nav_agent.eval.records import EpisodeKey, EpisodeRecord, episode_key
 from nav_agent.eval.results_file import ResultsWriter, read_records
+from nav_agent.eval.run_settings import check_and_store
 from nav_agent.eval.run_spec import (
     ExecutorSettings,
     OutputSettings,
@@ -318,6 +319,7 @@ def _pending_jobs(episodes: Iterable[Episode], done: Container[EpisodeKey]) -> I
 def run_evaluation(spec: RunSpec) -> dict[str, Any]:
     """Run (or resume) every episode of the spec; returns the summary dict."""
     spec.out_dir.mkdir(parents=True, exist_ok=True)
+    check_and_store(spec)  # before the stored episode list of the folder is read
     problems: list[str] = []
     _, episodes = load_source(spec, problems)
     results_path = spec.out_dir / RESULTS
@@ -327,7 +329,6 @@ def run_evaluation(spec: RunSpec) -> dict[str, Any]:
         r.key: r for r in read_records(results_path) if r.key in wanted
     }
     errors: list[str] = list(problems)
-    (spec.out_dir / "run.json").write_text(json.dumps(spec.settings_json(), indent=2) + "\n")
     bar = tqdm(total=len(episodes), initial=len(records), disable=spec.outputs.quiet, unit="ep")
     _show(bar, records.values())
     context: WorkerContext | None = None

@@ -42,6 +42,7 @@ class ReasonerSettings:
     url: str | None = None  # None: the in-process reasoner (LM policies only)
     api_key: str | None = field(default=None, repr=False)  # never written to run.json
     settings: dict[str, Any] = field(default_factory=dict)  # in-process backend/model/scoring
+    local_service: bool = False  # the URL is a service the harness started with `settings`
 
 
 @dataclass(frozen=True)

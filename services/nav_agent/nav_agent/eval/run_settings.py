@@ -1,0 +1,103 @@
+"""The settings that decide an evaluation's results, stored in ``run.json`` and compared on
+resume: re-running into an existing ``--out`` with other settings is refused, naming every
+setting that differs, so records of two configurations never mix in one summary.
+
+Compared (each a key of `result_settings`): the policy; the episode source (houses or Gibson
+files, episodes per house, seed, minimum geodesic, stored episode list, steps per episode);
+the sensor (semantic labels, resolution); the agent's config overrides; and for LM policies
+the reasoner: a service's URL given with ``--reasoner-url``, else the in-process settings
+(backend, model, scoring: the flags over the ``HRO_*`` environment), which a harness-started
+local service uses too. Not compared, as they do not change any episode's record: the worker
+count and Ray, videos, the progress bar, the API key and ``--max-episodes`` (it takes a prefix
+of the same episode list, so a run can be extended or cut short).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from nav_agent.eval.run_spec import RunSpec
+
+RUN_SETTINGS = "run.json"
+# The key of run.json holding `result_settings` (the rest is `RunSpec.settings_json()`).
+RESULT_SETTINGS_KEY = "result_settings"
+REASONER_SETTINGS = ("backend", "model", "scoring")
+
+
+class RunSettingsMismatch(ValueError):
+    """The output folder holds a run made with other settings; the message names them."""
+
+
+def _path(value: Path | None) -> str | None:
+    return None if value is None else str(Path(value).resolve())
+
+
+def _reasoner_settings(spec: RunSpec) -> dict[str, Any]:
+    """backend/model/scoring as the in-process reasoner (or a local service) would use them."""
+    given = {k: spec.reasoner.settings.get(k) for k in REASONER_SETTINGS}
+    try:
+        from room_reasoner.config import Settings
+    except ImportError:  # no in-process reasoner here: the flags are all there is
+        return given
+    resolved = Settings.from_env().with_overrides(**given)
+    return {k: getattr(resolved, k) for k in REASONER_SETTINGS}
+
+
+def result_settings(spec: RunSpec) -> dict[str, Any]:
+    """The settings that decide the run's records, as flat JSON data."""
+    src, sensor = spec.source, spec.sensor
+    out: dict[str, Any] = {
+        "policy": spec.policy,
+        "houses": _path(src.houses),
+        "gibson_maps": _path(src.gibson_maps),
+        "gibson_episodes": _path(src.gibson_episodes),
+        "episodes_file": _path(src.episodes_file),
+        "episodes_per_house": src.episodes_per_house,
+        "seed": src.seed,
+        "min_geodesic_m": src.min_geodesic_m,
+        "max_steps": src.max_steps,
+        "semantic": sensor.semantic,
+        "resolution": f"{sensor.width}x{sensor.height}",
+        "agent_overrides": dict(sorted(spec.agent_overrides.items())),
+    }
+    if spec.uses_reasoner:
+        if spec.reasoner.url is not None and not spec.reasoner.local_service:
+            out["reasoner_url"] = spec.reasoner.url
+        else:
+            out.update({f"reasoner_{k}": v for k, v in _reasoner_settings(spec).items()})
+    return out
+
+
+def differences(stored: dict[str, Any], now: dict[str, Any]) -> list[str]:
+    """One line per setting whose stored and new values differ (a key only one side has
+    counts: e.g. a service URL against in-process settings)."""
+    lines = []
+    for key in sorted(set(stored) | set(now)):
+        if stored.get(key) != now.get(key):
+            lines.append(f"{key}: stored {stored.get(key)!r}, now {now.get(key)!r}")
+    return lines
+
+
+def check_and_store(spec: RunSpec) -> None:
+    """Refuse a run into a folder that holds another configuration's run; then write
+    run.json. A folder without run.json is a fresh run."""
+    path = spec.out_dir / RUN_SETTINGS
+    now = result_settings(spec)
+    if path.exists():
+        try:
+            stored = json.loads(path.read_text())[RESULT_SETTINGS_KEY]
+        except (ValueError, KeyError, TypeError) as exc:
+            raise RunSettingsMismatch(
+                f"{path}: no readable {RESULT_SETTINGS_KEY!r} ({exc}); it was written by "
+                "another version or damaged: give a new --out"
+            ) from exc
+        diff = differences(stored, now)
+        if diff:
+            raise RunSettingsMismatch(
+                f"{spec.out_dir} holds a run with other settings; resume only with the same "
+                "settings, or give a new --out. Differing: " + "; ".join(diff)
+            )
+    payload = {**spec.settings_json(), RESULT_SETTINGS_KEY: now}
+    path.write_text(json.dumps(payload, indent=2) + "\n")
