@@ -35,7 +35,7 @@ FRONTIERS = [
     {"objects": ["bed", "lamp"]},
     {"objects": ["toilet", "Potted_Plant", "sink", "sink"]},
     {"objects": []},
-    {"objects": MANY_OBJECTS},  # 14 distinct: the 2 rarest are dropped by the prompt cap
+    {"objects": MANY_OBJECTS},  # 14 distinct: the 13th and 14th are dropped by the cap
 ]
 # (name, path, body) of the requests answered in every scoring mode.
 EVERY_MODE = [

@@ -54,7 +54,7 @@ class FrontierConfig:
     num_candidates: int = 4  # n best frontiers by mixed criteria sent to the reasoner
     window_w_m: float = 3.0  # object window around a frontier: width (map columns) ...
     window_h_m: float = 3.0  # ... and height (map rows), centred on the frontier point
-    max_objects_per_frontier: int = 16  # most frequent categories kept in the prompt
+    max_objects_per_frontier: int = 16  # most-mapped categories sent (service keeps 12)
     blacklist_radius_m: float = 0.5  # frontiers near a reached/failed goal are ignored
 
 

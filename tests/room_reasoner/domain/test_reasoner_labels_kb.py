@@ -32,13 +32,17 @@ def test_canonical_order_and_duplicates() -> None:
     assert not canonical_objects([]).evidence
 
 
-def test_cap_keeps_most_frequent() -> None:
-    many = [f"object {i:02d}" for i in range(MAX_PROMPT_OBJECTS + 3)] + ["object 14"] * 3
-    result = canonical_objects(many)
-    assert len(result.kept) == MAX_PROMPT_OBJECTS
-    assert "object 14" in result.kept  # frequent: kept although alphabetically late
-    assert len(result.dropped) == 3
-    assert set(result.kept).isdisjoint(result.dropped)
+def test_cap_keeps_the_clients_ranking() -> None:
+    # 14 labels ranked by the client (most-mapped first), in reverse alphabetical order and
+    # with the 14th repeated: the first 12 are kept, the 13th and 14th dropped in list order
+    # (a frequency or alphabetical cap would keep "object a" and "object b").
+    ranked = [f"object {chr(ord('n') - i)}" for i in range(14)]
+    assert len(ranked) == MAX_PROMPT_OBJECTS + 2
+    result = canonical_objects([*ranked, "Object_A", "object a"])
+    assert result.kept == tuple(sorted(ranked[:MAX_PROMPT_OBJECTS]))  # the prompt sorts them
+    assert result.dropped == ("object b", "object a")
+    # a repeated label counts at its first position only
+    assert canonical_objects(["sink", "bed", "sink", "lamp"], cap=2).dropped == ("lamp",)
 
 
 def test_kb_covers_agent_categories_goals_and_aliases() -> None:

@@ -290,3 +290,16 @@ def test_every_mode_matches_its_formula(tiny_gpt2, mode) -> None:
         assert out["distributions"][0] == pytest.approx(softmax(values), abs=1e-6)
     finally:
         reasoner.close()
+
+
+def test_object_cap_keeps_the_clients_ranking(client) -> None:
+    """14 labels ranked by the client: the response uses the first 12 (listed sorted, as the
+    prompt lists them) and returns the 13th and 14th in `dropped`; the same 12 in another
+    order give the same prompt, hence the same distribution (one cache entry)."""
+    ranked = [f"object {chr(ord('n') - i)}" for i in range(14)]  # reverse alphabetical
+    body = {"frontiers": [{"objects": ranked}, {"objects": list(reversed(ranked[:12]))}]}
+    for path, extra in (("/room-distribution", {}), ("/affinity", {"target": "bed"})):
+        data = client.post(path, json={**body, **extra}).json()
+        assert data["objects"][0] == sorted(ranked[:12]) == data["objects"][1]
+        assert data["dropped"] == [["object b", "object a"], []]
+        assert data["distributions"][0] == data["distributions"][1]

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import re
-from collections import Counter
 from dataclasses import dataclass
 
-# Most objects put into one prompt; longer lists keep the most frequent ones (ties: alphabetical).
+# Most objects put into one prompt; a longer list keeps its first 12 distinct labels (the
+# client ranks them: the agent sends each frontier's objects most-mapped first).
 MAX_PROMPT_OBJECTS = 12
 
 _SEPARATORS = re.compile(r"[_\s]+")
@@ -27,7 +27,7 @@ def normalize_label(label: str) -> str:
 @dataclass(frozen=True)
 class CanonicalObjects:
     kept: tuple[str, ...]  # sorted alphabetically; what the prompt lists
-    dropped: tuple[str, ...]  # distinct labels left out because of MAX_PROMPT_OBJECTS
+    dropped: tuple[str, ...]  # distinct labels past MAX_PROMPT_OBJECTS, in the client's order
 
     @property
     def evidence(self) -> bool:
@@ -35,17 +35,16 @@ class CanonicalObjects:
 
 
 def canonical_objects(labels: list[str], cap: int = MAX_PROMPT_OBJECTS) -> CanonicalObjects:
-    """Normalise, de-duplicate and order labels so the same set always gives the same prompt.
+    """Normalise and de-duplicate labels, keep the client's ranking for the cap, then sort.
 
-    When more than `cap` distinct labels remain, the `cap` most frequent are kept (frequency =
-    how often the label occurs in the list, so repeated detections count as stronger evidence),
-    ties broken alphabetically.
+    The list is taken as ranked by the client (most important first): when more than `cap`
+    distinct normalised labels remain, the first `cap` of them in list order are kept (a
+    repeated label counts at its first position) and the rest are `dropped`, in list order.
+    The kept labels are then sorted alphabetically, so the same kept set always gives the
+    same prompt (and the same cache key) whatever order it came in.
     """
-    counts = Counter(n for n in (normalize_label(x) for x in labels) if n)
-    ranked = sorted(counts, key=lambda name: (-counts[name], name))
-    kept = tuple(sorted(ranked[:cap]))
-    dropped = tuple(sorted(ranked[cap:]))
-    return CanonicalObjects(kept=kept, dropped=dropped)
+    distinct = list(dict.fromkeys(n for n in (normalize_label(x) for x in labels) if n))
+    return CanonicalObjects(kept=tuple(sorted(distinct[:cap])), dropped=tuple(distinct[cap:]))
 
 
 def join_objects(objects: tuple[str, ...] | list[str]) -> str:

@@ -14,7 +14,7 @@ from pydantic import (
     model_validator,
 )
 
-from room_reasoner.domain.labels import normalize_label
+from room_reasoner.domain.labels import MAX_PROMPT_OBJECTS, normalize_label
 
 API_VERSION = "1.0"
 # Most frontiers in one request (the agent sends ~4).
@@ -62,7 +62,13 @@ class _Strict(BaseModel):
 class Frontier(_Strict):
     objects: list[Label] = Field(
         max_length=MAX_OBJECTS_PER_FRONTIER,
-        description="Object categories observed near the frontier (any order, duplicates ok).",
+        description=(
+            "Object categories observed near the frontier, ranked by the client, most important "
+            "first (the agent sends the most-mapped first); duplicates ok. After normalisation "
+            f"and de-duplication the first {MAX_PROMPT_OBJECTS} distinct labels in this order are "
+            "used and the rest are returned in `dropped`; the prompt lists the used labels "
+            "sorted alphabetically, so their order among the used ones does not change scores."
+        ),
     )
 
 
@@ -104,6 +110,16 @@ class AffinityRequest(_Strict):
         return self
 
 
+OBJECTS_USED_DOC = (
+    f"Objects used per frontier: the first {MAX_PROMPT_OBJECTS} distinct labels of the request "
+    "(normalised), sorted alphabetically, the order in which the prompt lists them."
+)
+OBJECTS_DROPPED_DOC = (
+    f"Objects left out by the prompt cap of {MAX_PROMPT_OBJECTS}: the distinct labels after the "
+    f"first {MAX_PROMPT_OBJECTS} of the request (normalised), in request order."
+)
+
+
 class _Served(BaseModel):
     model: str
     backend: str
@@ -115,8 +131,8 @@ class RoomDistributionResponse(_Served):
     rooms: list[str]
     distributions: list[list[float]]
     evidence: list[bool] = Field(description="False where a frontier had no objects (uniform).")
-    objects: list[list[str]] = Field(description="Objects used per frontier, canonical order.")
-    dropped: list[list[str]] = Field(description="Objects left out by the prompt cap.")
+    objects: list[list[str]] = Field(description=OBJECTS_USED_DOC)
+    dropped: list[list[str]] = Field(description=OBJECTS_DROPPED_DOC)
 
 
 class AffinityResponse(_Served):
@@ -129,8 +145,8 @@ class AffinityResponse(_Served):
     normalized: list[float]
     distributions: list[list[float]]
     evidence: list[bool]
-    objects: list[list[str]]
-    dropped: list[list[str]]
+    objects: list[list[str]] = Field(description=OBJECTS_USED_DOC)
+    dropped: list[list[str]] = Field(description=OBJECTS_DROPPED_DOC)
 
 
 class ErrorBody(BaseModel):
