@@ -42,6 +42,12 @@ DEFAULT_MAX_BATCH_SENTENCES = 256
 DEFAULT_BATCH_WINDOW_MS = 2.0
 # Most scoring jobs waiting for the model; beyond it requests get 429 + Retry-After.
 DEFAULT_MAX_QUEUE = 64
+# Queue-wait deadline (milliseconds): a scoring job not expected to start within it is refused
+# with 429 + Retry-After, one still waiting at it is answered 503 unscored. Chosen from the
+# load test (README "Limits, caching, batching"): a cold 4-frontier request takes ~0.5-1 s
+# of forward pass on the shared 2-core CPU, so 2 s admits a queue of about 2-4 such requests
+# and keeps an admitted request's answer within ~2 s plus its own batch.
+DEFAULT_MAX_QUEUE_WAIT_MS = 2000.0
 # Torch intra-op threads; 0 = half the CPUs (at least 1, at most 4): the rest is left to the
 # HTTP server and to an agent on the same machine; oversubscribed threads slow small models.
 DEFAULT_TORCH_THREADS = 0
@@ -80,6 +86,7 @@ class Settings:
     max_batch_sentences: int = DEFAULT_MAX_BATCH_SENTENCES
     batch_window_ms: float = DEFAULT_BATCH_WINDOW_MS
     max_queue: int = DEFAULT_MAX_QUEUE
+    max_queue_wait_ms: float = DEFAULT_MAX_QUEUE_WAIT_MS
     retry_after_s: int = DEFAULT_RETRY_AFTER_S
     cache_dir: Path = field(default_factory=default_cache_dir)
     openai_base_url: str = "http://127.0.0.1:8001"
@@ -113,6 +120,10 @@ class Settings:
             )
         if self.api_key is not None and not self.api_key.strip():
             raise SettingsError("api_key must not be empty (unset HRO_API_KEY to disable it)")
+        if not 0 < self.max_queue_wait_ms < float("inf"):
+            raise SettingsError(
+                f"max_queue_wait_ms must be > 0 and finite, got {self.max_queue_wait_ms}"
+            )
         if self.batch_window_ms < 0 or self.openai_timeout_s <= 0 or self.openai_retries < 0:
             raise SettingsError("batch_window_ms, openai_timeout_s, openai_retries out of range")
 

@@ -59,6 +59,22 @@ class QueueFull(ReasonerError):
     code = "queue_full"
 
 
+class Overloaded(ReasonerError):
+    """Refused at admission: the job is not expected to start within its queue-wait deadline
+    (429 + Retry-After of the expected wait)."""
+
+    status = 429
+    code = "overloaded"
+
+
+class DeadlineExceeded(ReasonerError):
+    """The job was admitted but had not started by its deadline; it was not scored
+    (503 + Retry-After)."""
+
+    status = 503
+    code = "deadline_exceeded"
+
+
 class NotReady(ReasonerError):
     status = 503
     code = "not_ready"

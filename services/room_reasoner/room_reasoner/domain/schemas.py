@@ -29,6 +29,12 @@ MAX_ROOMS = 16
 MAX_GOALS = 16
 # Largest accepted request body (bytes); larger bodies get 413.
 MAX_BODY_BYTES = 512 * 1024
+# Optional request header: the longest (milliseconds) this request may wait in the scoring
+# queue before its forward pass starts; the service uses min(header, HRO_MAX_QUEUE_WAIT_MS).
+DEADLINE_HEADER = "X-Request-Deadline-Ms"
+# Accepted range of the header (integer milliseconds); outside it, or not an integer: 422.
+MIN_REQUEST_DEADLINE_MS = 1
+MAX_REQUEST_DEADLINE_MS = 600_000
 
 
 def _check_label(value: str) -> str:

@@ -16,13 +16,28 @@ ERRORS: dict[int | str, dict[str, Any]] = {
         401: "API key missing or invalid (only when the service runs with an API key)",
         413: "Request body too large",
         422: "Invalid request (message names the field)",
-        429: "Scoring queue full or per-client rate limit hit; retry after Retry-After seconds",
+        429: (
+            "Overloaded: the request is not expected to start within its queue-wait deadline "
+            "(code overloaded), the scoring queue is full (queue_full) or the per-client rate "
+            "limit was hit (rate_limited); retry after Retry-After seconds"
+        ),
         500: "Unexpected internal error (no details in the response; see the service log)",
-        503: "Model loading or remote engine unavailable; retry after Retry-After seconds",
+        503: (
+            "Model loading (not_ready), remote engine unavailable (backend_unavailable), or the "
+            "request waited past its queue-wait deadline and was not scored "
+            "(deadline_exceeded); retry after Retry-After seconds"
+        ),
     }.items()
 }
 # Errors of the GET endpoints that are neither probes nor scoring.
-GET_ERRORS: dict[int | str, dict[str, Any]] = {code: ERRORS[code] for code in (401, 429, 500)}
+GET_ERRORS: dict[int | str, dict[str, Any]] = {
+    401: ERRORS[401],
+    429: {
+        "model": ErrorResponse,
+        "description": "Per-client rate limit hit (rate_limited); retry after Retry-After seconds",
+    },
+    500: ERRORS[500],
+}
 # Probes are open (no key, no rate limit).
 PROBE_ERRORS: dict[int | str, dict[str, Any]] = {code: ERRORS[code] for code in (500,)}
 # OpenAPI security schemes of the optional API key (either header works).

@@ -10,11 +10,14 @@ import time
 from collections.abc import Callable
 from typing import Annotated, Any, TypeVar
 
-from fastapi import Body, Depends, FastAPI, Request
+from fastapi import Body, Depends, FastAPI, Header, Request
 from fastapi.responses import Response
 from prometheus_client import CONTENT_TYPE_LATEST
 
 from room_reasoner.domain.schemas import (
+    DEADLINE_HEADER,
+    MAX_REQUEST_DEADLINE_MS,
+    MIN_REQUEST_DEADLINE_MS,
     AffinityRequest,
     AffinityResponse,
     InfoResponse,
@@ -35,6 +38,25 @@ async def current_service(request: Request) -> ReasonerService:
 
 
 Service = Annotated[ReasonerService, Depends(current_service)]
+# The optional client deadline header (validated by FastAPI: not an integer in range -> 422
+# naming the header).
+Deadline = Annotated[
+    int | None,
+    Header(
+        alias=DEADLINE_HEADER,
+        ge=MIN_REQUEST_DEADLINE_MS,
+        le=MAX_REQUEST_DEADLINE_MS,
+        description=(
+            "Longest time (integer milliseconds) this request may wait in the scoring queue "
+            "before its forward pass starts; the service uses the smaller of this and its "
+            "own limit (HRO_MAX_QUEUE_WAIT_MS, /info limits.max_queue_wait_ms). A request "
+            "not expected to start in time is refused at once with 429 (code overloaded) "
+            "and a Retry-After of the expected wait; one still waiting at its deadline is "
+            "answered 503 (code deadline_exceeded) without being scored. Cache hits are "
+            "never refused."
+        ),
+    ),
+]
 
 
 def observed(svc: ReasonerService, endpoint: str, fn: Callable[[], R]) -> R:
@@ -52,13 +74,15 @@ def observed(svc: ReasonerService, endpoint: str, fn: Callable[[], R]) -> R:
 
 
 def room_distribution(
-    svc: Service, body: Annotated[RoomDistributionRequest, Body()]
+    svc: Service, body: Annotated[RoomDistributionRequest, Body()], deadline_ms: Deadline = None
 ) -> RoomDistributionResponse:
-    return observed(svc, "room-distribution", lambda: svc.room_distribution(body))
+    return observed(svc, "room-distribution", lambda: svc.room_distribution(body, deadline_ms))
 
 
-def affinity(svc: Service, body: Annotated[AffinityRequest, Body()]) -> AffinityResponse:
-    return observed(svc, "affinity", lambda: svc.affinity(body))
+def affinity(
+    svc: Service, body: Annotated[AffinityRequest, Body()], deadline_ms: Deadline = None
+) -> AffinityResponse:
+    return observed(svc, "affinity", lambda: svc.affinity(body, deadline_ms))
 
 
 def healthz() -> dict[str, str]:

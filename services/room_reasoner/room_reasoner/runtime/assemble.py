@@ -29,6 +29,7 @@ def build_classifier(
         window_ms=settings.batch_window_ms,
         max_queue=settings.max_queue,
         retry_after_s=settings.retry_after_s,
+        max_wait_ms=settings.max_queue_wait_ms,
         metrics=metrics,
     )
     content_free: LRUCache[PromptScore] = LRUCache(AUX_CACHE_SIZE)

@@ -27,6 +27,7 @@ from room_reasoner.domain.schemas import (
     RoomDistributionResponse,
 )
 from room_reasoner.errors import BackendUnavailable, NotReady
+from room_reasoner.runtime.admission import request_deadline
 from room_reasoner.runtime.assemble import build_reasoner
 from room_reasoner.runtime.backends.base import ScoringBackend
 from room_reasoner.runtime.backends.factory import build_backend
@@ -122,11 +123,28 @@ class ReasonerService:
         return self.reasoner
 
     # -- operations on validated requests ---------------------------------------------------
-    def room_distribution(self, req: RoomDistributionRequest) -> RoomDistributionResponse:
-        return self.require_reasoner().room_distribution(req)
+    def queue_deadline(self, deadline_ms: int | None, arrival: float | None = None) -> float:
+        """Monotonic time by which a request's scoring jobs must start: `arrival` (now by
+        default) plus the client's `X-Request-Deadline-Ms`, capped at HRO_MAX_QUEUE_WAIT_MS."""
+        budget_ms = self.settings.max_queue_wait_ms
+        if deadline_ms is not None:
+            budget_ms = min(budget_ms, float(deadline_ms))
+        start = time.monotonic() if arrival is None else arrival
+        return start + budget_ms / 1000.0
 
-    def affinity(self, req: AffinityRequest) -> AffinityResponse:
-        return self.require_reasoner().affinity(req)
+    def room_distribution(
+        self, req: RoomDistributionRequest, deadline_ms: int | None = None
+    ) -> RoomDistributionResponse:
+        deadline = self.queue_deadline(deadline_ms)
+        reasoner = self.require_reasoner()
+        with request_deadline(deadline):
+            return reasoner.room_distribution(req)
+
+    def affinity(self, req: AffinityRequest, deadline_ms: int | None = None) -> AffinityResponse:
+        deadline = self.queue_deadline(deadline_ms)
+        reasoner = self.require_reasoner()
+        with request_deadline(deadline):
+            return reasoner.affinity(req)
 
     def info(self) -> dict[str, Any]:
         backend = self._backend
@@ -154,5 +172,6 @@ class ReasonerService:
                 "max_goals": MAX_GOALS,
                 "max_body_bytes": MAX_BODY_BYTES,
                 "max_queue": self.settings.max_queue,
+                "max_queue_wait_ms": int(self.settings.max_queue_wait_ms),
             },
         }
