@@ -8,10 +8,18 @@ Without --url it starts `python -m room_reasoner serve` on a free loopback port 
 LRU cache (--cache-size, default 256) so that the cache fills during the run, and stops it
 afterwards. Each client loops until the deadline, sending POST /affinity with 4 frontiers:
 a share (--hot-share) repeats bodies seen before (cache hits), the rest are new object sets
-(forward passes). The run has three equal parts (a warm-up that fills the cache and the
-allocator's pools, then two more); the service's resident memory (VmRSS) is read at the start
-and after each part. Verdict (exit code 1 when it fails):
-- every response is 200 or 429 (429 = queue full or per-client rate limit: overload);
+(forward passes). A client told 429 or 503 waits the response's Retry-After (at most
+--retry-after-cap s, as the agent's client does) before its next request. The run has three
+equal parts (a warm-up that fills the cache and the allocator's pools, then two more); the
+service's resident memory (VmRSS) is read at the start and after each part.
+
+Reported per part and in total: latency of the admitted requests (200s: p50/p95/p99), the
+shed share by status and error code (429 overloaded / queue_full / rate_limited, 503
+deadline_exceeded), the count of any other response, the service's RSS at start and end, and
+from its /metrics the service-rate estimate, the sheds by reason and the mean forward pass.
+Verdict (exit code 1 when it fails):
+- every response is 200, 429 or 503 deadline_exceeded (overload answers); anything else
+  (another 503, 5xx, 4xx, a transport error) fails;
 - the last part grows the RSS by at most --max-growth-mib (the cache is full by then, so
   memory must stay flat: no growth beyond the cache bound).
 """
@@ -19,6 +27,7 @@ and after each part. Verdict (exit code 1 when it fails):
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import random
 import socket
@@ -41,6 +50,9 @@ DEFAULT_CLIENTS = 32
 DEFAULT_HOT_SHARE = 0.5  # fraction of requests repeating an earlier body (cache hits)
 DEFAULT_CACHE_SIZE = 256  # small, so the LRU cache is full after the warm-up
 DEFAULT_MAX_GROWTH_MIB = 16.0  # allowed RSS growth over the last part (allocator noise)
+DEFAULT_RETRY_AFTER_CAP_S = 10.0  # longest Retry-After a client honours (the agent's cap)
+# Responses that are overload answers, not failures: "<status> <error code>".
+SHED_KINDS = ("429 overloaded", "429 queue_full", "429 rate_limited", "503 deadline_exceeded")
 READY_TIMEOUT_S = 300.0
 REQUEST_TIMEOUT_S = 120.0
 HOT_POOL = 64  # distinct bodies the hot share draws from
@@ -76,7 +88,7 @@ class Stats:
     def __init__(self) -> None:
         self.lock = threading.Lock()
         self.latency_ok: list[float] = []
-        self.codes: Counter[str] = Counter()
+        self.codes: Counter[str] = Counter()  # "200", "429 overloaded", "ConnectError", ...
 
     def record(self, code: str, latency: float) -> None:
         with self.lock:
@@ -85,7 +97,30 @@ class Stats:
                 self.latency_ok.append(latency)
 
 
-def client_loop(url: str, key: str | None, seed: int, hot: float, until: float, st: Stats) -> None:
+def response_kind(resp: httpx.Response) -> str:
+    """ "200", or "<status> <error code>" from the error envelope."""
+    if resp.status_code == 200:
+        return "200"
+    try:
+        code = resp.json()["error"]["code"]
+    except (ValueError, KeyError, TypeError):
+        code = "?"
+    return f"{resp.status_code} {code}"
+
+
+def backoff_s(resp: httpx.Response | None, cap: float) -> float:
+    """How long a client waits after an overload answer: its Retry-After, capped."""
+    if resp is None or resp.status_code not in (429, 503):
+        return 0.0
+    try:
+        return min(cap, max(0.0, float(resp.headers.get("Retry-After", "0"))))
+    except ValueError:
+        return 0.0
+
+
+def client_loop(
+    url: str, key: str | None, seed: int, hot: float, until: float, st: Stats, cap: float
+) -> None:
     rng = random.Random(seed)
     pool = [random_body(random.Random(k)) for k in range(HOT_POOL)]  # shared by all clients
     headers = {"X-API-Key": key} if key else {}
@@ -93,21 +128,27 @@ def client_loop(url: str, key: str | None, seed: int, hot: float, until: float, 
         while time.monotonic() < until:
             body = rng.choice(pool) if rng.random() < hot else random_body(rng)
             start = time.perf_counter()
+            resp = None
             try:
-                code = str(http.post("/affinity", json=body).status_code)
+                resp = http.post("/affinity", json=body)
+                code = response_kind(resp)
             except httpx.HTTPError as exc:
                 code = type(exc).__name__
             st.record(code, time.perf_counter() - start)
-            if code == "429":
-                time.sleep(0.05)  # a polite client backs off a little
+            wait = backoff_s(resp, cap)
+            if wait > 0:
+                time.sleep(min(wait, max(0.0, until - time.monotonic())))
 
 
-def run_phase(url: str, key: str | None, clients: int, hot: float, seconds: float, seed: int):
+def run_phase(args: argparse.Namespace, url: str, seconds: float, seed: int):
     st = Stats()
     until = time.monotonic() + seconds
     threads = [
-        threading.Thread(target=client_loop, args=(url, key, seed + i, hot, until, st))
-        for i in range(clients)
+        threading.Thread(
+            target=client_loop,
+            args=(url, args.api_key, seed + i, args.hot_share, until, st, args.retry_after_cap),
+        )
+        for i in range(args.clients)
     ]
     start = time.perf_counter()
     for t in threads:
@@ -120,6 +161,8 @@ def run_phase(url: str, key: str | None, clients: int, hot: float, seconds: floa
 def start_service(args: argparse.Namespace, log_path: Path) -> tuple[subprocess.Popen, str]:
     port = free_port()
     env = dict(os.environ, HRO_CACHE_SIZE=str(args.cache_size))
+    if args.max_queue_wait_ms is not None:
+        env["HRO_MAX_QUEUE_WAIT_MS"] = str(args.max_queue_wait_ms)
     cmd = [sys.executable, "-m", "room_reasoner", "serve", "--host", "127.0.0.1"]
     cmd += ["--port", str(port), "--backend", args.backend, "--log-level", "warning"]
     if args.rate_limit is not None:
@@ -141,14 +184,69 @@ def start_service(args: argparse.Namespace, log_path: Path) -> tuple[subprocess.
     raise SystemExit(f"the service was not ready in {READY_TIMEOUT_S:.0f} s; see {log_path}")
 
 
-def report(name: str, st: Stats, wall: float) -> None:
-    total = sum(st.codes.values())
-    lat = np.asarray(st.latency_ok) * 1000
+def report(name: str, codes: Counter[str], latency_ok: list[float], wall: float) -> None:
+    total = sum(codes.values())
+    lat = np.asarray(latency_ok) * 1000
     pct = np.percentile(lat, [50, 95, 99]) if lat.size else [float("nan")] * 3
+    by_status: Counter[str] = Counter()
+    for kind, n in codes.items():
+        by_status[kind.split()[0]] += n
+    shed = ", ".join(
+        f"{s} {by_status[s] / total:.1%}" for s in ("429", "503") if total and by_status[s]
+    )
     print(
         f"{name}: {total} requests in {wall:.1f} s = {total / wall:.1f} req/s "
-        f"({lat.size / wall:.1f} ok/s); latency of 200s p50 {pct[0]:.0f} ms, "
-        f"p95 {pct[1]:.0f} ms, p99 {pct[2]:.0f} ms; responses {dict(st.codes)}"
+        f"({lat.size / wall:.1f} ok/s); admitted (200) p50 {pct[0]:.0f} ms, "
+        f"p95 {pct[1]:.0f} ms, p99 {pct[2]:.0f} ms; shed {shed or 'none'}; "
+        f"responses {dict(sorted(codes.items()))}"
+    )
+
+
+# Lines of the service's /metrics reported at the end.
+REPORTED_METRICS = (
+    "hro_service_rate_sentences_per_second",
+    "hro_shed_total",
+    "hro_queue_wait_seconds_count",
+    "hro_queue_wait_seconds_sum",
+    "hro_forward_latency_seconds_count",
+    "hro_forward_latency_seconds_sum",
+    "hro_batch_sentences_sum",
+)
+
+
+def service_metrics(url: str, key: str | None) -> dict[str, float]:
+    """The REPORTED_METRICS samples of the service's /metrics ({} when unreadable)."""
+    headers = {"X-API-Key": key} if key else {}
+    try:
+        text = httpx.get(f"{url}/metrics", headers=headers, timeout=10).text
+    except httpx.HTTPError:
+        return {}
+    out: dict[str, float] = {}
+    for line in text.splitlines():
+        name = line.split("{")[0].split(" ")[0]
+        if name in REPORTED_METRICS:
+            key_, _, value = line.rpartition(" ")
+            out[key_] = float(value)
+    return out
+
+
+def report_metrics(m: dict[str, float]) -> None:
+    if not m:
+        print("service metrics: unreadable")
+        return
+    shed = {k.split('"')[1]: int(v) for k, v in m.items() if k.startswith("hro_shed_total")}
+    fwd_n = m.get("hro_forward_latency_seconds_count", 0.0)
+    wait_n = m.get("hro_queue_wait_seconds_count", 0.0)
+    print(
+        "service: rate estimate {:.1f} sentences/s; forward passes {:.0f}, mean {:.0f} ms, "
+        "mean {:.1f} sentences; queue wait of started jobs mean {:.0f} ms; sheds {}".format(
+            m.get("hro_service_rate_sentences_per_second", float("nan")),
+            fwd_n,
+            1000 * m.get("hro_forward_latency_seconds_sum", 0.0) / max(fwd_n, 1),
+            m.get("hro_batch_sentences_sum", 0.0) / max(fwd_n, 1),
+            1000 * m.get("hro_queue_wait_seconds_sum", 0.0) / max(wait_n, 1),
+            json.dumps(shed),
+        )
     )
 
 
@@ -164,6 +262,8 @@ def main() -> int:
     ap.add_argument("--cache-size", type=int, default=DEFAULT_CACHE_SIZE)
     ap.add_argument("--rate-limit", type=float, help="service --rate-limit (default: its own)")
     ap.add_argument("--max-growth-mib", type=float, default=DEFAULT_MAX_GROWTH_MIB)
+    ap.add_argument("--max-queue-wait-ms", type=float, help="service HRO_MAX_QUEUE_WAIT_MS")
+    ap.add_argument("--retry-after-cap", type=float, default=DEFAULT_RETRY_AFTER_CAP_S)
     ap.add_argument("--log", type=Path, default=Path("runs/load_test_service.log"))
     args = ap.parse_args()
     if args.duration <= 0 or args.clients < 1 or not 0 <= args.hot_share <= 1:
@@ -184,17 +284,22 @@ def main() -> int:
         rss0 = rss_mib(pid)
         phases: list[tuple[str, Stats, float, float | None]] = []
         for k, name in enumerate(("warm-up", "second third", "last third")):
-            st, wall = run_phase(url, args.api_key, args.clients, args.hot_share, third, 10_000 * k)
+            st, wall = run_phase(args, url, third, 10_000 * k)
             phases.append((name, st, wall, rss_mib(pid)))
+        metrics = service_metrics(url, args.api_key)
     finally:
         if proc is not None:
             proc.terminate()
             proc.wait(timeout=30)
     codes: Counter[str] = Counter()
+    latency: list[float] = []
     for name, st, wall, _ in phases:
-        report(f"{name:>12}", st, wall)
+        report(f"{name:>12}", st.codes, st.latency_ok, wall)
         codes += st.codes
-    bad = {c: n for c, n in codes.items() if c not in ("200", "429")}
+        latency += st.latency_ok
+    report(f"{'all':>12}", codes, latency, sum(wall for _, _, wall, _ in phases))
+    report_metrics(metrics)
+    bad = {c: n for c, n in codes.items() if c != "200" and c not in SHED_KINDS}
     ok = not bad
     rss = [rss0, *(r for *_, r in phases)]
     if all(r is not None for r in rss):
@@ -206,7 +311,7 @@ def main() -> int:
         ok = ok and growth <= args.max_growth_mib
     else:
         print("service RSS: unknown (give --pid with --url)")
-    print(f"errors other than 429: {bad or 'none'}")
+    print(f"responses other than 200/429/503 deadline_exceeded: {sum(bad.values())} {bad or ''}")
     print("PASS" if ok else "FAIL")
     return 0 if ok else 1
 

@@ -10,8 +10,13 @@ transport, and `info() -> dict` returns GET /info (model, backend) for the run's
   server's Retry-After (capped at `retry_after_cap_s`). When the attempts are used up it
   raises `ReasonerUnavailable` and refuses further calls for `cooldown_s` (or the
   Retry-After) without touching the network, so an absent service costs an episode little;
-  after the cooldown it tries again. Other 4xx/5xx raise `ReasonerRequestError` with the
-  server's message. `api_key` (config) is sent as `X-API-Key` on every request.
+  after the cooldown it tries again. A load-shedding answer (429 `overloaded`: the service
+  does not expect to start the request within its deadline; 503 `deadline_exceeded`: it waited
+  past it unscored) is not retried within the call: the service asked for less load, so the
+  call fails at once (the agent decides on mixed criteria) and calls are skipped for the
+  Retry-After (capped at `retry_after_cap_s`; `cooldown_s` without one). Other 4xx/5xx
+  raise `ReasonerRequestError` with the server's message. `api_key` (config) is sent as
+  `X-API-Key` on every request.
 - `InProcessReasonerClient`: wraps `room_reasoner.inprocess.InProcessReasoner` (imported
   lazily; optional extra `inprocess`).
 
@@ -24,7 +29,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NoReturn
 
 import httpx
 
@@ -44,6 +49,8 @@ __all__ = [
 ]
 
 RETRY_STATUS = (429, 503)
+# Error codes (of the service's envelope) of load-shedding answers: fail fast, back off.
+SHED_CODES = ("overloaded", "deadline_exceeded")
 
 
 class ReasonerError(RuntimeError):
@@ -75,6 +82,17 @@ def _retry_after_s(response: httpx.Response) -> float | None:
     except ValueError:
         return None
     return seconds if math.isfinite(seconds) and seconds >= 0 else None
+
+
+def _error_code(response: httpx.Response) -> str | None:
+    """The `error.code` of the service's envelope, if the body has one."""
+    try:
+        data = response.json()
+    except ValueError:
+        return None
+    error = data.get("error") if isinstance(data, dict) else None
+    code = error.get("code") if isinstance(error, dict) else None
+    return code if isinstance(code, str) else None
 
 
 def _error_message(response: httpx.Response) -> str:
@@ -158,6 +176,8 @@ class HTTPReasonerClient:
             if response.status_code in RETRY_STATUS:
                 retry_after = _retry_after_s(response)
                 last = f"status {response.status_code}: {_error_message(response)}"
+                if _error_code(response) in SHED_CODES:
+                    self._shed(retry_after, last)
                 continue
             if response.status_code >= 400:
                 raise ReasonerRequestError(response.status_code, _error_message(response))
@@ -174,6 +194,16 @@ class HTTPReasonerClient:
         self._blocked_until = self._clock() + cooldown
         raise ReasonerUnavailable(
             f"reasoner at {cfg.base_url} unavailable after {cfg.max_attempts} attempts ({last})"
+        )
+
+    def _shed(self, retry_after: float | None, last: str) -> NoReturn:
+        """A load-shedding answer: no retry now; skip calls for its (capped) Retry-After."""
+        cfg = self.config
+        cooldown = cfg.cooldown_s if retry_after is None else retry_after
+        cooldown = min(cooldown, cfg.retry_after_cap_s)
+        self._blocked_until = self._clock() + cooldown
+        raise ReasonerUnavailable(
+            f"reasoner at {cfg.base_url} shed the request ({last}); backing off {cooldown:.1f} s"
         )
 
 
@@ -197,8 +227,11 @@ class InProcessReasonerClient:
             out = self._reasoner.affinity(body)
         except ReasonerError:
             raise
-        except Exception as exc:  # the in-process reasoner's own validation errors
-            raise ReasonerRequestError(getattr(exc, "status_code", 400), str(exc)) from exc
+        except Exception as exc:  # the in-process reasoner's own errors
+            status = getattr(exc, "status_code", 400)
+            if status in RETRY_STATUS:  # overloaded, deadline passed, not ready: transient
+                raise ReasonerUnavailable(f"in-process reasoner answered {status}: {exc}") from exc
+            raise ReasonerRequestError(status, str(exc)) from exc
         if not isinstance(out, dict):
             raise ReasonerResponseError("in-process reasoner returned a non-dict")
         return out
