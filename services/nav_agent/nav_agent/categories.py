@@ -68,13 +68,27 @@ class CategoryTable:
         """Category id of goal index 0..5."""
         return self._index[self.goal_names[goal_index]]
 
+    @property
+    def target_names(self) -> list[str]:
+        """Every category a navigation episode may target, by *target index*: the six goals
+        in Habitat order (indices 0..5, Habitat's ``objectgoal``), then every other category
+        of the table in table order (6 and up; the embedded simulator's ``objectgoal`` for an
+        open-vocabulary episode; see nav_agent.contracts)."""
+        return self.goal_names + [n for n in self.names[1:] if n not in self.goal_names]
+
+    def target_index(self, label: str) -> int:
+        """Target index of a label, alias or ProcTHOR type (KeyError naming it if unknown)."""
+        return self.target_names.index(self.canonical(label))
+
     def resolve_target(self, target: int | str) -> int:
-        """Category id of a goal index 0..5 (Habitat objectgoal) or of a name / alias."""
+        """Category id of a target index (0..5: Habitat objectgoal; 6 and up: the other
+        categories, `target_names`) or of a name / alias."""
         if isinstance(target, int | np.integer):
             idx = int(target)
-            if not 0 <= idx < len(self.goal_names):
-                raise ValueError(f"objectgoal {idx} outside 0..{len(self.goal_names) - 1}")
-            return self.goal_id(idx)
+            names = self.target_names
+            if not 0 <= idx < len(names):
+                raise ValueError(f"objectgoal {idx} outside 0..{len(names) - 1}")
+            return self._index[names[idx]]
         return self.id_of(str(target))
 
     def procthor_id(self, object_type: str) -> int:

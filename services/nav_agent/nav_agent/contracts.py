@@ -8,6 +8,19 @@ docs/ARCHITECTURE.md describes them in prose; the simulator (`nav_agent.sim`), t
 - `Observation` and the `Environment` protocol (`sensor_spec`, `reset`, `step`): the embedded
   simulator satisfies it, and so can a Habitat-Sim wrapper or a test fake;
 - the `ReasonerClient` protocol (contract 3): `affinity(body)` and `info()`.
+
+Targets beyond Habitat's six (open vocabulary, ``hro-eval --targets``). Habitat's
+``objectgoal`` index is defined for chair, sofa, potted plant, bed, toilet and tv only (0..5).
+Any other category of the table (``nav_agent/data/categories.json``, the categories the map
+can label) is given to the agent **by name**: ``HROAgent.reset(target="refrigerator")``
+(names, aliases and ProcTHOR types resolve through `CategoryTable.canonical`). The harness
+always passes the episode's target name this way, for the six as well. The embedded
+simulator also puts the *target index* into ``obs["objectgoal"]``: 0..5 as Habitat, 6 and up
+the other categories in `CategoryTable.target_names` order; an agent reset without a target
+reads it from there. A Habitat env never produces an index above 5, so an agent driven by a
+Habitat env gets an open-vocabulary target only through ``reset(target=name)``. The reasoner
+receives the same name as ``target`` of /affinity (contract 3); its M(target) comes from the
+knowledge base or, for a target it lacks, from the LM (``target_rooms_source``).
 """
 
 from __future__ import annotations
@@ -104,5 +117,6 @@ class ReasonerClient(Protocol):
 
 
 def goal_index(obs: Observation) -> int:
-    """The episode's goal index 0..5 from `obs["objectgoal"]`."""
+    """The episode's target index from `obs["objectgoal"]` (0..5 Habitat's goals; 6 and up
+    only from the embedded simulator, see the module docstring)."""
     return int(np.asarray(obs["objectgoal"]).reshape(-1)[0])

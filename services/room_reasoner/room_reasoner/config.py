@@ -93,6 +93,10 @@ class Settings:
     api_key: str | None = field(default=None, repr=False)
     rate_limit_rps: float = DEFAULT_RATE_LIMIT_RPS
     rate_limit_burst: int = DEFAULT_RATE_LIMIT_BURST
+    # M(target) from the knowledge base where it has the target (the default); off
+    # (HRO_KNOWLEDGE_BASE=off, `serve --no-knowledge-base`) derives M(target) with the LM for
+    # every target (target_rooms_source "language_model"), to measure the LM alone.
+    knowledge_base: bool = True
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:

@@ -32,6 +32,7 @@ from nav_agent.eval.run_spec import (
     SourceSettings,
 )
 from nav_agent.eval.summary import plot_per_category
+from nav_agent.eval.targets import parse_targets
 from nav_agent.policies import LM_POLICIES
 from nav_agent.sim import SceneError
 
@@ -41,6 +42,8 @@ log = logging.getLogger("hro-eval")
 def spec_from_args(args: argparse.Namespace, policy: str) -> RunSpec:
     width, height = parse_resolution(args.resolution)
     settings = {k: getattr(args, k) for k in ("backend", "model", "scoring")}
+    if args.no_knowledge_base:
+        settings["knowledge_base"] = False
     return RunSpec(
         policy=policy,
         source=SourceSettings(
@@ -52,6 +55,8 @@ def spec_from_args(args: argparse.Namespace, policy: str) -> RunSpec:
             gibson_episodes=args.gibson_episodes,
             max_episodes=args.max_episodes,
             max_steps=args.max_steps,
+            targets=parse_targets(args.targets),
+            episodes_per_target=args.episodes_per_target,
         ),
         reasoner=ReasonerSettings(
             url=args.reasoner_url,
@@ -75,7 +80,11 @@ def shared_reasoner(spec: RunSpec, needs_lm: bool) -> Iterator[RunSpec]:
         return
     extra: list[str] = []
     for key, value in spec.reasoner.settings.items():
-        extra += [f"--{key}", str(value)]
+        flag = key.replace("_", "-")
+        if isinstance(value, bool):  # a switch: only "off" has a flag (--no-knowledge-base)
+            extra += [] if value else [f"--no-{flag}"]
+        else:
+            extra += [f"--{flag}", str(value)]
     with LocalReasonerService(spec.out_dir / "reasoner.log", extra) as url:
         log.info("started a local reasoner at %s for %d workers", url, spec.executor.workers)
         yield replace(spec, reasoner=replace(spec.reasoner, url=url))

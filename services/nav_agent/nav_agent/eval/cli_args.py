@@ -11,6 +11,7 @@ from nav_agent.eval.run_spec import (
     DEFAULT_MIN_GEODESIC_M,
     DEFAULT_RESOLUTION,
 )
+from nav_agent.eval.targets import DEFAULT_EPISODES_PER_TARGET, TargetError, parse_targets
 
 POLICIES = ("hro", "object", "rt", "nearest", "random")
 DEFAULT_SEED = 0
@@ -39,6 +40,7 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         "--gibson-episodes", type=Path, help="folder holding content/{scene}_episodes.json.gz"
     )
     src.add_argument("--max-episodes", type=int, default=None, help="run at most N episodes")
+    _add_open_vocabulary(parser, src)
     parser.add_argument(
         "--out", type=Path, required=True, help="output folder (resumed if it exists)"
     )
@@ -78,6 +80,29 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--max-steps", type=int, default=DEFAULT_MAX_STEPS)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _add_open_vocabulary(parser: argparse.ArgumentParser, src: argparse._ArgumentGroup) -> None:
+    """--targets and --episodes-per-target (eval/targets.py), --no-knowledge-base."""
+    src.add_argument(
+        "--targets",
+        default=None,
+        metavar="NAME,...|all",
+        help="generated (ProcTHOR) episodes for these categories of the table instead of the "
+        "six goals ('all': every category present); --episodes-per-target each per house",
+    )
+    src.add_argument(
+        "--episodes-per-target",
+        type=int,
+        default=DEFAULT_EPISODES_PER_TARGET,
+        help="with --targets: episodes per house and target present",
+    )
+    parser.add_argument(
+        "--no-knowledge-base",
+        action="store_true",
+        help="reasoner started here: M(target) from the LM only, knowledge base off "
+        "(a service at --reasoner-url: start it with --no-knowledge-base)",
+    )
 
 
 def eval_parser() -> argparse.ArgumentParser:
@@ -134,6 +159,7 @@ def validate(args: argparse.Namespace) -> None:
     for flag, value, low in (
         ("--workers", args.workers, 1),
         ("--episodes-per-house", args.episodes_per_house, 1),
+        ("--episodes-per-target", args.episodes_per_target, 1),
         ("--max-steps", args.max_steps, 1),
     ):
         if value < low:
@@ -148,6 +174,18 @@ def validate(args: argparse.Namespace) -> None:
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out: {args.out} exists and is not a folder")
     parse_resolution(args.resolution)
+    if args.targets is not None:
+        if has_gibson:
+            raise UsageError("--targets needs --houses (Gibson episodes come from their files)")
+        try:
+            parse_targets(args.targets)
+        except TargetError as exc:
+            raise UsageError(str(exc)) from exc
+    if args.no_knowledge_base and args.reasoner_url is not None:
+        raise UsageError(
+            "--no-knowledge-base applies to a reasoner started here; start the service at "
+            "--reasoner-url with `hro-reasoner serve --no-knowledge-base` instead"
+        )
     lm_policies = {"hro", "object", "rt"}
     wanted = {getattr(args, "policy", None), *str(getattr(args, "policies", "")).split(",")}
     remote_ray = args.ray is not None and args.ray != "local"

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from nav_agent.agent import HROAgent
-from nav_agent.contracts import STOP, Environment, Observation, goal_index
+from nav_agent.contracts import STOP, Environment, Observation
 from nav_agent.eval.records import EpisodeRecord, classify_failure, scene_label
 from nav_agent.sim import Episode, EpisodeRecorder, ObjectNavEnv
 
@@ -60,7 +60,8 @@ def run_episode(
         recorder = EpisodeRecorder(env.scene, episode.goal)
     started = time.perf_counter()
     obs = env.reset()
-    agent.reset(goal_index(obs), seed=_episode_seed(episode))
+    # The target by name (contracts.py): any category of the table, not only Habitat's six.
+    agent.reset(episode.goal_name, seed=_episode_seed(episode))
     done = False
     called_stop = False
     info: dict[str, Any] = {}

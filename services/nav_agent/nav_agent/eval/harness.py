@@ -34,6 +34,7 @@ from nav_agent.eval.run_spec import (
     SourceSettings,
 )
 from nav_agent.eval.summary import summarise, write_summary
+from nav_agent.eval.targets import target_indices
 from nav_agent.reasoner_client import HTTPReasonerClient, InProcessReasonerClient, ReasonerError
 from nav_agent.sim import (
     Episode,
@@ -107,7 +108,10 @@ def load_source(
             episodes = load_episodes(stored)
         else:
             generated = _generate_reporting(scenes, src, problems, quiet)
-            episodes = select_per_scene(generated, src.episodes_per_house, src.seed)
+            if src.targets is None:
+                episodes = select_per_scene(generated, src.episodes_per_house, src.seed)
+            else:  # open vocabulary: episodes_per_target of every target present, kept
+                episodes = generated
             spec.out_dir.mkdir(parents=True, exist_ok=True)
             save_episodes(stored, episodes)
     if src.max_episodes is not None:
@@ -138,10 +142,12 @@ def _generate_reporting(
     """Episodes per scene; a scene whose geometry cannot be built (no navigable cell, bad
     layout) or that yields no episode is reported and left out."""
     out: list[Episode] = []
+    goals = None if src.targets is None else target_indices(src.targets)
+    per_goal = src.episodes_per_house if goals is None else src.episodes_per_target
     for scene in scenes:
         try:
             found = generate_episodes(
-                [scene], src.episodes_per_house, src.seed, min_geodesic_m=src.min_geodesic_m
+                [scene], per_goal, src.seed, goals=goals, min_geodesic_m=src.min_geodesic_m
             )
         except SceneError as exc:
             problems.append(f"house skipped: {exc}")
@@ -152,8 +158,9 @@ def _generate_reporting(
             report = getattr(scene, "report", None)
             skipped = len(getattr(report, "skipped", []) or [])
             message = (
-                f"house skipped: {scene.source}: scene {scene.name!r} has no reachable goal "
-                f"object ({skipped} objects skipped as unknown assets)"
+                f"house skipped: {scene.source}: scene {scene.name!r} has no reachable "
+                f"{'goal' if goals is None else 'target'} object ({skipped} objects skipped "
+                "as unknown assets)"
             )
             problems.append(message)
             if not quiet:

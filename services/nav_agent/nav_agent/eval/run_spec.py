@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+from nav_agent.eval.targets import DEFAULT_EPISODES_PER_TARGET
 from nav_agent.policies import LM_POLICIES
 
 DEFAULT_EPISODES_PER_HOUSE = 3
@@ -35,6 +36,10 @@ class SourceSettings:
     max_episodes: int | None = None
     episodes_file: Path | None = None  # a stored episode list to use instead of generating
     max_steps: int = DEFAULT_MAX_STEPS  # per episode
+    # Open-vocabulary targets (eval/targets.py): None = the six-goal benchmark; else canonical
+    # category names, each present one getting episodes_per_target episodes per house.
+    targets: tuple[str, ...] | None = None
+    episodes_per_target: int = DEFAULT_EPISODES_PER_TARGET
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,10 @@ An episode file is (gzip) JSON ``{"episodes": [...]}``; each episode holds ``epi
 ``scene_id`` (``gibson_semantic/NAME.glb`` or a ProcTHOR house name), ``start_position``
 [x, y, z] (Habitat world frame, y up), ``start_rotation`` (a quaternion about +y, [w, x, y, z];
 [x, y, z, w] is recognised too), ``object_category`` (chair, couch, potted plant, bed, toilet,
-tv), ``object_id`` (its index) and ``floor_id``.
+tv), ``object_id`` (its index) and ``floor_id``. An open-vocabulary episode (``hro-eval
+--targets``) names any other category of the table (``nav_agent/data/categories.json``) in
+``object_category``; its ``object_id`` is the target index (6 and up,
+``CategoryTable.target_names``).
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ QUAT_ZERO_TOL = 1e-6  # components below this are zero when telling [w,x,y,z] fr
 class Episode:
     episode_id: str
     scene: str  # scene name: ProcTHOR house name or Gibson scene (no folder, no .glb)
-    goal: int  # goal index 0..5 (Habitat objectgoal)
+    goal: int  # target index: 0..5 the Habitat objectgoal, 6+ other categories (target_names)
     start_position: tuple[float, float, float]
     start_heading: float  # radians, counter-clockwise from above; 0 looks along -z
     floor_id: int = 0
@@ -44,7 +47,7 @@ class Episode:
 
     @property
     def goal_name(self) -> str:
-        return load_categories().goal_names[self.goal]
+        return load_categories().target_names[self.goal]
 
     @property
     def key(self) -> tuple[str, int]:
@@ -57,11 +60,19 @@ class Episode:
             "scene_id": self.scene_id or self.scene,
             "start_position": [float(v) for v in self.start_position],
             "start_rotation": [math.cos(half), 0.0, math.sin(half), 0.0],
-            "object_category": SEMEXP_GOAL_NAMES[self.goal],
+            "object_category": target_label(self.goal),
             "object_id": self.goal,
             "floor_id": self.floor_id,
             "info": self.info,
         }
+
+
+def target_label(target: int) -> str:
+    """The episode-file name of a target index: the SemExp name for the six goals (couch),
+    the table's name for the others."""
+    if target < len(SEMEXP_GOAL_NAMES):
+        return SEMEXP_GOAL_NAMES[target]
+    return load_categories().target_names[target]
 
 
 def heading_from_quaternion(q: Sequence[float]) -> float:
@@ -97,7 +108,7 @@ def episode_from_json(raw: object, source: str | Path, index: int) -> Episode:
     goal: int | None = None
     if "object_category" in raw:
         try:
-            goal = table.goal_index(str(raw["object_category"]))
+            goal = table.target_index(str(raw["object_category"]))
         except KeyError as exc:
             raise SceneError(source, f"{where}: object_category: {exc.args[0]}") from exc
     if "object_id" in raw:
@@ -106,8 +117,10 @@ def episode_from_json(raw: object, source: str | Path, index: int) -> Episode:
         except (TypeError, ValueError) as exc:
             raise SceneError(source, f"{where}: object_id must be an integer") from exc
         if goal is None:
-            if not 0 <= oid < len(table.goal_names):
-                raise SceneError(source, f"{where}: object_id {oid} outside 0..5")
+            if not 0 <= oid < len(table.target_names):
+                raise SceneError(
+                    source, f"{where}: object_id {oid} outside 0..{len(table.target_names) - 1}"
+                )
             goal = oid
         elif oid != goal:
             raise SceneError(source, f"{where}: object_id {oid} disagrees with object_category")
@@ -172,11 +185,12 @@ def generate_scene_episodes(
     scene_id: str | None = None,
     min_geodesic_m: float = MIN_GEODESIC_M,
 ) -> list[Episode]:
-    """Seeded starts for each goal category present: start cells reachable with geodesic
-    distance to the goal instances in (min_geodesic_m, MAX_GEODESIC_M]."""
+    """Seeded starts for each goal category present (the six, or the target indices in
+    `goals`): start cells reachable with geodesic distance to the goal instances in
+    (min_geodesic_m, MAX_GEODESIC_M]."""
     rng = _scene_rng(seed, scene)
     geo = scene.geometry
-    present = scene.goals_present()
+    present = scene.goals_present() if goals is None else scene.targets_present()
     chosen = [g for g in (goals if goals is not None else present) if g in present]
     episodes = []
     for goal in chosen:
@@ -195,7 +209,7 @@ def generate_scene_episodes(
             heading = float(rng.uniform(-math.pi, math.pi))
             episodes.append(
                 Episode(
-                    episode_id=f"{scene.name}:{scene.floor_id}:{SEMEXP_GOAL_NAMES[goal]}:{k}",
+                    episode_id=f"{scene.name}:{scene.floor_id}:{target_label(goal)}:{k}",
                     scene=scene.name,
                     goal=goal,
                     start_position=(round(x, 4), scene.floor_height, round(z, 4)),

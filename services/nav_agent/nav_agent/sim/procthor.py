@@ -299,13 +299,14 @@ def _add_boxes(
     mesh: MeshBuilder, boxes: list[BoxSpec], frame: GridFrame, obstacles: np.ndarray
 ) -> tuple[np.ndarray, dict[int, np.ndarray]]:
     """Add the object boxes to the mesh and, in place, the low ones to `obstacles`; returns
-    the category label of each cell and each goal's cells."""
+    the category label of each cell and the cells of each target (the six goals always,
+    other categories when present), keyed by target index."""
     table = load_categories()
     shape = frame.shape
     colors = category_colors()
     labels = np.zeros(shape, dtype=np.int16)
     goal_cells = {g: np.zeros(shape, dtype=bool) for g in range(len(table.goal_names))}
-    goal_of_id = {table.goal_id(g): g for g in range(len(table.goal_names))}
+    goal_of_id = {table.id_of(name): g for g, name in enumerate(table.target_names)}
     for box in boxes:
         color = colors[box.category] if box.category else PLAIN_OBJECT_RGB
         mesh.add_box(box.center, box.size, box.yaw, color, box.category)
@@ -317,7 +318,10 @@ def _add_boxes(
         if box.category:
             labels[cells[:, 0], cells[:, 1]] = box.category
             if box.category in goal_of_id:
-                goal_cells[goal_of_id[box.category]][cells[:, 0], cells[:, 1]] = True
+                target = goal_of_id[box.category]
+                if target not in goal_cells:
+                    goal_cells[target] = np.zeros(shape, dtype=bool)
+                goal_cells[target][cells[:, 0], cells[:, 1]] = True
     return labels, goal_cells
 
 

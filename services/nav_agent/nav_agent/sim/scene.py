@@ -36,7 +36,7 @@ class SceneGeometry:
     navigable: np.ndarray  # bool grid: cells the agent's centre may occupy
     start_cells: np.ndarray  # bool grid: cells episodes may start on
     labels: np.ndarray  # int16 grid: category id of object footprints (0 = none)
-    goal_cells: dict[int, np.ndarray]  # goal index -> bool grid of its instances' footprints
+    goal_cells: dict[int, np.ndarray]  # target index -> bool grid of its instances' footprints
     vertices: np.ndarray  # (N, 6) float32 x, y, z, r, g, b (triangles)
     vertex_categories: np.ndarray  # (N,) int32
     wall_height: float
@@ -113,6 +113,12 @@ class Scene:
 
     def goals_present(self) -> list[int]:
         """Goal indices (0..5) with at least one instance in the scene."""
+        n_goals = len(load_categories().goal_names)
+        return [g for g in self.targets_present() if g < n_goals]
+
+    def targets_present(self) -> list[int]:
+        """Target indices (the six goals and, for ProcTHOR, every other category of the
+        table, `CategoryTable.target_names`) with at least one instance in the scene."""
         return sorted(g for g, m in self.geometry.goal_cells.items() if m.any())
 
     def distance_field(
@@ -125,7 +131,7 @@ class Scene:
         geo = self.geometry
         instances = geo.goal_cells.get(goal_index)
         if instances is None or not instances.any():
-            goal_name = load_categories().goal_names[goal_index]
+            goal_name = load_categories().target_names[goal_index]
             raise SceneError(self.source, f"scene {self.name!r} has no {goal_name!r}")
         radius = success_distance_m / geo.frame.res
         region = ndimage.binary_dilation(instances, structure=disk(radius))

@@ -79,3 +79,9 @@ class KnowledgeBase:
 def load_default_kb() -> KnowledgeBase:
     text = resources.files("room_reasoner").joinpath("data", KB_RESOURCE).read_text()
     return KnowledgeBase.from_dict(json.loads(text), f"room_reasoner/data/{KB_RESOURCE}")
+
+
+def empty_kb(rooms: tuple[str, ...]) -> KnowledgeBase:
+    """A knowledge base with no target: every M(target) is derived with the LM (the
+    `knowledge_base` setting off)."""
+    return KnowledgeBase(rooms=rooms, targets={}, aliases={})

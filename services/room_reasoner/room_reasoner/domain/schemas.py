@@ -157,6 +157,8 @@ class InfoResponse(BaseModel):
     object_template: str
     rooms: list[str]
     goals: list[str]
+    # False: the knowledge base is off (setting knowledge_base), M(target) comes from the LM.
+    knowledge_base: bool = True
     ready: bool
     load_error: str | None = None
     limits: dict[str, int]

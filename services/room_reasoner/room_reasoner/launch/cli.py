@@ -41,6 +41,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         help="requests per second per client IP (default 50; 0 = off; HRO_RATE_LIMIT_RPS)",
     )
+    serve.add_argument(
+        "--no-knowledge-base",
+        action="store_true",
+        help="M(target) from the LM for every target, the knowledge base unused "
+        "(HRO_KNOWLEDGE_BASE=off)",
+    )
     serve.add_argument("--log-level", default="info", choices=["debug", "info", "warning"])
     return parser
 
@@ -62,6 +68,7 @@ def main(argv: list[str] | None = None) -> int:
             device=args.device,
             api_key=args.api_key,
             rate_limit_rps=args.rate_limit,
+            knowledge_base=False if args.no_knowledge_base else None,
         )
     except SettingsError as exc:
         print(f"hro-reasoner: {exc}", file=sys.stderr)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from room_reasoner.config import Settings
 from room_reasoner.domain.classifier import RoomClassifier
-from room_reasoner.domain.knowledge_base import KnowledgeBase, load_default_kb
+from room_reasoner.domain.knowledge_base import KnowledgeBase, empty_kb, load_default_kb
 from room_reasoner.domain.prompts import PromptScore
 from room_reasoner.domain.reasoner import Reasoner
 from room_reasoner.runtime.backends.base import ScoringBackend
@@ -41,6 +41,12 @@ def build_classifier(
     )
 
 
+def knowledge_base_of(settings: Settings) -> KnowledgeBase:
+    """The packaged knowledge base, or an empty one when the setting turns it off."""
+    kb = load_default_kb()
+    return kb if settings.knowledge_base else empty_kb(kb.rooms)
+
+
 def build_reasoner(
     settings: Settings,
     backend: ScoringBackend,
@@ -52,7 +58,7 @@ def build_reasoner(
     metrics = metrics or Metrics()
     return Reasoner(
         build_classifier(settings, backend, metrics),
-        kb=kb or load_default_kb(),
+        kb=kb or knowledge_base_of(settings),
         posteriors=LRUCache(settings.cache_size),
         lm_target_rooms=LRUCache(AUX_CACHE_SIZE),
         count_lookup=metrics.count_lookup,

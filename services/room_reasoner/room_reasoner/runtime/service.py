@@ -144,6 +144,7 @@ class ReasonerService:
             "object_template": OBJECT_TEMPLATE,
             "rooms": list(DEFAULT_ROOMS),
             "goals": list(DEFAULT_GOALS),
+            "knowledge_base": self.settings.knowledge_base,
             "ready": self.ready,
             "load_error": self.load_error,
             "limits": {
