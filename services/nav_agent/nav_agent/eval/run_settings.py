@@ -23,14 +23,16 @@ from nav_agent.eval.run_spec import RunSpec
 RUN_SETTINGS = "run.json"
 # The key of run.json holding `result_settings` (the rest is `RunSpec.settings_json()`).
 RESULT_SETTINGS_KEY = "result_settings"
-REASONER_SETTINGS = ("backend", "model", "scoring")
+REASONER_SETTINGS = ("backend", "model", "scoring", "knowledge_base")
 
 
 class RunSettingsMismatch(ValueError):
     """The output folder holds a run made with other settings; the message names them."""
 
 
-def _path(value: Path | None) -> str | None:
+def _path(value: Path | tuple[Path, ...] | None) -> str | list[str] | None:
+    if isinstance(value, tuple):  # several --houses folders
+        return [str(Path(v).resolve()) for v in value]
     return None if value is None else str(Path(value).resolve())
 
 
@@ -58,6 +60,8 @@ def result_settings(spec: RunSpec) -> dict[str, Any]:
         "seed": src.seed,
         "min_geodesic_m": src.min_geodesic_m,
         "max_steps": src.max_steps,
+        "targets": None if src.targets is None else list(src.targets),
+        "episodes_per_target": src.episodes_per_target if src.targets is not None else None,
         "semantic": sensor.semantic,
         "resolution": f"{sensor.width}x{sensor.height}",
         "agent_overrides": dict(sorted(spec.agent_overrides.items())),
