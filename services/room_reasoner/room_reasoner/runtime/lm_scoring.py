@@ -69,19 +69,38 @@ def _pick_logprobs(
 
     With `gather_head` (and a model that splits, see split_lm) only the hidden states of the
     distinct picked positions go through the LM head: the head (vocabulary x hidden) is the
-    largest matrix of a small LM, and most positions of a packed batch are never scored. The
-    logits are computed in fp32 and the log-softmax by hand (logit minus logsumexp)."""
+    largest matrix of a small LM, and most positions of a packed batch are never scored."""
     if not picks:
         return []
-    device = inputs["input_ids"].device
+    parts = split_lm(model) if gather_head else None
+    states, _ = forward_states(model, parts, inputs, use_cache=False)
+    return gather_logprobs(states, parts, picks)
+
+
+def forward_states(
+    model: Any, parts: LMParts | None, inputs: dict[str, Any], *, use_cache: bool
+) -> tuple[torch.Tensor, Any]:
+    """(last hidden states, or full logits when `parts` is None; the KV cache or None). The
+    cache is the output field `cache` (transformers 5.x; an input of the same name)."""
+    if parts is None:
+        out = model(**inputs, use_cache=use_cache)
+        return out.logits, out.cache if use_cache else None
+    out = parts.body(**inputs, use_cache=use_cache)
+    return out.last_hidden_state, out.cache if use_cache else None
+
+
+def gather_logprobs(
+    states: torch.Tensor, parts: LMParts | None, picks: Sequence[tuple[int, int, int]]
+) -> list[float]:
+    """log P(token | (row, position)) for each pick from `states` of forward_states: the head
+    (when `parts` is given) runs on the distinct picked positions only, in chunks of
+    HEAD_CHUNK_POSITIONS; logits in fp32, log-softmax by hand (logit minus logsumexp)."""
+    if not picks:
+        return []
+    device = states.device
     rows = torch.tensor([p[0] for p in picks], device=device)
     cols = torch.tensor([p[1] for p in picks], device=device)
     tokens = torch.tensor([p[2] for p in picks], device=device)
-    parts = split_lm(model) if gather_head else None
-    if parts is None:
-        states = model(**inputs, use_cache=False).logits
-    else:
-        states = parts.body(**inputs, use_cache=False).last_hidden_state
     width = states.shape[1]
     unique, inverse = torch.unique(rows * width + cols, return_inverse=True)
     flat = states.reshape(-1, states.shape[-1])

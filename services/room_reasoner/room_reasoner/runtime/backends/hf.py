@@ -14,6 +14,7 @@ from room_reasoner.config import DEFAULT_MAX_BATCH_SENTENCES
 from room_reasoner.domain.prompts import Prompt, PromptScore
 from room_reasoner.errors import BackendConfigError
 from room_reasoner.runtime.backends.base import ScoringBackend
+from room_reasoner.runtime.lm_prefix_cache import score_prompts_prefix_cache
 from room_reasoner.runtime.lm_scoring import score_prompts, score_prompts_packed, split_lm
 
 log = logging.getLogger(__name__)
@@ -80,6 +81,7 @@ class HFBackend(ScoringBackend):
         torch_threads: int | None = None,
         revision: str | None = None,
         packed: bool = True,
+        prefix_cache: bool = True,
     ) -> None:
         self._model_id = model_id
         self.model = model
@@ -91,6 +93,9 @@ class HFBackend(ScoringBackend):
         self.revision = revision
         # packed: shared prefixes run once (lm_scoring.score_prompts_packed); else one row each.
         self.packed = packed
+        # prefix_cache: continuation-only scores (need_totals False) from one prefix pass and
+        # one step on its KV cache (lm_prefix_cache); the same numbers as packed, less work.
+        self.prefix_cache = prefix_cache
         # gather_head: the LM head runs only on the scored positions (lm_scoring.split_lm); set
         # at load() after a check that it reproduces the model's own logits.
         self.gather_head = False
@@ -137,6 +142,15 @@ class HFBackend(ScoringBackend):
     def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
         if self.model is None:
             raise RuntimeError("HFBackend.score called before load()")
+        if self.prefix_cache and not self.need_totals:
+            return score_prompts_prefix_cache(
+                self.model,
+                self.tokenizer,
+                prompts,
+                self.max_batch,
+                self.device,
+                gather_head=self.gather_head,
+            )
         fn = score_prompts_packed if self.packed else score_prompts
         return fn(
             self.model,
