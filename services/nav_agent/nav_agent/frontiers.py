@@ -21,10 +21,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import ndimage
 
 from nav_agent.config import FrontierConfig
 from nav_agent.grid import disc
+from nav_agent.morphology import binary_dilation, label8
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 
@@ -62,9 +62,9 @@ def frontier_cells(
     explored = explored.astype(bool)
     obstacles = obstacles.astype(bool)
     if dilation_cells > 0:
-        obstacles = ndimage.binary_dilation(obstacles, structure=disc(dilation_cells))
+        obstacles = binary_dilation(obstacles, disc(dilation_cells))
     free = explored & ~obstacles
-    unknown_next = ndimage.binary_dilation(~explored, structure=_EIGHT)
+    unknown_next = binary_dilation(~explored, _EIGHT)
     # cells on the array border touch the unknown world outside the array
     border = np.zeros_like(free)
     border[[0, -1], :] = True
@@ -77,7 +77,7 @@ def extract_frontiers(
     explored: np.ndarray, obstacles: np.ndarray, config: FrontierConfig, cell_size_m: float
 ) -> list[Frontier]:
     mask = frontier_cells(explored, obstacles, config.obstacle_dilation_m / cell_size_m)
-    labels, count = ndimage.label(mask, structure=_EIGHT)
+    labels, count = label8(mask)
     if count == 0:
         return []
     sizes = np.bincount(labels.ravel(), minlength=count + 1)

@@ -45,6 +45,26 @@ def test_topdown_png_with_path_and_overlays(tmp_path):
     frames = imageio.mimread(gif)
     # Pillow merges identical consecutive frames (refused steps)
     assert 2 <= len(frames) <= 7 and frames[0].shape[0] == 120 and frames[0].shape[1] > 160
+    _assert_mp4_matches(rec, tmp_path / "ep.mp4")
+
+
+def _assert_mp4_matches(rec, path) -> None:
+    import cv2
+
+    rec.save_mp4(path)
+    cap = cv2.VideoCapture(str(path))
+    read = []
+    while True:
+        ok, frame = cap.read()
+        if not ok:
+            break
+        read.append(frame[..., ::-1])  # BGR -> RGB
+    cap.release()
+    assert len(read) == len(rec.frames)  # every step, identical ones too
+    h, w = rec.frames[-1].shape[:2]
+    assert read[-1].shape == (h + h % 2, w + w % 2, 3)
+    # lossy codec: the mean colour survives
+    assert abs(read[-1][:h, :w].mean() - rec.frames[-1].mean()) < 8
 
 
 def test_missing_egl_names_the_packages(monkeypatch):

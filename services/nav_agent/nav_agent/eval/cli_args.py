@@ -67,9 +67,9 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         help="run episodes as Ray tasks (local Ray when no address is given)",
     )
     parser.add_argument("--semantic", choices=("gt", "noisy"), default="gt")
-    parser.add_argument("--video", action="store_true", help="write a GIF per episode")
+    parser.add_argument("--video", action="store_true", help="write a GIF and an MP4 per episode")
     parser.add_argument(
-        "--video-limit", type=int, default=None, metavar="N", help="GIFs for the first N only"
+        "--video-limit", type=int, default=None, metavar="N", help="videos for the first N only"
     )
     parser.add_argument(
         "--resolution",

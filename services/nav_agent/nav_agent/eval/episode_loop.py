@@ -76,6 +76,7 @@ def run_episode(
     metrics = info["metrics"]
     if recorder is not None and video_path is not None:
         recorder.save_gif(video_path)
+        recorder.save_mp4(video_path.with_suffix(".mp4"))
     success = bool(metrics["success"])
     return EpisodeRecord(
         scene=scene_label(episode.scene, episode.floor_id),

@@ -31,13 +31,13 @@ import math
 from typing import cast
 
 import numpy as np
-from scipy import ndimage
 
 from nav_agent.config import MapConfig
 from nav_agent.contracts import SensorSpec
 from nav_agent.grid import AnyArray, BoolGrid, Cells, Window, crop, disc_in_window, square_window
 from nav_agent.mapping.free_space import free_ray_cells
 from nav_agent.mapping.projection import AgentPose, camera_points
+from nav_agent.morphology import binary_closing
 
 OBSTACLES = 0
 EXPLORED = 1
@@ -213,7 +213,7 @@ class SemanticMap:
         obs_pts = inside & band
         obstacle = np.bincount(local[obs_pts], minlength=n) >= cfg.obstacle_min_points
         explored = np.bincount(local[inside], minlength=n) > 0
-        explored = ndimage.binary_closing(explored.reshape(wh, ww), structure=_CLOSE)
+        explored = binary_closing(explored.reshape(wh, ww), _CLOSE)
         explored |= free_ray_cells(
             pc.range_m,
             pc.bearing,

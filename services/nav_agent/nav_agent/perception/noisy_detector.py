@@ -18,11 +18,9 @@ or to matter). Call `reset(seed)` at each episode start for reproducible noise.
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from nav_agent.config import DetectorNoiseConfig
-
-_EIGHT = np.ones((3, 3), dtype=bool)
+from nav_agent.morphology import label8
 
 
 class NoisyDetector:
@@ -50,7 +48,7 @@ class NoisyDetector:
         for cid in np.unique(sem):
             if cid <= 0:
                 continue
-            labels, count = ndimage.label(sem == cid, structure=_EIGHT)
+            labels, count = label8(sem == cid)
             if count == 0:
                 continue
             sizes = np.bincount(labels.ravel(), minlength=count + 1)

@@ -15,9 +15,9 @@ from typing import cast
 
 import numpy as np
 import skfmm
-from scipy import ndimage
 
 from nav_agent.grid import disc, disc_in_window
+from nav_agent.morphology import binary_dilation
 
 
 def downsample_any(mask: np.ndarray, factor: int) -> np.ndarray:
@@ -56,7 +56,7 @@ class InflatedObstacles:
         src = np.zeros((sr1 - sr0, sc1 - sc0), dtype=bool)
         for layer in layers:
             src |= layer[sr0:sr1, sc0:sc1].astype(bool)
-        dil = ndimage.binary_dilation(src, structure=self.structure) if p > 0 else src
+        dil = binary_dilation(src, self.structure) if p > 0 else src
         self.mask[tr0:tr1, tc0:tc1] = dil[tr0 - sr0 : tr1 - sr0, tc0 - sc0 : tc1 - sc0]
 
 
@@ -102,7 +102,7 @@ def traversable_map(
     if inflated is not None:
         blocked = inflated.astype(bool)  # a copy: cleared around the agent below
     elif inflation_cells > 0:
-        blocked = ndimage.binary_dilation(obstacles, structure=disc(inflation_cells))
+        blocked = binary_dilation(obstacles, disc(inflation_cells))
     else:
         blocked = obstacles.copy()
     if collision_marks is not None:

@@ -21,12 +21,12 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy import ndimage
 
 from nav_agent.config import PlannerConfig
 from nav_agent.frontiers import Frontier, frontier_distance
 from nav_agent.grid import BoolGrid, Cells, FloatGrid, Window, crop, disc
 from nav_agent.mapping.semantic_map import SemanticMap
+from nav_agent.morphology import binary_dilation
 from nav_agent.planning.fmm import InflatedObstacles, distance_field, traversable_map
 from nav_agent.planning.local_policy import local_action
 
@@ -153,7 +153,7 @@ class GoalPlanner:
             goal = np.zeros_like(trav)
             goal[(cells[inside, 0] - r0) // f, (cells[inside, 1] - c0) // f] = True
             if reach_m > 0:
-                goal = ndimage.binary_dilation(goal, structure=disc(reach_m / coarse_m))
+                goal = binary_dilation(goal, disc(reach_m / coarse_m))
             field = distance_field(trav, goal, coarse_m)
             distance = float(field[here])
             if math.isfinite(distance):

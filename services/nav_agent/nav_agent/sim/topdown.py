@@ -21,6 +21,8 @@ PATH_RGB = (220, 30, 30)
 FRONTIER_RGB = (30, 90, 230)
 CHOSEN_GOAL_RGB = (250, 160, 0)
 GIF_FRAME_SECONDS = 0.1
+# FourCC of the MP4 episode videos (MPEG-4 part 2: in every opencv-python-headless wheel).
+MP4_CODEC = "mp4v"
 
 
 def render_topdown(
@@ -90,7 +92,8 @@ def save_topdown(out: str | Path, scene: Scene, **overlays) -> Path:
 
 
 class EpisodeRecorder:
-    """Collects first-person frames beside the top-down map; ``save_gif`` writes the episode."""
+    """Collects first-person frames beside the top-down map; ``save_gif`` and ``save_mp4``
+    write the episode."""
 
     def __init__(self, scene: Scene, goal: int | None = None, map_height: int = 240) -> None:
         self.scene = scene
@@ -129,4 +132,29 @@ class EpisodeRecorder:
         out = Path(out)
         out.parent.mkdir(parents=True, exist_ok=True)
         imageio.mimsave(out, list(self.frames), duration=GIF_FRAME_SECONDS, loop=0)
+        return out
+
+    def save_mp4(self, out: str | Path) -> Path:
+        """The frames as an MP4 (cv2.VideoWriter, codec mp4v, 1 / GIF_FRAME_SECONDS frames a
+        second); frames are padded with black to even sides, which the codec needs."""
+        import cv2
+
+        if not self.frames:
+            raise ValueError("no frames recorded")
+        out = Path(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        h, w = self.frames[0].shape[:2]
+        size = (w + w % 2, h + h % 2)
+        writer = cv2.VideoWriter(
+            str(out), cv2.VideoWriter_fourcc(*MP4_CODEC), 1 / GIF_FRAME_SECONDS, size
+        )
+        if not writer.isOpened():
+            raise OSError(f"cannot write MP4 {out} (OpenCV has no {MP4_CODEC} encoder?)")
+        try:
+            for frame in self.frames:
+                even = np.zeros((size[1], size[0], 3), dtype=np.uint8)
+                even[: frame.shape[0], : frame.shape[1]] = frame[..., :3]
+                writer.write(cv2.cvtColor(even, cv2.COLOR_RGB2BGR))
+        finally:
+            writer.release()
         return out
