@@ -120,6 +120,28 @@ def run(env, cfg: AgentConfig, steps: int) -> dict[str, float]:
     return out
 
 
+def morphology_comparison(steps: int, rounds: int = 2) -> dict[str, dict[str, float]]:
+    """Agent time per step by component with nav_agent.morphology on scipy (before) and on
+    OpenCV (after), interleaved `rounds` times on the same episode (same decisions: the two
+    give identical grids), 160 x 120, 48 m map; means over the rounds."""
+    from nav_agent import morphology
+
+    cfg = AgentConfig().with_policy("nearest")
+    out: dict[str, list[dict[str, float]]] = {"scipy": [], "opencv": []}
+    try:
+        for _ in range(rounds):
+            for impl in out:
+                morphology.IMPLEMENTATION = impl  # type: ignore[assignment]
+                out[impl].append(run(sim_env(*RESOLUTIONS[0]), cfg, steps))
+    finally:
+        morphology.IMPLEMENTATION = "opencv"
+    return {
+        impl: {k: statistics.fmean(r[k] for r in runs) for k in (*COMPONENTS, "step_mean")}
+        | {"steps": runs[0]["steps"]}
+        for impl, runs in out.items()
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=150, help="steps per run (default 150)")

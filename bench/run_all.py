@@ -3,6 +3,12 @@
     .venv/bin/python bench/run_all.py [--rounds 5] [--agent-steps 150] [--e2e-steps 150]
 
 Rows (each measured in this run, on this machine):
+- the decision (bench_lm_paths and this file's `decision_latency`): one cache-cold 4-frontier
+  request through the service, p50 / p95, the old LM path (packed rows: each prefix, then all
+  continuation tokens) vs the new (one pass over the prefixes, one step on their KV cache),
+  interleaved; the new path against the bound of reading the prompts' prefixes once and against
+  the bound of the tokens it feeds (2 x parameters x tokens at the 1-thread fp32 matmul rate
+  measured here); the embedding backend's request when the service has one;
 - reasoner (bench_reasoner.measure, packaged SmolLM2 in-process through ReasonerService):
   the service's packed request vs the same sentences batched unpacked and one at a time,
   cache hit vs cold, 8 concurrent clients (micro-batched) vs 1;
@@ -10,7 +16,9 @@ Rows (each measured in this run, on this machine):
   (the code before issue 7) vs head on the scored positions and continuation-only scores;
 - the LM scoring time vs its arithmetic lower bound 2 x parameters x tokens FLOPs at the
   matrix-multiply rate measured here with torch.matmul (same thread count as the service);
-- agent time per step by component (bench_agent.run, policy nearest, no LM);
+- agent time per step by component (bench_agent.run, policy nearest, no LM), and split by
+  component with the grid morphology on scipy (before) vs OpenCV (after)
+  (bench_agent.morphology_comparison);
 - simulator frames per second (bench_sim.fps);
 - end to end: agent + simulator + in-process reasoner (policy hro) steps per second, vs the
   nearest policy (no LM).
@@ -31,6 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 # sibling benchmark scripts, reused (bench/ is not a package)
 import bench_agent
+import bench_lm_paths
 import bench_reasoner
 import bench_sim
 
@@ -45,17 +54,77 @@ MATMUL_N = 1024
 MATMUL_REPS = 10
 # Rounds of the before/after scoring comparison (interleaved, medians).
 SCORING_ROUNDS = 7
+# Cache-cold requests per path in the decision-latency rows (interleaved old / new).
+DECISION_ROUNDS = 20
+# Steps of each agent run in the scipy / OpenCV morphology comparison (2 rounds each).
+MORPHOLOGY_STEPS = 100
 # Simulator frames timed (160 x 120).
 SIM_FRAMES = 200
 SIM_RESOLUTION = (160, 120)
 
 
-def matmul_gflops(n: int = MATMUL_N, reps: int = MATMUL_REPS) -> float:
-    a = torch.randn(n, n)
-    b = torch.randn(n, n)
-    torch.matmul(a, b)  # warm-up
-    best = min(bench_reasoner.timed(lambda: torch.matmul(a, b)) for _ in range(reps))
+def matmul_gflops(n: int = MATMUL_N, reps: int = MATMUL_REPS, threads: int = 1) -> float:
+    """Best fp32 n x n matmul rate (GFLOP/s) on `threads` torch threads."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        a = torch.randn(n, n)
+        b = torch.randn(n, n)
+        torch.matmul(a, b)  # warm-up
+        best = min(bench_reasoner.timed(lambda: torch.matmul(a, b)) for _ in range(reps))
+    finally:
+        torch.set_num_threads(before)
     return 2 * n**3 / best / 1e9
+
+
+def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict[str, Any]:
+    """Seconds per cache-cold 4-frontier request through the service with the old LM path
+    (HFBackend.prefix_cache off: packed rows) and the new (on), interleaved; and the mean
+    tokens of the prompts the service scored per request (bench_lm_paths.token_counts)."""
+    backend = bench_reasoner.lm_backend(svc)
+    seen: list[Any] = []
+    score = backend.score
+
+    def recording(prompts: Any) -> Any:
+        seen.append(list(prompts))
+        return score(prompts)
+
+    backend.score = recording  # type: ignore[method-assign]
+    times: dict[str, list[float]] = {"old": [], "new": []}
+    counts: list[dict[str, int]] = []
+    try:
+        svc.room_distribution(reqs.body())  # content-free scores cached, as in a running agent
+        for _ in range(rounds):
+            for name, on in (("old", False), ("new", True)):
+                backend.prefix_cache = on
+                body = reqs.body()
+                seen.clear()
+                times[name].append(bench_reasoner.timed(lambda b=body: svc.room_distribution(b)))
+                prompts = [p for call in seen for p in call]
+                counts.append(bench_lm_paths.token_counts(prompts, backend.tokenizer))
+    finally:
+        backend.score = score  # type: ignore[method-assign]
+        backend.prefix_cache = True
+    tokens = {k: statistics.fmean(c[k] for c in counts) for k in counts[0]}
+    return {"times": times, "tokens": tokens, "mode_uses_cache": not backend.need_totals}
+
+
+def embedding_latency(settings: Settings, reqs: Any, rounds: int) -> dict[str, float] | None:
+    """p50 / p95 (s) of a cache-cold request on the embedding backend, None when the service
+    has none (this branch predates it)."""
+    from room_reasoner.config import BACKENDS
+
+    if "embedding" not in BACKENDS:
+        return None
+    svc, _ = bench_reasoner.start_service(settings.with_overrides(backend="embedding"))
+    try:
+        svc.room_distribution(reqs.body())
+        v = [
+            bench_reasoner.timed(lambda: svc.room_distribution(reqs.body())) for _ in range(rounds)
+        ]
+    finally:
+        svc.close()
+    return {"p50": statistics.median(v), "p95": bench_lm_paths.percentile(v, 0.95)}
 
 
 def scoring_before_after(svc: Any, reqs: Any, rounds: int) -> dict[str, float]:
@@ -143,6 +212,7 @@ def main() -> int:
     parser.add_argument("--agent-steps", type=int, default=150)
     parser.add_argument("--e2e-steps", type=int, default=150)
     parser.add_argument("--backend", default="packaged")
+    parser.add_argument("--decision-rounds", type=int, default=DECISION_ROUNDS)
     args = parser.parse_args()
     settings = Settings.from_env().with_overrides(backend=args.backend)
     threads = settings.resolved_torch_threads()
@@ -152,8 +222,9 @@ def main() -> int:
         f"reasoner: backend={backend.name} model={backend.model_id} scoring={settings.scoring} "
         f"torch threads={threads} load+warm-up {load_s:.1f} s"
     )
-    gflops = matmul_gflops()
+    gflops = matmul_gflops(threads=1)
     reqs = bench_reasoner.Requests()
+    dec = decision_latency(svc, reqs, args.decision_rounds)
     m = bench_reasoner.measure(svc, reqs, args.rounds)
     sc = scoring_before_after(svc, reqs, SCORING_ROUNDS)
     agent = bench_agent.run(
@@ -166,9 +237,13 @@ def main() -> int:
     fps = bench_sim.fps(scene, episode, *SIM_RESOLUTION, SIM_FRAMES)
     lm = end_to_end("hro", InProcessReasonerClient(reasoner=svc), args.e2e_steps)
     no_lm = end_to_end("nearest", None, args.e2e_steps)
+    params = sum(p.numel() for p in backend.model.parameters())
     svc.close()
+    emb = embedding_latency(settings, reqs, args.decision_rounds)
+    morph = bench_agent.morphology_comparison(MORPHOLOGY_STEPS)
 
     t = Table()
+    decision_rows(t, dec, params, gflops, emb)
     n = bench_reasoner.CLIENTS
     t.add(
         "4-frontier request, service (packed)",
@@ -220,6 +295,7 @@ def main() -> int:
         ms(bound),
         f"{sc['after_s'] / bound:.2f}x the bound",
     )
+    morphology_rows(t, morph)
     step = agent["step_mean"]
     for part in bench_agent.COMPONENTS:
         t.add(
@@ -253,15 +329,104 @@ def main() -> int:
             f"{per_step:.1f} ms",
             f"{lm[part] / per_step:.2f}",
         )
-    print(f"machine: {torch.get_num_threads()} torch threads of {_cpus()} CPUs, no GPU\n")
+    print(
+        f"machine: {_cpu_model()}, {torch.get_num_threads()} torch threads of {_cpus()} CPUs, "
+        f"load average {_load()} at the end, no GPU\n"
+    )
     t.print()
     return 0
+
+
+def decision_rows(
+    t: Table, dec: dict[str, Any], params: int, gflops: float, emb: dict[str, float] | None
+) -> None:
+    new = dec["times"]["new"]
+    p50 = {k: statistics.median(v) for k, v in dec["times"].items()}
+    p95 = {k: bench_lm_paths.percentile(v, 0.95) for k, v in dec["times"].items()}
+    tok = dec["tokens"]
+    t.add(
+        f"decision, 4 frontiers, new path (p50, {len(new)} cold requests)",
+        ms(p50["new"]),
+        "old path (packed rows), p50",
+        ms(p50["old"]),
+        f"{p50['old'] / p50['new']:.2f}x faster",
+    )
+    t.add(
+        "decision, new path (p95)",
+        ms(p95["new"]),
+        "old path, p95",
+        ms(p95["old"]),
+        f"{p95['old'] / p95['new']:.2f}x faster",
+    )
+    if not dec["mode_uses_cache"]:
+        t.add("(the scoring mode needs whole sentences: both rows ran the packed path)", "")
+    rate = gflops * 1e9
+    prefix_bound = 2 * params * tok["prefix"] / rate
+    t.add(
+        f"decision, new path (p50) vs reading the prefixes once ({tok['prefix']:.0f} tokens)",
+        ms(p50["new"]),
+        f"2 x {params / 1e6:.1f}M params x tokens at {gflops:.0f} GFLOP/s (1 thread)",
+        ms(prefix_bound),
+        f"{p50['new'] / prefix_bound:.2f}x the bound",
+    )
+    fed_bound = 2 * params * tok["prefix_cache"] / rate
+    t.add(
+        f"decision, new path (p50) vs the tokens it feeds ({tok['prefix_cache']:.0f})",
+        ms(p50["new"]),
+        f"same rate; old path feeds {tok['packed']:.0f} tokens",
+        ms(fed_bound),
+        f"{p50['new'] / fed_bound:.2f}x the bound",
+    )
+    if emb is None:
+        t.add("embedding backend", "not in this build", "", "", "")
+    else:
+        t.add(
+            "decision, embedding backend (p50 / p95)",
+            f"{ms(emb['p50'])} / {ms(emb['p95'])}",
+            "LM new path, p50",
+            ms(p50["new"]),
+            f"{p50['new'] / emb['p50']:.1f}x faster",
+        )
+
+
+def morphology_rows(t: Table, morph: dict[str, dict[str, float]]) -> None:
+    old, new = morph["scipy"], morph["opencv"]
+    for part in (*bench_agent.COMPONENTS, "step_mean"):
+        name = "whole step" if part == "step_mean" else part
+        t.add(
+            f"agent step {name}, OpenCV morphology ({int(new['steps'])} steps)",
+            f"{new[part]:.2f} ms",
+            "scipy.ndimage (before)",
+            f"{old[part]:.2f} ms",
+            f"{old[part] / new[part]:.2f}x faster" if new[part] > 0 else "",
+        )
 
 
 def _cpus() -> int:
     import os
 
     return os.cpu_count() or 1
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    import platform
+
+    return platform.processor() or "unknown CPU"
+
+
+def _load() -> str:
+    import os
+
+    try:
+        return " / ".join(f"{x:.1f}" for x in os.getloadavg())
+    except OSError:
+        return "unknown"
 
 
 if __name__ == "__main__":

@@ -21,8 +21,8 @@ from scipy import ndimage
 # "opencv" (used) or "scipy" (the reference implementation, same results).
 IMPLEMENTATION: Literal["opencv", "scipy"] = "opencv"
 _EIGHT = np.ones((3, 3), dtype=bool)
-
-_BORDER = {"borderType": cv2.BORDER_CONSTANT, "borderValue": 0}
+# Cells outside the grid are False (scipy border_value=0) for dilation and erosion alike.
+_BORDER = cv2.BORDER_CONSTANT
 
 
 def _kernel(structure: np.ndarray) -> np.ndarray:
@@ -43,7 +43,7 @@ def binary_dilation(mask: np.ndarray, structure: np.ndarray) -> np.ndarray:
         return cast(np.ndarray, ndimage.binary_dilation(mask, structure=structure))
     if mask.size == 0:
         return np.zeros(mask.shape, dtype=bool)
-    out = cv2.dilate(_u8(mask), _kernel(structure), **_BORDER)
+    out = cv2.dilate(_u8(mask), _kernel(structure), borderType=_BORDER, borderValue=0)
     return cast(np.ndarray, out.astype(bool))
 
 
@@ -55,9 +55,11 @@ def binary_closing(mask: np.ndarray, structure: np.ndarray) -> np.ndarray:
     if mask.size == 0:
         return np.zeros(mask.shape, dtype=bool)
     kernel = _kernel(structure)
-    dilated = cv2.dilate(_u8(mask), kernel, **_BORDER)
+    dilated = cv2.dilate(_u8(mask), kernel, borderType=_BORDER, borderValue=0)
     # erosion uses the element itself (scipy's binary_erosion does not reflect it)
-    out = cv2.erode(dilated, np.ascontiguousarray(kernel[::-1, ::-1]), **_BORDER)
+    out = cv2.erode(
+        dilated, np.ascontiguousarray(kernel[::-1, ::-1]), borderType=_BORDER, borderValue=0
+    )
     return cast(np.ndarray, out.astype(bool))
 
 

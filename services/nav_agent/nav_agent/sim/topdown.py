@@ -146,7 +146,7 @@ class EpisodeRecorder:
         h, w = self.frames[0].shape[:2]
         size = (w + w % 2, h + h % 2)
         writer = cv2.VideoWriter(
-            str(out), cv2.VideoWriter_fourcc(*MP4_CODEC), 1 / GIF_FRAME_SECONDS, size
+            str(out), cv2.VideoWriter.fourcc(*MP4_CODEC), 1 / GIF_FRAME_SECONDS, size
         )
         if not writer.isOpened():
             raise OSError(f"cannot write MP4 {out} (OpenCV has no {MP4_CODEC} encoder?)")
