@@ -1,0 +1,159 @@
+"""LM forward-path variants of one cache-cold 4-frontier request, side by side in one run.
+
+Variants (every combination, interleaved round by round so load from other processes hits
+them alike; a fresh object set per request, so nothing is cached):
+- path: `packed` (each prefix once, then all 7 continuations in the same row: the old path)
+  or `prefix_cache` (one pass over the prefixes, one step on their KV cache: the new path);
+- precision: `fp32`, or `int8` (torch.ao.quantization.quantize_dynamic of every nn.Linear,
+  weights int8, activations quantised per call);
+- torch threads: 1 or 2.
+
+Prints p50 / p95 per variant, the tokens each path feeds, and with --profile the share of the
+new path's time in matrix products (torch.profiler), which decides whether ONNX Runtime is
+worth trying. Usage: python bench/bench_lm_paths.py [--rounds 15] [--profile]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import statistics
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import torch
+
+from room_reasoner.domain.prompts import Prompt
+from room_reasoner.runtime.lm_prefix_cache import score_prompts_prefix_cache
+from room_reasoner.runtime.lm_scoring import _pack, score_prompts_packed
+
+ROUNDS = 15
+THREADS = (1, 2)
+# Sentences per forward pass (the service's default HRO_MAX_BATCH_SENTENCES).
+MAX_BATCH = 256
+# Profiler ops counted as matrix products.
+MATMUL_OPS = ("aten::addmm", "aten::mm", "aten::bmm", "aten::matmul", "aten::linear")
+
+
+def int8_copy(model: Any) -> Any:
+    """A copy of `model` with every nn.Linear dynamically quantised to int8."""
+    from torch.ao.quantization import quantize_dynamic
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # torch's deprecation notice of quantised tensors
+        return quantize_dynamic(copy.deepcopy(model), {torch.nn.Linear}, dtype=torch.qint8)
+
+
+def path_fn(path: str, model: Any, tok: Any) -> Callable[[Sequence[Prompt]], Any]:
+    if path == "packed":
+        return lambda p: score_prompts_packed(model, tok, p, MAX_BATCH, totals=False)
+    return lambda p: score_prompts_prefix_cache(model, tok, p, MAX_BATCH)
+
+
+def token_counts(prompts: Sequence[Prompt], tok: Any) -> dict[str, int]:
+    """Tokens each path feeds for `prompts`: the distinct prefixes once (`prefix`), plus all
+    continuation tokens (`packed`), plus all but each continuation's last (`prefix_cache`)."""
+    rows, _ = _pack(prompts, tok)
+    prefix = sum(len(r.prefix_ids) for r in rows)
+    cont = [c for r in rows for _, c in r.members]
+    return {
+        "prefix": prefix,
+        "packed": prefix + sum(len(c) for c in cont),
+        "prefix_cache": prefix + sum(len(c) - 1 for c in cont),
+    }
+
+
+def percentile(values: Sequence[float], q: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, round(q * (len(ordered) - 1)))]
+
+
+def measure(
+    models: dict[str, Any],
+    tok: Any,
+    new_prompts: Callable[[], list[Prompt]],
+    rounds: int = ROUNDS,
+    threads: Sequence[int] = THREADS,
+) -> dict[str, list[float]]:
+    """Seconds per request of every (threads, precision, path) variant, `rounds` each."""
+    fns = {
+        (prec, path): path_fn(path, m, tok)
+        for prec, m in models.items()
+        for path in ("packed", "prefix_cache")
+    }
+    times: dict[str, list[float]] = {}
+    before = torch.get_num_threads()
+    try:
+        for r in range(rounds + 1):  # round 0 warms every variant up, untimed
+            for n in threads:
+                torch.set_num_threads(n)
+                for (prec, path), fn in fns.items():
+                    prompts = new_prompts()
+                    start = time.perf_counter()
+                    fn(prompts)
+                    if r:
+                        times.setdefault(f"{path} {prec} {n}t", []).append(
+                            time.perf_counter() - start
+                        )
+    finally:
+        torch.set_num_threads(before)
+    return times
+
+
+def matmul_share(model: Any, tok: Any, prompts: Sequence[Prompt], reps: int = 3) -> float:
+    """Fraction of the prefix-cache path's CPU time spent in matrix-product ops."""
+    from torch.profiler import ProfilerActivity, profile
+
+    fn = path_fn("prefix_cache", model, tok)
+    fn(prompts)
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        for _ in range(reps):
+            fn(prompts)
+    events = prof.key_averages()
+    total = sum(e.self_cpu_time_total for e in events)
+    mm = sum(e.self_cpu_time_total for e in events if e.key in MATMUL_OPS)
+    return mm / total if total else 0.0
+
+
+def main() -> int:
+    import bench_reasoner
+
+    from room_reasoner.config import default_cache_dir
+    from room_reasoner.runtime.backends.packaged import PackagedBackend
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=ROUNDS)
+    parser.add_argument("--profile", action="store_true")
+    parser.add_argument("--no-int8", action="store_true")
+    args = parser.parse_args()
+    backend = PackagedBackend(default_cache_dir(), torch_threads=1)
+    backend.load()
+    model, tok = backend.model, backend.tokenizer
+    models = {"fp32": model} if args.no_int8 else {"fp32": model, "int8": int8_copy(model)}
+    reqs = bench_reasoner.Requests()
+
+    def new_prompts() -> list[Prompt]:
+        return bench_reasoner.prompts_of(reqs.body())
+
+    counts = token_counts(new_prompts(), tok)
+    print(f"tokens fed per request (one sample): {counts}")
+    times = measure(models, tok, new_prompts, args.rounds)
+    print("\n| variant | p50 | p95 | vs packed fp32 1t (p50) |\n|---|---|---|---|")
+    ref = statistics.median(times["packed fp32 1t"])
+    for name, v in times.items():
+        p50 = statistics.median(v)
+        print(
+            f"| {name} | {p50 * 1000:.1f} ms | {percentile(v, 0.95) * 1000:.1f} ms "
+            f"| {ref / p50:.2f}x |"
+        )
+    if args.profile:
+        torch.set_num_threads(1)
+        share = matmul_share(model, tok, new_prompts())
+        print(f"\nprefix_cache fp32 1 thread: {share:.0%} of CPU time in matrix products")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
