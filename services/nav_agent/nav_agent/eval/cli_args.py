@@ -13,6 +13,7 @@ from nav_agent.eval.run_spec import (
     DEFAULT_MIN_GEODESIC_M,
     DEFAULT_RESOLUTION,
 )
+from nav_agent.eval.targets import DEFAULT_EPISODES_PER_TARGET, TargetError, parse_targets
 
 POLICIES = ("hro", "object", "rt", "nearest", "random", "oracle-room")
 DEFAULT_COMPARE_POLICIES = ("hro", "object", "rt", "nearest", "random")  # run anywhere
@@ -47,6 +48,7 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         "--gibson-episodes", type=Path, help="folder holding content/{scene}_episodes.json.gz"
     )
     src.add_argument("--max-episodes", type=int, default=None, help="run at most N episodes")
+    _add_open_vocabulary(parser, src)
     parser.add_argument(
         "--out", type=Path, required=True, help="output folder (resumed if it exists)"
     )
@@ -80,9 +82,9 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
 def _add_run(parser: argparse.ArgumentParser) -> None:
     """Sensor, outputs and episode length."""
     parser.add_argument("--semantic", choices=("gt", "noisy"), default="gt")
-    parser.add_argument("--video", action="store_true", help="write a GIF per episode")
+    parser.add_argument("--video", action="store_true", help="write a GIF and an MP4 per episode")
     parser.add_argument(
-        "--video-limit", type=int, default=None, metavar="N", help="GIFs for the first N only"
+        "--video-limit", type=int, default=None, metavar="N", help="videos for the first N only"
     )
     parser.add_argument(
         "--resolution",
@@ -108,6 +110,29 @@ def _add_agent(parser: argparse.ArgumentParser) -> None:
         default=[],
         metavar="SECTION.KEY=VALUE",
         help="agent config override, e.g. policy.affinity_weight=0.4 (VALUE as JSON); repeatable",
+    )
+
+
+def _add_open_vocabulary(parser: argparse.ArgumentParser, src: argparse._ArgumentGroup) -> None:
+    """--targets and --episodes-per-target (eval/targets.py), --no-knowledge-base."""
+    src.add_argument(
+        "--targets",
+        default=None,
+        metavar="NAME,...|all",
+        help="generated (ProcTHOR) episodes for these categories of the table instead of the "
+        "six goals ('all': every category present); --episodes-per-target each per house",
+    )
+    src.add_argument(
+        "--episodes-per-target",
+        type=int,
+        default=DEFAULT_EPISODES_PER_TARGET,
+        help="with --targets: episodes per house and target present",
+    )
+    parser.add_argument(
+        "--no-knowledge-base",
+        action="store_true",
+        help="reasoner started here: M(target) from the LM only, knowledge base off "
+        "(a service at --reasoner-url: start it with --no-knowledge-base)",
     )
 
 
@@ -186,6 +211,7 @@ def validate(args: argparse.Namespace) -> None:
     for flag, value, low in (
         ("--workers", args.workers, 1),
         ("--episodes-per-house", args.episodes_per_house, 1),
+        ("--episodes-per-target", args.episodes_per_target, 1),
         ("--max-steps", args.max_steps, 1),
     ):
         if value < low:
@@ -200,6 +226,18 @@ def validate(args: argparse.Namespace) -> None:
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out: {args.out} exists and is not a folder")
     parse_resolution(args.resolution)
+    if args.targets is not None:
+        if has_gibson:
+            raise UsageError("--targets needs --houses (Gibson episodes come from their files)")
+        try:
+            parse_targets(args.targets)
+        except TargetError as exc:
+            raise UsageError(str(exc)) from exc
+    if args.no_knowledge_base and args.reasoner_url is not None:
+        raise UsageError(
+            "--no-knowledge-base applies to a reasoner started here; start the service at "
+            "--reasoner-url with `hro-reasoner serve --no-knowledge-base` instead"
+        )
     parse_overrides(args.set)
     lm_policies = {"hro", "object", "rt"}
     wanted = {getattr(args, "policy", None), *str(getattr(args, "policies", "")).split(",")}

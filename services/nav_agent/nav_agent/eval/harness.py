@@ -26,6 +26,7 @@ from nav_agent.eval.executors import Executor, ProcessExecutor, SerialExecutor
 from nav_agent.eval.oracle import ORACLE_INFO, OracleRoomReasoner, OracleUnavailable
 from nav_agent.eval.records import EpisodeKey, EpisodeRecord, episode_key
 from nav_agent.eval.results_file import ResultsWriter, read_records
+from nav_agent.eval.run_settings import check_and_store
 from nav_agent.eval.run_spec import (
     ExecutorSettings,
     OutputSettings,
@@ -35,6 +36,7 @@ from nav_agent.eval.run_spec import (
     SourceSettings,
 )
 from nav_agent.eval.summary import summarise, write_summary
+from nav_agent.eval.targets import target_indices
 from nav_agent.policies import ORACLE_POLICY
 from nav_agent.reasoner_client import HTTPReasonerClient, InProcessReasonerClient, ReasonerError
 from nav_agent.sim import (
@@ -120,7 +122,10 @@ def load_source(
             episodes = load_episodes(stored)
         else:
             generated = _generate_reporting(scenes, src, problems, quiet)
-            episodes = select_per_scene(generated, src.episodes_per_house, src.seed)
+            if src.targets is None:
+                episodes = select_per_scene(generated, src.episodes_per_house, src.seed)
+            else:  # open vocabulary: episodes_per_target of every target present, kept
+                episodes = generated
             spec.out_dir.mkdir(parents=True, exist_ok=True)
             save_episodes(stored, episodes)
     if src.max_episodes is not None:
@@ -164,10 +169,12 @@ def _generate_reporting(
     """Episodes per scene; a scene whose geometry cannot be built (no navigable cell, bad
     layout) or that yields no episode is reported and left out."""
     out: list[Episode] = []
+    goals = None if src.targets is None else target_indices(src.targets)
+    per_goal = src.episodes_per_house if goals is None else src.episodes_per_target
     for scene in scenes:
         try:
             found = generate_episodes(
-                [scene], src.episodes_per_house, src.seed, min_geodesic_m=src.min_geodesic_m
+                [scene], per_goal, src.seed, goals=goals, min_geodesic_m=src.min_geodesic_m
             )
         except SceneError as exc:
             problems.append(f"house skipped: {exc}")
@@ -178,8 +185,9 @@ def _generate_reporting(
             report = getattr(scene, "report", None)
             skipped = len(getattr(report, "skipped", []) or [])
             message = (
-                f"house skipped: {scene.source}: scene {scene.name!r} has no reachable goal "
-                f"object ({skipped} objects skipped as unknown assets)"
+                f"house skipped: {scene.source}: scene {scene.name!r} has no reachable "
+                f"{'goal' if goals is None else 'target'} object ({skipped} objects skipped "
+                "as unknown assets)"
             )
             problems.append(message)
             if not quiet:
@@ -353,6 +361,7 @@ def _pending_jobs(episodes: Iterable[Episode], done: Container[EpisodeKey]) -> I
 def run_evaluation(spec: RunSpec) -> dict[str, Any]:
     """Run (or resume) every episode of the spec; returns the summary dict."""
     spec.out_dir.mkdir(parents=True, exist_ok=True)
+    check_and_store(spec)  # before the stored episode list of the folder is read
     problems: list[str] = []
     _, episodes = load_source(spec, problems)
     results_path = spec.out_dir / RESULTS
@@ -362,7 +371,6 @@ def run_evaluation(spec: RunSpec) -> dict[str, Any]:
         r.key: r for r in read_records(results_path) if r.key in wanted
     }
     errors: list[str] = list(problems)
-    (spec.out_dir / "run.json").write_text(json.dumps(spec.settings_json(), indent=2) + "\n")
     bar = tqdm(total=len(episodes), initial=len(records), disable=spec.outputs.quiet, unit="ep")
     _show(bar, records.values())
     context: WorkerContext | None = None
