@@ -8,17 +8,22 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Literal, get_args
 
-BackendName = Literal["auto", "hf", "packaged", "openai"]
-ScoringMode = Literal["sentence_mean", "room_loglik", "room_mean", "calibrated"]
+BackendName = Literal["auto", "hf", "packaged", "openai", "embedding"]
+ScoringMode = Literal["object_nb", "sentence_mean", "room_loglik", "room_mean", "calibrated"]
 
 BACKENDS: tuple[str, ...] = get_args(BackendName)
 SCORING_MODES: tuple[str, ...] = get_args(ScoringMode)
 
-# Default scoring mode. bench/eval_scoring_modes.py ranks room_loglik and calibrated first on
-# room classification (tied top-1 on the dev rooms); on navigation (hro-compare, README)
-# calibrated wins: it divides out the LM's prior over rooms, so a frontier with no objects
-# (uniform distribution) and one with weak evidence are compared fairly.
-DEFAULT_SCORING: ScoringMode = "calibrated"
+# Default scoring mode: object_nb, per-object LM scores combined by naive Bayes with one fitted
+# temperature (equations.object_nb_score). Chosen by the room-classifier study
+# (bench/eval_room_classifiers.py, docs/results/room_classifiers) on its tuning rooms only
+# (procthor-large train + procthor-dev train, mean top-1 over 4 set views) among candidates
+# with <= 8 fitted numbers and a request time <= 1.25x the old default's; the old default
+# `calibrated` (chosen on navigation results) stays selectable. The paper's setting is
+# GPT-2 + sentence_mean (--backend hf --model gpt2 --scoring sentence_mean).
+DEFAULT_SCORING: ScoringMode = "object_nb"
+# Modes whose scores the embedding backend can produce (it has no token log-likelihoods).
+EMBEDDING_SCORING_MODES: tuple[str, ...] = ("object_nb",)
 # The reference model of the paper; used by backend "auto" when it is in the local HF cache.
 REFERENCE_MODEL = "gpt2"
 # Seven room types of the paper (candidate set R).
@@ -93,6 +98,9 @@ class Settings:
     api_key: str | None = field(default=None, repr=False)
     rate_limit_rps: float = DEFAULT_RATE_LIMIT_RPS
     rate_limit_burst: int = DEFAULT_RATE_LIMIT_BURST
+    # object_nb: keep the per-object score table on disk under cache_dir/score_tables (keyed
+    # by backend, model, revision and template), so each object is scored once per model.
+    score_tables: bool = True
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -100,6 +108,11 @@ class Settings:
         if self.scoring not in SCORING_MODES:
             raise SettingsError(
                 f"scoring must be one of {list(SCORING_MODES)}, got {self.scoring!r}"
+            )
+        if self.backend == "embedding" and self.scoring not in EMBEDDING_SCORING_MODES:
+            raise SettingsError(
+                f"backend embedding supports scoring {list(EMBEDDING_SCORING_MODES)} only "
+                f"(no token log-likelihoods), got {self.scoring!r}"
             )
         for name in ("cache_size", "max_batch_sentences", "max_queue"):
             if getattr(self, name) < 1:

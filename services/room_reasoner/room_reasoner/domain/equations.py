@@ -6,7 +6,9 @@ room prompt (eq. 2, `domain.prompts.room_prompt`), w_1..w_T its tokens, and c(r)
 its continuation " {r}." (the room name and the full stop).
 
 - eq. 3, per scoring mode: `sentence_mean_score` (the paper's), `room_loglik_score`,
-  `room_mean_score`, `calibrated_score`; `lm_score` picks the mode's formula.
+  `room_mean_score`, `calibrated_score`; `lm_score` picks the mode's formula. The default
+  mode replaces eq. 3 by per-object scores combined by naive Bayes: `object_nb_score` (LM
+  backends) and `embedding_object_score` (the embedding backend).
 - eq. 4: `label_posterior` (softmax of the scores); `no_evidence_posterior` when O is empty.
 - eq. 6: M(target), `target_rooms_from_kb` or, without a knowledge-base entry,
   `target_rooms_from_lm`.
@@ -76,6 +78,57 @@ def needs_totals(mode: ScoringMode) -> bool:
 def needs_content_free(mode: ScoringMode) -> bool:
     """Only the calibrated mode needs the content-free score of each label."""
     return mode == "calibrated"
+
+
+# -- the default mode, object_nb: per-object scores combined by naive Bayes -----------------
+# Inverse temperature a of `object_nb_score`, fitted (one number, by the NLL of the true room)
+# on the room-classifier study's tuning rooms only (procthor-large train + procthor-dev train,
+# SmolLM2-135M; docs/results/room_classifiers/results.json, candidate "LM per-object NB
+# (uncalibrated) + T", weights[0] = 0.06859791). It sets how peaked P(r | O) is, not its top-1.
+OBJECT_NB_SCALE = 0.0686
+# Inverse temperature of `embedding_object_score`, fitted the same way for all-MiniLM-L6-v2
+# (same results.json, candidate "embedding per-object (emb.obj.list) + T", 37.1792).
+EMBEDDING_OBJECT_SCALE = 37.18
+
+
+def log_softmax(values: Sequence[float]) -> list[float]:
+    """log(softmax(values)) in float64: values minus their log-sum-exp."""
+    arr = np.asarray(values, dtype=np.float64)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("non-finite score")
+    top = arr.max()
+    out = arr - top - np.log(np.exp(arr - top).sum())
+    return [float(x) for x in out]
+
+
+def object_nb_score(
+    per_object: Sequence[Sequence[float]], scale: float = OBJECT_NB_SCALE
+) -> list[float]:
+    """The default mode's score(r | O) = a * sum_{o in O} log P_LM(r | o), with
+    log P_LM(r | o) = log softmax_r log P(" {r}." | "A {o} is usually found in the") (the
+    M(target) prompt of one object, `domain.prompts.target_room_prompt`) and a =
+    OBJECT_NB_SCALE. `per_object` holds one row of continuation log-likelihoods per distinct
+    object of O, one entry per label. Eq. 4 (softmax) of it is naive Bayes with a flat room
+    prior, tempered by a: P(r | O) proportional to prod_o P_LM(r | o)^a."""
+    if not per_object:
+        raise ValueError("object_nb_score needs at least one object")
+    rows = np.asarray([log_softmax(row) for row in per_object], dtype=np.float64)
+    return [float(scale * x) for x in rows.sum(axis=0)]
+
+
+def embedding_object_score(
+    cosines: Sequence[Sequence[float]], scale: float = EMBEDDING_OBJECT_SCALE
+) -> list[float]:
+    """The embedding backend's score(r | O) = b * (1 / |O|) * sum_{o in O} cos(o, r), with
+    cos(o, r) the cosine between the embeddings of the object's name and of the label's
+    texts, averaged over the texts (`runtime.embedding_classifier.LABEL_TEXTS`), and b =
+    EMBEDDING_OBJECT_SCALE. `cosines` holds one row per distinct object of O. (A naive Bayes
+    over per-object softmaxes of cosines is the same up to the scale: each object's
+    normaliser does not depend on r.)"""
+    if not cosines:
+        raise ValueError("embedding_object_score needs at least one object")
+    arr = np.asarray(cosines, dtype=np.float64)
+    return [float(scale * x) for x in arr.mean(axis=0)]
 
 
 # -- eq. 4: P(r | O) -----------------------------------------------------------------------

@@ -14,15 +14,26 @@ from room_reasoner.runtime.batcher import MicroBatcher
 from room_reasoner.runtime.cache import LRUCache
 from room_reasoner.runtime.lm_classifier import LMPromptClassifier
 from room_reasoner.runtime.metrics import Metrics
+from room_reasoner.runtime.object_nb import ObjectNBClassifier
 
 # Entries of the small caches (content-free calibration scores, LM-derived target rooms).
 AUX_CACHE_SIZE = 1024
+# Folder of the object_nb score tables under the cache dir (runtime.score_table).
+SCORE_TABLE_SUBDIR = "score_tables"
 
 
 def build_classifier(
     settings: Settings, backend: ScoringBackend, metrics: Metrics
 ) -> RoomClassifier:
-    """The LM-prompt classifier over the (loaded) backend, with its micro-batcher."""
+    """The classifier of the settings over the (loaded) backend, with its micro-batcher:
+    the embedding classifier for the embedding backend, object_nb's per-object naive Bayes,
+    or the LM-prompt classifier of the other scoring modes."""
+    from room_reasoner.runtime.backends.embedding import EmbeddingBackend
+
+    if isinstance(backend, EmbeddingBackend):
+        from room_reasoner.runtime.embedding_classifier import EmbeddingClassifier
+
+        return EmbeddingClassifier(backend)
     batcher = MicroBatcher(
         backend.score,
         max_sentences=settings.max_batch_sentences,
@@ -31,6 +42,9 @@ def build_classifier(
         retry_after_s=settings.retry_after_s,
         metrics=metrics,
     )
+    if settings.scoring == "object_nb":
+        table_dir = settings.cache_dir / SCORE_TABLE_SUBDIR if settings.score_tables else None
+        return ObjectNBClassifier(backend, batcher=batcher, table_dir=table_dir)
     content_free: LRUCache[PromptScore] = LRUCache(AUX_CACHE_SIZE)
     return LMPromptClassifier(
         backend,

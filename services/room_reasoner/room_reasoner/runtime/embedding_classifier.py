@@ -1,0 +1,63 @@
+"""The embedding backend's `RoomClassifier`: per-object cosines between sentence embeddings,
+combined as in domain.equations.embedding_object_score (scoring mode object_nb).
+
+The object side is each object's name alone (the room-classifier study's best text on its
+tuning rooms, feature "emb.obj.list"); the label side is the mean cosine over LABEL_TEXTS
+(the study's room-text ensemble). The same rows serve the three queries: "room" (labels are
+rooms), "target" (the target is the one object; eq. 6's LM fallback) and "object" (labels are
+goal categories; untuned there). Vectors are cached by the backend, so a decision over known
+objects encodes nothing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from room_reasoner.domain import equations
+from room_reasoner.domain.classifier import Query, ServedBy, Subject
+from room_reasoner.runtime.backends.embedding import EmbeddingBackend
+
+MODE = "object_nb"
+# Label texts whose cosines are averaged (docs/results/room_classifiers: "room-text ensemble").
+LABEL_TEXTS: tuple[str, ...] = (
+    "{label}",
+    "a {label}",
+    "the {label}",
+    "This is a {label}.",
+    "a {label} in a house",
+)
+
+
+class EmbeddingClassifier:
+    """RoomClassifier over an EmbeddingBackend (thread-safe: the backend locks its cache)."""
+
+    def __init__(self, backend: EmbeddingBackend) -> None:
+        self.backend = backend
+
+    @property
+    def served_by(self) -> ServedBy:
+        return ServedBy(self.backend.name, self.backend.model_id, MODE)
+
+    def object_cosines(self, objects: Sequence[str], labels: Sequence[str]) -> np.ndarray:
+        """(len(objects), len(labels)) cosines, each averaged over LABEL_TEXTS."""
+        texts = [t.format(label=lab) for t in LABEL_TEXTS for lab in labels]
+        label_vecs = self.backend.encode(texts).reshape(len(LABEL_TEXTS), len(labels), -1)
+        obj_vecs = self.backend.encode(list(objects))
+        cos: np.ndarray = np.einsum("od,tld->ol", obj_vecs, label_vecs) / len(LABEL_TEXTS)
+        return cos
+
+    def label_scores(
+        self, query: Query, subjects: Sequence[Subject], labels: Sequence[str]
+    ) -> list[list[float]]:
+        objects = list(dict.fromkeys(o for subject in subjects for o in subject))
+        cos = self.object_cosines(objects, labels)
+        rows = {o: [float(x) for x in cos[k]] for k, o in enumerate(objects)}
+        return [
+            equations.embedding_object_score([rows[o] for o in dict.fromkeys(subject)])
+            for subject in subjects
+        ]
+
+    def close(self) -> None:
+        """Nothing to release (the backend owns the model)."""
