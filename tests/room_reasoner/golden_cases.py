@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from reasoner_fakes import CountingBackend, make_tiny_gpt2
 
-from room_reasoner.config import SCORING_MODES, Settings
+from room_reasoner.config import DEFAULT_SCORING, SCORING_MODES, Settings
 from room_reasoner.errors import ReasonerError
 from room_reasoner.http import create_app
 from room_reasoner.inprocess import InProcessReasoner
@@ -42,7 +42,7 @@ EVERY_MODE = [
     ("rooms", "/room-distribution", {"frontiers": FRONTIERS}),
     ("target_lm", "/affinity", {"target": "grand piano stool", "frontiers": FRONTIERS[:2]}),
 ]
-# (name, path, body) of the requests answered in the default mode only.
+# (name, path, body) of the requests answered in the default modes only (see cases()).
 DEFAULT_MODE = [
     (
         "rooms_override",
@@ -87,7 +87,10 @@ def cases() -> list[tuple[str, str, str, Any]]:
         for mode in SCORING_MODES
         for name, path, body in EVERY_MODE
     ]
-    out += [(f"{name}[calibrated]", "calibrated", path, body) for name, path, body in DEFAULT_MODE]
+    # The requests of DEFAULT_MODE in the old default (calibrated, recorded first) and in the
+    # default since issue 10 (object_nb).
+    for mode in ("calibrated", DEFAULT_SCORING):
+        out += [(f"{name}[{mode}]", mode, path, body) for name, path, body in DEFAULT_MODE]
     return out
 
 
