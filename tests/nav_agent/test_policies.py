@@ -163,28 +163,46 @@ def empty_far_frontiers() -> list[Frontier]:
     return out
 
 
-def choose_with(rule: str, name: str = "hro"):
+def choose_with(rule: str, name: str = "hro", seen: tuple[float, ...] = ()):
     client = EvidenceReasoner()
     sel = FrontierSelector(
         PolicyConfig(name=name, affinity_weight=0.6, decision_rule=rule), FrontierConfig(), client
     )
+    sel.seen_affinities = list(seen)  # affinities of earlier decisions of the episode
     return client, sel.choose(empty_far_frontiers(), "bed")
 
 
 def test_paper_rule_prefers_weak_evidence_over_a_frontier_without_objects():
-    _, d = choose_with("paper")
+    _, d = choose_with("paper", seen=(0.6, 0.6))
     assert d.frontier.point == (1, 0)  # 0.3 > 1/7: the weak evidence wins
 
 
-def test_prior_and_ratio_rules_score_no_evidence_by_the_prior():
-    # prior affinity of bedroom (renormalised over bedroom, kitchen) = 0.442 / 0.604 > 0.3
+def test_prior_and_ratio_rules_score_no_evidence_by_the_expected_affinity():
+    # E[S_aff] = mean(0.6, 0.6, 0.05, 0.3) = 0.3875 > 0.3: the empty frontier wins
     for rule in ("prior", "ratio"):
-        _, d = choose_with(rule)
+        _, d = choose_with(rule, seen=(0.6, 0.6))
         assert d.frontier.point == (2, 0), rule
+    # first decision of an episode: E[S_aff] = mean(0.05, 0.3) = 0.175 < 0.3
+    _, d = choose_with("prior")
+    assert d.frontier.point == (1, 0)
+    _, d = choose_with("ratio")  # lambda = 0.3 / 0.175: 0.63 against 0.5, S_MC decides
+    sink = next(f for f in d.candidates if f.objects == ["sink"])
+    lam = 0.3 / 0.175
+    assert sink.score == pytest.approx(0.6 * lam / (1 + lam) + 0.4 * sink.mc_score)
+    assert d.frontier.point == (2, 0)
+
+
+def test_the_expected_affinity_is_per_episode():
+    client = EvidenceReasoner()
+    sel = FrontierSelector(PolicyConfig(decision_rule="prior"), FrontierConfig(), client)
+    sel.choose(empty_far_frontiers(), "bed")
+    assert sel.seen_affinities == pytest.approx([0.05, 0.3])  # frontiers with objects only
+    sel.reset()
+    assert sel.seen_affinities == []
 
 
 def test_object_baseline_keeps_the_paper_rule():
-    _, d = choose_with("prior", name="object")
+    _, d = choose_with("prior", name="object", seen=(0.6, 0.6))
     assert d.frontier.point == (1, 0)
 
 

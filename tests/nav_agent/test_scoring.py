@@ -38,19 +38,11 @@ def test_final_score_formula():
 
 
 # -- decision rules (how a frontier without objects is scored) -------------------------------
-def test_prior_affinity_is_eq7_on_the_room_prior() -> None:
-    from nav_agent.scoring import HOUSE_ROOM_PRIOR, prior_affinity
+def test_expected_affinity_is_the_mean_of_the_seen_affinities() -> None:
+    from nav_agent.scoring import expected_affinity
 
-    labels = ["living room", "bedroom", "bathroom", "kitchen", "dining room"]
-    total = sum(HOUSE_ROOM_PRIOR.values())
-    assert prior_affinity(labels, ["bedroom"]) == pytest.approx(HOUSE_ROOM_PRIOR["bedroom"] / total)
-    # max over M(g), not the sum
-    assert prior_affinity(labels, ["bedroom", "living room"]) == pytest.approx(
-        HOUSE_ROOM_PRIOR["bedroom"] / total
-    )
-    # a target room without prior mass: the uniform 1 / |R|
-    assert prior_affinity(labels, ["dining room"]) == pytest.approx(1 / 5)
-    assert prior_affinity(["a", "b"], ["a"], prior={"a": 3.0, "b": 1.0}) == pytest.approx(0.75)
+    assert expected_affinity([0.2, 0.4, 0.9]) == pytest.approx(0.5)
+    assert expected_affinity([]) == 0.0
 
 
 def test_paper_rule_is_eq8_whatever_the_evidence() -> None:
@@ -66,7 +58,7 @@ def test_prior_rule_gives_a_frontier_without_objects_the_prior_affinity() -> Non
 
     aff = [0.3, 1 / 7, 0.1]
     t = affinity_term("prior", aff, [True, False, True], prior_aff=0.44)
-    # the empty frontier (0.44) now outranks weak evidence (0.3) and evidence against (0.1)
+    # the empty frontier (expected 0.44) outranks weak evidence (0.3) and evidence against (0.1)
     assert t == pytest.approx([0.3 / 0.44, 1.0, 0.1 / 0.44])
     with pytest.raises(ValueError, match="evidence flags"):
         affinity_term("prior", aff, [True], prior_aff=0.44)

@@ -41,7 +41,7 @@ from nav_agent.reasoner_client import (
     check_affinity_response,
     distribution_labels,
 )
-from nav_agent.scoring import affinity_term, mix_scores, mixed_criteria, prior_affinity
+from nav_agent.scoring import affinity_term, expected_affinity, mix_scores, mixed_criteria
 
 ORACLE_POLICY = "oracle-room"
 SERVICE_POLICIES = ("hro", "object", "rt")  # the policies that ask the room reasoner service
@@ -90,11 +90,13 @@ class FrontierSelector:
         self.rng = np.random.default_rng(policy.seed)
         self.calls = 0
         self.failures = 0
+        self.seen_affinities: list[float] = []  # S_aff of the episode's frontiers with objects
 
     def reset(self, seed: int | None = None) -> None:
         self.rng = np.random.default_rng(self.policy.seed if seed is None else seed)
         self.calls = 0
         self.failures = 0
+        self.seen_affinities = []
 
     def choose(self, frontiers: list[Frontier], target: str) -> Decision:
         name = self.policy.name
@@ -173,8 +175,9 @@ class FrontierSelector:
         evidence = response.get("evidence")
         if not isinstance(evidence, list) or len(evidence) != len(cands):
             evidence = [bool(f.objects) for f in cands]
-        prior = 0.0
-        if rule != "paper":
-            labels = list(distribution_labels(response) or [])
-            prior = prior_affinity(labels, list(response.get("target_rooms") or []))
-        return [float(t) for t in affinity_term(rule, aff, [bool(e) for e in evidence], prior)]
+        has = [bool(e) for e in evidence]
+        self.seen_affinities.extend(a for a, e in zip(aff, has, strict=True) if e)
+        prior = expected_affinity(self.seen_affinities)
+        if rule != "paper" and prior <= 0:  # nothing seen has any affinity: no evidence at all
+            rule = "paper"
+        return [float(t) for t in affinity_term(rule, aff, has, prior)]

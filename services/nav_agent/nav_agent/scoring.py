@@ -11,17 +11,24 @@ evidence, i.e. without objects in its window, is scored):
 - `paper` (`paper_affinity_term`): eq. 8 as published, S_aff / max S_aff; a frontier without
   objects gets the service's no-evidence posterior (uniform over the |R| rooms), so any weak
   evidence for a target room outranks it.
-- `prior` (`prior_affinity_term`): a frontier without objects gets the affinity of the room
-  prior of houses, S_aff(P_0) = max_{r in M(g)} P_0(r) (`prior_affinity`), then / max.
-- `ratio` (`ratio_affinity_term`): the evidence relative to that prior, the likelihood ratio
-  lambda = S_aff(O) / S_aff(P_0) (1 without objects), mapped to lambda / (1 + lambda) in
+- `prior` (`prior_affinity_term`): a frontier without objects gets the expected affinity
+  E[S_aff], the mean affinity of every frontier with objects the reasoner has scored in this
+  episode (`expected_affinity`: an unexplored window is taken to be like an average explored
+  one, on the classifier's own scale), then / max as in eq. 8.
+- `ratio` (`ratio_affinity_term`): the evidence relative to that expectation, the ratio
+  lambda = S_aff(O) / E[S_aff] (1 without objects), mapped to lambda / (1 + lambda) in
   (0, 1): 1/2 for no evidence, above for evidence for M(g), below for evidence against; no
   normalisation by the decision's best frontier.
+
+Why not the room prior of houses P_0 (the share of floor area per room type, e.g. bedroom
+0.44 in the tuning houses)? The classifiers' posteriors are much flatter than P_0 (object_nb:
+P(bedroom | bed, lamp) = 0.22), so S_aff(P_0) would rank a frontier without objects above a
+frontier next to a bed. The expected affinity is on the scale of the classifier that is used.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -29,16 +36,6 @@ import numpy.typing as npt
 from nav_agent.config import DECISION_RULES, FrontierConfig
 
 Scores = npt.NDArray[np.float64]
-
-# P_0(r), the room prior of houses: the share of floor area of each room type over the tuning
-# houses (procthor-large train + procthor-dev train, 501 rooms; `python scripts/tune_policy.py
-# --room-prior` recomputes it). Rooms ProcTHOR does not have get 0.
-HOUSE_ROOM_PRIOR: dict[str, float] = {
-    "bedroom": 0.442,
-    "living room": 0.210,
-    "bathroom": 0.186,
-    "kitchen": 0.162,
-}
 
 
 def mixed_criteria(
@@ -75,20 +72,10 @@ def normalised_affinity(affinities: Sequence[float]) -> Scores:
     return out
 
 
-def prior_affinity(
-    labels: Sequence[str],
-    target_rooms: Sequence[str],
-    prior: Mapping[str, float] = HOUSE_ROOM_PRIOR,
-) -> float:
-    """Eq. 7 applied to the room prior: S_aff(g, P_0) = max_{r in M(g)} P_0(r), with P_0
-    renormalised over the decision's candidate rooms `labels`. When no target room has prior
-    mass (or the prior covers none of the labels) the uniform 1 / |R| is used instead."""
-    mass = {r: float(prior.get(r, 0.0)) for r in labels}
-    total = sum(mass.values())
-    best = max((mass.get(r, 0.0) for r in target_rooms), default=0.0)
-    if total <= 0 or best <= 0:
-        return 1.0 / max(len(labels), 1)
-    return best / total
+def expected_affinity(seen: Sequence[float]) -> float:
+    """E[S_aff] = (1 / |F_O|) * sum_{f in F_O} S_aff(f) over F_O, the frontiers with objects
+    scored so far in the episode (this decision's included); 0 when there are none."""
+    return float(np.mean(seen)) if len(seen) else 0.0
 
 
 def paper_affinity_term(affinities: Sequence[float]) -> Scores:
@@ -99,8 +86,8 @@ def paper_affinity_term(affinities: Sequence[float]) -> Scores:
 def prior_affinity_term(
     affinities: Sequence[float], evidence: Sequence[bool], prior_aff: float
 ) -> Scores:
-    """Rule `prior`: a_i = S_aff(f_i) if f_i has objects, else S_aff(P_0) (`prior_affinity`);
-    then a_i / max_f a_f as in eq. 8."""
+    """Rule `prior`: a_i = S_aff(f_i) if f_i has objects, else the expected affinity
+    `prior_aff` (`expected_affinity`); then a_i / max_f a_f as in eq. 8."""
     aff = np.asarray(affinities, dtype=np.float64)
     has = np.asarray(evidence, dtype=bool)
     if aff.shape != has.shape:
@@ -111,14 +98,14 @@ def prior_affinity_term(
 def ratio_affinity_term(
     affinities: Sequence[float], evidence: Sequence[bool], prior_aff: float
 ) -> Scores:
-    """Rule `ratio`: lambda_i = S_aff(f_i) / S_aff(P_0) if f_i has objects, else 1 (no
-    evidence: posterior = prior); the term is lambda_i / (1 + lambda_i)."""
+    """Rule `ratio`: lambda_i = S_aff(f_i) / E[S_aff] if f_i has objects, else 1 (no
+    evidence: as expected); the term is lambda_i / (1 + lambda_i)."""
     aff = np.asarray(affinities, dtype=np.float64)
     has = np.asarray(evidence, dtype=bool)
     if aff.shape != has.shape:
         raise ValueError(f"{has.size} evidence flags for {aff.size} affinities")
     if prior_aff <= 0:
-        raise ValueError(f"the prior affinity must be > 0, got {prior_aff}")
+        raise ValueError(f"the expected affinity must be > 0, got {prior_aff}")
     lam = np.where(has, aff / prior_aff, 1.0)
     out: Scores = lam / (1.0 + lam)
     return out
