@@ -14,7 +14,9 @@ configuration runs policy ``hro`` on it (``OUT/{rule}_a{a}_n{n}/``, resumable li
 tries every rule at the first a and n, then every a with the best rule, then every n with the
 best rule and a (``len(rules) + len(a) + len(n) - 2`` runs); ``--search grid`` runs all
 combinations. The criterion is the mean SPL of hro over the episodes (ties: SR, then the
-earlier configuration). ``OUT/tuning.json`` and ``OUT/tuning.md`` hold every run, its paired
+earlier configuration). Several processes can share the search: ``--rules R --no-report``
+(one with, the others with ``--no-nearest``), then one call over all rules resumes the
+finished runs and reports. ``OUT/tuning.json`` and ``OUT/tuning.md`` hold every run, its paired
 SPL difference to nearest (95 % bootstrap interval) and the choice with the flags to report
 with (``--decision-rule R --set policy.affinity_weight=A --set frontiers.num_candidates=N``).
 """
@@ -93,6 +95,14 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--scoring", default=None)
     p.add_argument("--room-prior", action="store_true", help="print P_0 of the houses and exit")
     p.add_argument("--episodes-only", action="store_true", help="write the episode list, stop")
+    p.add_argument(
+        "--no-nearest", action="store_true", help="skip the nearest run (another process runs it)"
+    )
+    p.add_argument(
+        "--no-report",
+        action="store_true",
+        help="run only; a later call over all rules (finished runs resume) writes the report",
+    )
     args = p.parse_args(argv)
     if not args.room_prior and args.out is None:
         p.error("--out is required (except with --room-prior)")
@@ -271,8 +281,11 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     (base.out_dir / "command.txt").write_text(" ".join(sys.argv) + "\n")  # for the record
     with shared_reasoner(base, needs_lm=True) as spec:
-        run_one(spec, "nearest", "nearest", {})
+        if not args.no_nearest:
+            run_one(spec, "nearest", "nearest", {})
         configs = search(spec, args)
+    if args.no_report:
+        return 0
     doc = report(base.out_dir, configs, args)
     print((base.out_dir / "tuning.md").read_text())
     print(f"choice: {doc['choice']['flags']}")
