@@ -825,10 +825,10 @@ def compose_problems(
         out = str(f.image.container_path(str(args.out)))
         if not any(_under(out, t) for s, t in _mount_targets(svc) if s):
             problems.append(f"{name}: --out {out} is not in a mounted folder (results are lost)")
-        if args.houses is not None:
-            rel = f.image.repo_path(str(args.houses), repo)
+        for houses in args.houses or []:  # --houses takes one or more folders
+            rel = f.image.repo_path(str(houses), repo)
             if rel is None or not (repo / rel).exists():
-                problems.append(f"{name}: --houses {args.houses} is not in the image")
+                problems.append(f"{name}: --houses {houses} is not in the image")
     problems += cpu_engine_problems(services, facts, declared_volumes)
     return problems
 

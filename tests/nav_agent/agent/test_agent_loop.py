@@ -133,8 +133,10 @@ def test_reset_targets_and_bad_input():
     assert agent.target_name == "sofa"
     agent.reset(5)
     assert agent.target_name == "tv"
-    with pytest.raises(ValueError, match="objectgoal 9"):
-        agent.reset(9)
+    agent.reset(6)  # 6 and up: the table's other categories (open-vocabulary targets)
+    assert agent.target_name not in ("chair", "sofa", "potted plant", "bed", "toilet", "tv")
+    with pytest.raises(ValueError, match="objectgoal 999"):
+        agent.reset(999)
     with pytest.raises(KeyError, match="unknown object category"):
         agent.reset("spaceship")
     with pytest.raises(KeyError, match="depth"):
