@@ -66,7 +66,9 @@ def hold_one_batch(client: TestClient, backend: GatedBackend, pool: ThreadPoolEx
     return held
 
 
-@pytest.mark.parametrize("value", ["abc", "0", "-5", "1.5", str(MAX_REQUEST_DEADLINE_MS + 1)])
+@pytest.mark.parametrize(
+    "value", ["abc", "", "0", "-5", "99", "150.5", str(MAX_REQUEST_DEADLINE_MS + 1)]
+)
 def test_a_bad_deadline_header_is_a_422_naming_it(gated, value: str) -> None:
     client, _, _ = gated
     resp = client.post("/room-distribution", json=body("x"), headers={DEADLINE_HEADER: value})
@@ -129,9 +131,9 @@ def test_a_job_still_waiting_at_its_deadline_is_answered_503_unscored(gated) -> 
         batcher_of(svc).rate = fast = ServiceRate()
         fast.observe(10**6, 1.0)  # the batch in flight is expected to be done: admitted
         late = pool.submit(
-            client.post, "/room-distribution", json=body("late"), headers={DEADLINE_HEADER: "1"}
+            client.post, "/room-distribution", json=body("late"), headers={DEADLINE_HEADER: "100"}
         )
-        time.sleep(0.2)  # well past the 1 ms deadline, still queued behind the held batch
+        time.sleep(0.4)  # well past the 100 ms deadline, still queued behind the held batch
         backend.gate.set()
         assert held.result(20).status_code == 200
         resp = late.result(20)

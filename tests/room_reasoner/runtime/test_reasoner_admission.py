@@ -200,3 +200,21 @@ def test_jobs_of_one_request_share_its_deadline_across_threads() -> None:
         assert done.result(5) == 3
     finally:
         batcher.stop()
+
+
+def test_a_request_being_served_is_not_refused_half_way() -> None:
+    """The request's deadline bounds its first job; a later job of the same request (e.g. an
+    unknown target's rooms) gets the default budget from its own submission."""
+    clock = FakeClock()
+    batcher = MicroBatcher(
+        FakeScorer(clock), max_sentences=64, window_ms=0, max_queue=8, retry_after_s=1,
+        max_wait_ms=1000, clock=clock,
+    )  # fmt: skip
+    try:
+        with request_deadline(clock() + 0.1):
+            batcher.submit(prompts("first", 50))  # starts in time, takes 0.5 s
+            assert len(batcher.submit(prompts("then", 5))) == 5  # past 0.1 s: still served
+        with request_deadline(clock() - 0.1), pytest.raises(Overloaded):
+            batcher.submit(prompts("next", 5))  # a new request past its deadline: refused
+    finally:
+        batcher.stop()

@@ -33,7 +33,10 @@ MAX_BODY_BYTES = 512 * 1024
 # queue before its forward pass starts; the service uses min(header, HRO_MAX_QUEUE_WAIT_MS).
 DEADLINE_HEADER = "X-Request-Deadline-Ms"
 # Accepted range of the header (integer milliseconds); outside it, or not an integer: 422.
-MIN_REQUEST_DEADLINE_MS = 1
+# The least is 100 ms: below that no request can be scored anyway (a cold 4-frontier request
+# is 300-600 ms of forward pass on the 2-core CPU), and the worker thread's hand-off alone can
+# take milliseconds on a loaded machine, which would turn a request into a spurious 503.
+MIN_REQUEST_DEADLINE_MS = 100
 MAX_REQUEST_DEADLINE_MS = 600_000
 
 

@@ -7,8 +7,10 @@ deadline; otherwise it answers 429 at once, with a Retry-After of the expected w
 admitted but still waiting at its deadline is answered 503 without being scored.
 
 The deadline of a request is set once, when its endpoint starts (`request_deadline`), and
-read by every batcher job the request makes (a contextvar: the endpoint, the reasoner and
-`submit` run in the same thread).
+bounds the wait of the request's first batcher job (a contextvar: the endpoint, the reasoner
+and `submit` run in the same thread). A request being served is not refused half-way: a
+later job of it (an unknown target's LM-derived rooms after the frontiers' distributions)
+gets the service's default budget from its own submission.
 """
 
 from __future__ import annotations
@@ -27,8 +29,19 @@ RATE_EWMA_ALPHA = 0.2
 # to come back later than this would rather be told the service is unusable.
 MAX_SHED_RETRY_AFTER_S = 30
 
-# Deadline (time.monotonic-like clock value) by which the current request's jobs must start.
-_deadline: ContextVar[float | None] = ContextVar("hro_request_deadline", default=None)
+
+class RequestBudget:
+    """The current request's deadline (clock value) for its first job; `served` once that
+    job was scored (then its later jobs use the batcher's default deadline)."""
+
+    __slots__ = ("deadline", "served")
+
+    def __init__(self, deadline: float) -> None:
+        self.deadline = deadline
+        self.served = False
+
+
+_budget: ContextVar[RequestBudget | None] = ContextVar("hro_request_budget", default=None)
 
 
 class ServiceRate:
@@ -81,15 +94,15 @@ def shed_retry_after_s(expected_wait_s: float) -> int:
 
 @contextmanager
 def request_deadline(deadline: float | None) -> Iterator[None]:
-    """Within the block, batcher jobs of this thread must start by `deadline` (clock value;
-    None = the batcher's own default from HRO_MAX_QUEUE_WAIT_MS)."""
-    token = _deadline.set(deadline)
+    """Within the block, the first batcher job of this thread must start by `deadline`
+    (clock value; None = the batcher's own default from HRO_MAX_QUEUE_WAIT_MS)."""
+    token = _budget.set(None if deadline is None else RequestBudget(deadline))
     try:
         yield
     finally:
-        _deadline.reset(token)
+        _budget.reset(token)
 
 
-def current_deadline() -> float | None:
-    """The deadline set by the enclosing `request_deadline`, if any."""
-    return _deadline.get()
+def current_budget() -> RequestBudget | None:
+    """The budget set by the enclosing `request_deadline`, if any."""
+    return _budget.get()

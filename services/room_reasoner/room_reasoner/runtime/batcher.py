@@ -5,13 +5,13 @@ Callers (request threads) submit a list of prompts and block; one worker thread 
 first waiting job, waits up to `window_ms` for more, merges them (identical prompts scored
 once) up to `max_sentences`, runs one backend call and hands each caller its slice.
 
-Admission (runtime.admission): each job has a deadline by which it must start (the request's
-`X-Request-Deadline-Ms`, else `max_wait_ms` after it was submitted). `submit` refuses a job
-whose expected start (the sentences ahead of it over the running service-rate estimate, plus
-what is left of the batch being scored) lies beyond its deadline: Overloaded, HTTP 429 with a
-Retry-After of the expected wait. A job that still waits past its deadline is not scored: its
-caller gets DeadlineExceeded (503 + Retry-After). The queue stays bounded: when `max_queue`
-jobs wait, `submit` raises QueueFull (429 + Retry-After).
+Admission (runtime.admission): each job has a deadline by which it must start (for a
+request's first job the request's deadline, else `max_wait_ms` after it was submitted).
+`submit` refuses a job whose expected start (the sentences ahead of it over the running
+service-rate estimate, plus what is left of the batch being scored) lies beyond its deadline:
+Overloaded, HTTP 429 with a Retry-After of the expected wait. A job that still waits past its
+deadline is not scored: its caller gets DeadlineExceeded (503 + Retry-After). The queue stays
+bounded: when `max_queue` jobs wait, `submit` raises QueueFull (429 + Retry-After).
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 from room_reasoner.domain.prompts import Prompt, PromptScore
 from room_reasoner.errors import DeadlineExceeded, NotReady, Overloaded, QueueFull
-from room_reasoner.runtime.admission import ServiceRate, current_deadline, shed_retry_after_s
+from room_reasoner.runtime.admission import ServiceRate, current_budget, shed_retry_after_s
 from room_reasoner.runtime.metrics import Metrics
 
 log = logging.getLogger(__name__)
@@ -90,9 +90,9 @@ class MicroBatcher:
         return wait
 
     def _deadline(self, now: float) -> float:
-        deadline = current_deadline()
-        if deadline is not None:
-            return deadline
+        budget = current_budget()
+        if budget is not None and not budget.served:
+            return budget.deadline
         return now + self.max_wait_s if self.max_wait_s is not None else math.inf
 
     def _shed(self, reason: str) -> None:
@@ -136,7 +136,11 @@ class MicroBatcher:
             self._admit(job, now)
         if self.metrics:
             self.metrics.queue_depth.set(self._queue.qsize())
-        return job.future.result()
+        scores = job.future.result()
+        budget = current_budget()
+        if budget is not None:
+            budget.served = True
+        return scores
 
     def stop(self) -> None:
         self._stopped = True
