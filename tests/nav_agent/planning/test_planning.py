@@ -106,3 +106,22 @@ def test_stop_rule_distance_and_line_of_sight():
     ok, _ = stop_check(target, wall, (30, 30), res, 0.7)
     assert not ok
     assert stop_check(np.zeros_like(target), obst, (30, 30), res, 0.7) == (False, math.inf)
+
+
+def test_local_action_breaks_distance_ties_in_row_major_order():
+    """Equal distances (common on a grid) are ordered by a stable sort: the first tied cell in
+    row-major order wins on every CPU (numpy's default argsort orders ties differently with
+    and without AVX2)."""
+    rng = np.random.default_rng(3)
+    dist = rng.integers(5, 8, size=(41, 41)).astype(np.float64)  # many ties at 5, 6 and 7
+    dist[20, 20] = 9.0  # the agent
+    traversable = np.ones_like(dist, dtype=bool)
+    lookahead = 12.0
+    _, sub = local_action(dist, traversable, (20, 20), 0.0, lookahead, 15.0)
+    lowest = [
+        (r, c)
+        for r in range(41)
+        for c in range(41)
+        if dist[r, c] == 5.0 and math.hypot(r - 20, c - 20) <= lookahead
+    ]
+    assert sub == min(lowest)  # the first of the tied lowest cells in row-major order

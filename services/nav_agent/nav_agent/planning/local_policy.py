@@ -59,7 +59,7 @@ def local_action(
     here = dist[agent]
     local = np.where(in_disc, dist[r0:r1, c0:c1], np.inf)
     width = c1 - c0
-    order = np.argsort(local, axis=None)
+    order = np.argsort(local, axis=None, kind="stable")  # ties: row-major, on any CPU
     for flat in order[:32]:  # the lowest few candidates, nearest-to-goal first
         v = local.flat[flat]
         if not np.isfinite(v) or v >= here:

@@ -40,7 +40,7 @@ def stop_check(
         return False, math.inf
     tr, tc = tr + r0, tc + c0
     d = np.hypot(tr - r, tc - c) * cell_size_m
-    order = np.argsort(d)
+    order = np.argsort(d, kind="stable")  # ties: row-major order on every CPU
     free = ~(obstacles[r0:r1, c0:c1].astype(bool) & ~target[r0:r1, c0:c1].astype(bool))
     for i in order[:64]:
         if d[i] > stop_distance_m:
