@@ -12,7 +12,9 @@ from typing import Any
 
 import pytest
 
-harness = pytest.importorskip("nav_agent.eval.harness")
+from nav_agent.eval import harness
+
+pytest.importorskip("ray", reason="Ray (the [ray] extra) is not installed")
 
 pytestmark = [pytest.mark.ray, pytest.mark.slow]
 

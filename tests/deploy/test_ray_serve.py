@@ -12,9 +12,12 @@ import httpx
 import pytest
 from fake_lm import failing_backend, fake_backend
 
-pytestmark = pytest.mark.ray
+pytest.importorskip("ray", reason="Ray (the [ray] extra) is not installed")
+pytest.importorskip("ray.serve", reason="Ray Serve (the [ray] extra) is not installed")
 
-ray_serve = pytest.importorskip("room_reasoner.ray_serve")
+from room_reasoner import ray_serve  # first-party: an import error must fail, not skip
+
+pytestmark = pytest.mark.ray
 
 BODY = {"frontiers": [{"objects": ["bed", "lamp"]}, {"objects": ["toilet", "sink"]}]}
 

@@ -15,14 +15,10 @@ import pytest
 from nav_agent.agent import HROAgent
 from nav_agent.config import AgentConfig, ReasonerClientConfig
 from nav_agent.reasoner_client import HTTPReasonerClient
-
-sim = pytest.importorskip("nav_agent.sim", reason="the embedded simulator is needed")
-pytest.importorskip("room_reasoner.inprocess", reason="the room reasoner is needed")
-
-from nav_agent.sim.config import SimConfig  # noqa: E402
-from nav_agent.sim.env import ObjectNavEnv  # noqa: E402
-from nav_agent.sim.episodes import generate_scene_episodes  # noqa: E402
-from nav_agent.sim.procthor import load_houses  # noqa: E402
+from nav_agent.sim.config import SimConfig
+from nav_agent.sim.env import ObjectNavEnv
+from nav_agent.sim.episodes import generate_scene_episodes
+from nav_agent.sim.procthor import load_houses
 
 pytestmark = pytest.mark.slow
 
