@@ -35,8 +35,9 @@ def _platform_note() -> str:
     if then.get("numpy_simd") != now["numpy_simd"] or then.get("numpy") != now["numpy"]:
         lines.append(
             "numpy (version or SIMD level) differs from the recording's: below x86-64-v3 "
-            "(no AVX2) np.argsort orders ties differently and actions can change; that is "
-            "this machine, not an agent regression"
+            "(no AVX2) some float32 functions (sin, cos, exp, log) round differently and "
+            "actions can change (see the README's golden run); that is this machine, not an "
+            "agent regression"
         )
     if then.get("gl_renderer") != now["gl_renderer"] or then.get("gl_version") != now["gl_version"]:
         lines.append("the renderer differs from the recording's (see the first-frame checks)")
