@@ -18,6 +18,7 @@ from nav_agent.config import ReasonerClientConfig
 from nav_agent.eval.harness import VIDEO_DIR, run_evaluation
 from nav_agent.eval.local_service import LocalReasonerService
 from nav_agent.eval.run_spec import (
+    DEFAULT_MAX_STEPS,
     OutputSettings,
     ReasonerSettings,
     RunSpec,
@@ -36,8 +37,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("runs/demo"))
     parser.add_argument("--episodes-per-house", type=int, default=DEMO_EPISODES_PER_HOUSE)
     parser.add_argument("--policy", default="hro")
+    parser.add_argument(
+        "--houses", type=Path, default=None, help="house file or folder (default: the shipped)"
+    )
+    parser.add_argument("--max-steps", type=int, default=DEFAULT_MAX_STEPS, help="per episode")
     args = parser.parse_args(argv)
-    houses = Path(str(resources.files("nav_agent").joinpath("data/houses")))
+    houses = args.houses or Path(str(resources.files("nav_agent").joinpath("data/houses")))
+    if not houses.exists():
+        parser.error(f"--houses: {houses} does not exist")
+    if args.max_steps < 1 or args.episodes_per_house < 1:
+        parser.error("--max-steps and --episodes-per-house must be >= 1")
     if args.out.exists():  # the demo always starts afresh (hro-eval resumes instead)
         shutil.rmtree(args.out)
     started = time.perf_counter()
@@ -49,10 +58,12 @@ def main(argv: list[str] | None = None) -> int:
             f"   {url}: backend {info.get('backend')}, model {info.get('model')}, "
             f"scoring {info.get('scoring')}"
         )
-        print(f"== running policy {args.policy} on the shipped houses in {houses}")
+        print(f"== running policy {args.policy} on the houses in {houses}")
         spec = RunSpec(
             policy=args.policy,
-            source=SourceSettings(houses=houses, episodes_per_house=args.episodes_per_house),
+            source=SourceSettings(
+                houses=houses, episodes_per_house=args.episodes_per_house, max_steps=args.max_steps
+            ),
             reasoner=ReasonerSettings(url=url),
             sensor=SensorSettings(width=DEMO_RESOLUTION[0], height=DEMO_RESOLUTION[1]),
             outputs=OutputSettings(out_dir=args.out, video=True, video_limit=DEMO_VIDEOS),
