@@ -1,7 +1,7 @@
 """The agent's named behaviours in the closed loop (fake_world.py: the agent acts, the world
 moves it, the agent maps what it sees): re-deciding every k steps, the frontier blacklist,
 the `no_frontiers` second chance, dropping a goal without progress and the per-goal
-collision limit. (The parts on their own: test_agent_parts.py.)"""
+collision limit and the narrow-door retry. (The parts on their own: test_agent_parts.py.)"""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import itertools
 import math
 
 import numpy as np
-from fake_world import FakeWorld, two_rooms
+from fake_world import CELL, FakeWorld, two_rooms
 
 from nav_agent.agent import HROAgent
 from nav_agent.agent.phases import MAX_IDLE_TURNS
@@ -164,3 +164,27 @@ def test_the_per_goal_collision_limit_gives_the_goal_up():
     assert agent.stuck and agent.stuck_events >= 1
     given_up = [e for e in log if e["goal_collisions_before"] == limit - 1 and e["decided"]]
     assert given_up and given_up[0]["blacklist"]  # the goal was given up and blacklisted
+
+
+class SlimWorld(FakeWorld):
+    """An agent that fits through 15 cm: the door's width is then the planner's problem."""
+
+    def _free(self, x: float, y: float) -> bool:
+        ci, ri = int(x / CELL), int(y / CELL)
+        return not self.solid[max(ri - 1, 0) : ri + 2, max(ci - 1, 0) : ci + 2].any()
+
+
+def test_a_narrow_door_is_retried_with_the_narrow_inflation_and_passed():
+    """A 0.3 m door: closed for the planner by 0.2 m of inflation, open with the narrow
+    0.1 m retry; without a narrower retry the agent never gets to the far room."""
+    solid, labels = two_rooms(BED, SOFA)
+    solid[30:50, 80:82] = True
+    solid[37:43, 80:82] = False  # 6 cells = 0.3 m
+    ends = {}
+    for narrow in (0.1, 0.2):
+        env = SlimWorld(solid, labels, (1.0, 2.0, 0.0), CATS.goal_index("bed"))
+        agent = HROAgent(config(planner={"min_inflation_m": narrow}), None, env.sensor_spec)
+        run(agent, env, 300)
+        ends[narrow] = (agent.stop_reason, env.distance_to(BED), agent.planner.frontier_inflation_m)
+    assert ends[0.1][0] == "target" and ends[0.1][1] < 1.0 and ends[0.1][2] == 0.1
+    assert ends[0.2][0] != "target" and ends[0.2][1] > 4.0  # stayed in the start room
