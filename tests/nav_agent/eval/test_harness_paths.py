@@ -88,12 +88,12 @@ def test_real_lm_in_process_and_through_the_local_service_give_equal_results(tmp
     """HRO with the packaged SmolLM2: loaded in this process (1 worker) and behind the
     loopback service the harness starts for 2 workers; the same records."""
     argv = ["--houses", str(HOUSES / "procthor_klbr_house_11.json"), "--policy", "hro"]
-    argv += ["--episodes-per-house", "1", "--max-episodes", "2", "--max-steps", "60", "--quiet"]
+    argv += ["--episodes-per-house", "2", "--max-steps", "60", "--quiet"]
     assert eval_main([*argv, "--backend", "packaged", "--out", str(tmp_path / "w1")]) == 0
     w2 = tmp_path / "w2"
     assert eval_main([*argv, "--backend", "packaged", "--workers", "2", "--out", str(w2)]) == 0
     one, two = records(tmp_path / "w1"), records(w2)
-    assert len(one) == 2 and one == two
+    assert len(one) == 2 and one == two  # steps, path length, calls, outcome: all equal
     assert sum(r["reasoner_calls"] for r in one) >= 1 and not any(r["degraded"] for r in one)
     assert (w2 / "reasoner.log").exists()  # the harness started the service
     for out in (tmp_path / "w1", w2):
