@@ -81,18 +81,26 @@ def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict
     """Seconds per cache-cold 4-frontier request through the service with the old LM path
     (HFBackend.prefix_cache off: packed rows) and the new (on), interleaved; and the mean
     tokens of the prompts the service scored per request (bench_lm_paths.token_counts)."""
+    from room_reasoner.runtime.backends import hf
+
     backend = bench_reasoner.lm_backend(svc)
     seen: list[Any] = []
-    score = backend.score
+    real = {
+        name: getattr(hf, name) for name in ("score_prompts_prefix_cache", "score_prompts_packed")
+    }
 
-    def recording(prompts: Any) -> Any:
-        seen.append(list(prompts))
-        return score(prompts)
+    def recorder(fn: Any) -> Any:
+        def scored(model: Any, tok: Any, prompts: Any, *args: Any, **kwargs: Any) -> Any:
+            seen.append(list(prompts))
+            return fn(model, tok, prompts, *args, **kwargs)
 
-    backend.score = recording  # type: ignore[method-assign]
+        return scored
+
     times: dict[str, list[float]] = {"old": [], "new": []}
     counts: list[dict[str, int]] = []
     try:
+        for name, fn in real.items():
+            setattr(hf, name, recorder(fn))
         svc.room_distribution(reqs.body())  # content-free scores cached, as in a running agent
         for _ in range(rounds):
             for name, on in (("old", False), ("new", True)):
@@ -103,7 +111,8 @@ def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict
                 prompts = [p for call in seen for p in call]
                 counts.append(bench_lm_paths.token_counts(prompts, backend.tokenizer))
     finally:
-        backend.score = score  # type: ignore[method-assign]
+        for name, fn in real.items():
+            setattr(hf, name, fn)
         backend.prefix_cache = True
     tokens = {k: statistics.fmean(c[k] for c in counts) for k in counts[0]}
     return {"times": times, "tokens": tokens, "mode_uses_cache": not backend.need_totals}
@@ -200,6 +209,12 @@ class Table:
         print("|" + "|".join("-" * (w + 2) for w in widths) + "|")
         for row in self.rows:
             print("| " + " | ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) + " |")
+
+
+def faster(before: float, after: float) -> str:
+    """Speed-up of `after` over `before` (a ratio below 1 says slower)."""
+    ratio = before / after
+    return f"{ratio:.2f}x faster" if ratio >= 1 else f"{ratio:.2f}x (slower)"
 
 
 def ms(seconds: float) -> str:
@@ -349,14 +364,14 @@ def decision_rows(
         ms(p50["new"]),
         "old path (packed rows), p50",
         ms(p50["old"]),
-        f"{p50['old'] / p50['new']:.2f}x faster",
+        faster(p50["old"], p50["new"]),
     )
     t.add(
         "decision, new path (p95)",
         ms(p95["new"]),
         "old path, p95",
         ms(p95["old"]),
-        f"{p95['old'] / p95['new']:.2f}x faster",
+        faster(p95["old"], p95["new"]),
     )
     if not dec["mode_uses_cache"]:
         t.add("(the scoring mode needs whole sentences: both rows ran the packed path)", "")
@@ -398,7 +413,7 @@ def morphology_rows(t: Table, morph: dict[str, dict[str, float]]) -> None:
             f"{new[part]:.2f} ms",
             "scipy.ndimage (before)",
             f"{old[part]:.2f} ms",
-            f"{old[part] / new[part]:.2f}x faster" if new[part] > 0 else "",
+            faster(old[part], new[part]) if new[part] > 0 else "",
         )
 
 
