@@ -54,6 +54,8 @@ MATMUL_N = 1024
 MATMUL_REPS = 10
 # Rounds of the before/after scoring comparison (interleaved, medians).
 SCORING_ROUNDS = 7
+# Scoring mode of the reasoner rows (see --scoring).
+LM_SCORING = "calibrated"
 # Cache-cold requests per path in the decision-latency rows (interleaved old / new).
 DECISION_ROUNDS = 20
 # Steps of each agent run in the scipy / OpenCV morphology comparison (2 rounds each).
@@ -228,8 +230,11 @@ def main() -> int:
     parser.add_argument("--e2e-steps", type=int, default=150)
     parser.add_argument("--backend", default="packaged")
     parser.add_argument("--decision-rounds", type=int, default=DECISION_ROUNDS)
+    # A mode that runs the LM on every cache-cold request (a per-object score table, as in
+    # object_nb, would answer known objects without it and time no LM path).
+    parser.add_argument("--scoring", default=LM_SCORING)
     args = parser.parse_args()
-    settings = Settings.from_env().with_overrides(backend=args.backend)
+    settings = Settings.from_env().with_overrides(backend=args.backend, scoring=args.scoring)
     threads = settings.resolved_torch_threads()
     svc, load_s = bench_reasoner.start_service(settings)
     backend = bench_reasoner.lm_backend(svc)
