@@ -51,6 +51,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def settings_from_args(args: argparse.Namespace) -> Settings:
+    """The HRO_* environment with the flags given on the command line."""
+    return Settings.from_env().with_overrides(
+        backend=args.backend,
+        model=args.model,
+        scoring=args.scoring,
+        openai_base_url=args.openai_base_url,
+        device=args.device,
+        api_key=args.api_key,
+        rate_limit_rps=args.rate_limit,
+        knowledge_base=False if args.no_knowledge_base else None,
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -60,16 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         level=args.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s"
     )
     try:
-        settings = Settings.from_env().with_overrides(
-            backend=args.backend,
-            model=args.model,
-            scoring=args.scoring,
-            openai_base_url=args.openai_base_url,
-            device=args.device,
-            api_key=args.api_key,
-            rate_limit_rps=args.rate_limit,
-            knowledge_base=False if args.no_knowledge_base else None,
-        )
+        settings = settings_from_args(args)
     except SettingsError as exc:
         print(f"hro-reasoner: {exc}", file=sys.stderr)
         return 2
