@@ -13,6 +13,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from nav_agent.eval.category_report import per_category_markdown
 from nav_agent.eval.cli_args import (
     UsageError,
     compare_parser,
@@ -142,6 +143,8 @@ def run_compare(base: RunSpec, policies: list[str]) -> int:
         summaries[policy] = run_evaluation(spec)
     (base.out_dir / "comparison.json").write_text(json.dumps(summaries, indent=2) + "\n")
     table = comparison_markdown(summaries, semantic=base.sensor.semantic)
+    if base.source.targets is not None:  # open vocabulary: one row per category found
+        table += "\nPer category:\n\n" + per_category_markdown(summaries)
     (base.out_dir / "comparison.md").write_text(table)
     plot_per_category(summaries, base.out_dir / "per_category.png")
     print(table)

@@ -69,6 +69,9 @@ def summary_markdown(summary: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+PLOT_MANY_CATEGORIES = 8  # more categories than this: x labels at 60 degrees, smaller
+
+
 def plot_per_category(summaries: dict[str, dict[str, Any]], path: Path) -> None:
     """Bar chart of SR per goal category, one bar group per policy (the paper's figure 3)."""
     import matplotlib
@@ -77,13 +80,20 @@ def plot_per_category(summaries: dict[str, dict[str, Any]], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     cats = sorted({c for s in summaries.values() for c in s["per_category"]})
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(cats) + 2), 4))
+    fig, ax = plt.subplots(figsize=(max(6.0, min(1.2 * len(cats), 0.45 * len(cats) + 8) + 2), 4))
     width = 0.8 / max(1, len(summaries))
     for i, (policy, summ) in enumerate(summaries.items()):
         xs = [j + i * width for j in range(len(cats))]
         ys = [100 * summ["per_category"].get(c, {"sr": 0.0})["sr"] for c in cats]
         ax.bar(xs, ys, width=width, label=policy)
-    ax.set_xticks([j + 0.4 - width / 2 for j in range(len(cats))], cats, rotation=20)
+    many = len(cats) > PLOT_MANY_CATEGORIES  # open-vocabulary runs: steeper, smaller labels
+    ax.set_xticks(
+        [j + 0.4 - width / 2 for j in range(len(cats))],
+        cats,
+        rotation=60 if many else 20,
+        ha="right" if many else "center",
+        fontsize=7 if many else None,
+    )
     ax.set_ylabel("success rate (%)")
     ax.set_ylim(0, 100)
     ax.set_title("Success rate per goal category")
