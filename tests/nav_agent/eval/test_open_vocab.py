@@ -172,3 +172,16 @@ def test_settings_json_records_targets(tmp_path):
     assert raw["source"]["targets"] == ["sink"]
     assert raw["reasoner"]["settings"] == {"knowledge_base": False}
     assert target_indices(["sink"]) == [load_categories().target_index("sink")]
+
+
+def test_compare_with_targets_writes_a_row_and_bars_per_category(tmp_path, capsys):
+    from nav_agent.eval.cli import compare_main
+
+    out = tmp_path / "cmp"
+    argv = ["--houses", str(HOUSES), "--targets", "refrigerator,laptop", "--policies", "nearest"]
+    assert compare_main([*argv, "--max-episodes", "2", "--quiet", "--out", str(out)]) == 0
+    text = (out / "comparison.md").read_text()
+    assert "Per category:" in text and "| refrigerator |" in text
+    assert (out / "per_category.png").stat().st_size > 0
+    stored = load_episodes(out / "episodes_spec.json")
+    assert {e.goal_name for e in stored} == {"refrigerator", "laptop"}
