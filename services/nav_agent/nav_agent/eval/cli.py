@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from nav_agent.config import ConfigError
+from nav_agent.eval.category_report import per_category_markdown
 from nav_agent.eval.cli_args import (
     UsageError,
     compare_parser,
@@ -165,19 +166,25 @@ def run_compare(base: RunSpec, policies: list[str]) -> int:
         )
         print(f"== policy {policy}")
         summaries[policy] = run_evaluation(spec)
-    print(write_comparison(base.out_dir, summaries, base.sensor.semantic))
+    by_category = base.source.targets is not None  # open vocabulary: one row per category
+    print(write_comparison(base.out_dir, summaries, base.sensor.semantic, by_category))
     return 0
 
 
-def write_comparison(out_dir: Path, summaries: dict[str, dict[str, Any]], semantic: str) -> str:
+def write_comparison(
+    out_dir: Path, summaries: dict[str, dict[str, Any]], semantic: str, by_category: bool = False
+) -> str:
     """comparison.{json,md} (summaries and the paired table), per_category.png and paired.png
     (the paired differences with their intervals) of the runs
-    in out_dir/{name}/ for each name of `summaries`; returns the markdown."""
+    in out_dir/{name}/ for each name of `summaries`; returns the markdown. `by_category`
+    (open-vocabulary runs) adds a table with one row per category."""
     names = list(summaries)
     rows = paired_rows(read_policy_records(out_dir, names), names)
     doc: dict[str, Any] = {**summaries, "paired": paired_json(rows)}
     (out_dir / "comparison.json").write_text(json.dumps(doc, indent=2) + "\n")
     table = comparison_markdown(summaries, semantic=semantic)
+    if by_category:
+        table += "\nPer category:\n\n" + per_category_markdown(summaries)
     if rows:
         table += "\n" + paired_markdown(rows)
         plot_paired(rows, out_dir / "paired.png")
