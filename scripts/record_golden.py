@@ -34,6 +34,11 @@ def main(argv: list[str] | None = None) -> int:
     sys.path.insert(0, str(TESTS))
     import golden_run as g  # reads HRO_SHARED_DATA: set it first
 
+    if not g.simd_pinned():  # numpy's kernels pinned as in the replay: start again with them
+        env = {**os.environ, **g.PINNED_SIMD_ENV}
+        script = str(Path(__file__).resolve())
+        os.execve(sys.executable, [sys.executable, script, *(argv or sys.argv[1:])], env)
+
     names = [n.strip() for n in args.groups.split(",")] if args.groups else None
     known = {grp.name for grp in g.GROUPS}
     if names is not None and (bad := sorted(set(names) - known)):

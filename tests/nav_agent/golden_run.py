@@ -52,6 +52,19 @@ from nav_agent.sim import (
 from nav_agent.sim.episodes import episode_from_json, generate_scene_episodes
 from nav_agent.sim.procthor import example_houses_path
 
+# numpy chooses its kernels at import by CPU level (x86-64-v3 = AVX2, v4 = AVX-512), and some
+# float32 functions (sin, cos, exp, log) and argsort's tie order differ between them; measured
+# on the golden episodes, a recording made on an AVX-512 Xeon failed to replay on an AVX2 EPYC.
+# Recording and replay therefore run in a child process with the kernels above the baseline
+# (x86-64-v2) switched off, so every x86-64 CPU runs the same ones.
+PINNED_SIMD_ENV = {"NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4"}
+
+
+def simd_pinned() -> bool:
+    """True in a process started with `PINNED_SIMD_ENV` (numpy reads it at import)."""
+    return all(os.environ.get(k) == v for k, v in PINNED_SIMD_ENV.items())
+
+
 # ../shared/data beside the checkout; HRO_SHARED_DATA points elsewhere (e.g. from a worktree)
 SHARED_DATA = Path(
     os.environ.get("HRO_SHARED_DATA")
@@ -284,9 +297,9 @@ def run_group(
 def platform_info() -> dict[str, Any]:
     """What a recording (or a replay) ran on: numpy's SIMD dispatch level and the renderer.
 
-    numpy picks its kernels by CPU level (x86-64-v2 / v3 = AVX2 / v4 = AVX-512); the agent's
-    actions are known to change with it only below v3: the tie order of `np.argsort` (the
-    local policy's and the stop rule's candidate order) differs there."""
+    numpy picks its kernels by CPU level (x86-64-v2 / v3 = AVX2 / v4 = AVX-512); recording and
+    replay pin them to v2 (`PINNED_SIMD_ENV`), so `numpy_simd` lists the CPU's levels that
+    were switched off as well as on."""
     from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
 
     from nav_agent.sim.render import gl_context
@@ -296,6 +309,7 @@ def platform_info() -> dict[str, Any]:
         "machine": platform.machine(),
         "numpy": np.__version__,
         "numpy_simd": [t for t in __cpu_dispatch__ if __cpu_features__.get(t)],
+        "numpy_kernels_pinned": simd_pinned(),
         "gl_renderer": str(info.get("GL_RENDERER")),
         "gl_version": str(info.get("GL_VERSION")),
     }
@@ -362,3 +376,22 @@ def explain(expected: dict[str, Any], got: dict[str, Any]) -> list[str]:
             }
             problems.append(f"{name}: {field} differs (recorded, got): {diff}")
     return problems
+
+
+def replay_group(name: str) -> list[str]:
+    """Replay one recorded group; the problems found (empty: every action matched)."""
+    group = {grp.name: grp for grp in GROUPS}[name]
+    entry = load_golden()["groups"][name]
+    scenes = {s.key: s for s in load_scenes(group.source)}
+    traces = list(run_group(group, scenes, golden_episodes(entry)))
+    return [p for e, t in zip(entry["episodes"], traces, strict=True) for p in explain(e, t)]
+
+
+if __name__ == "__main__":  # python golden_run.py GROUP: the replay's child process
+    import sys
+
+    if not simd_pinned():
+        sys.exit(f"run with {PINNED_SIMD_ENV} (numpy's kernels pinned to x86-64-v2)")
+    found = replay_group(sys.argv[1])
+    print("\n".join(found))
+    sys.exit(1 if found else 0)

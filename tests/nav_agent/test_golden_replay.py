@@ -13,9 +13,16 @@ Regenerate the recording only in a commit meant to change behaviour (see the scr
 from __future__ import annotations
 
 import copy
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import golden_run as g
 import pytest
+
+HERE = Path(__file__).resolve().parent
+REPLAY_TIMEOUT_S = 600  # one group takes ~30 s alone on a 2-core machine
 
 GOLDEN = g.load_golden()
 GROUPS = {group.name: group for group in g.GROUPS}
@@ -23,21 +30,15 @@ GROUPS = {group.name: group for group in g.GROUPS}
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture(scope="module")
-def scene_cache() -> dict[str, dict]:
-    return {}
-
-
 def _platform_note() -> str:
     now = g.platform_info()
     then = GOLDEN["recorded_on"]
     lines = [f"recorded on: {then}", f"replayed on: {now}"]
-    if then.get("numpy_simd") != now["numpy_simd"] or then.get("numpy") != now["numpy"]:
+    if then.get("numpy") != now["numpy"]:
         lines.append(
-            "numpy (version or SIMD level) differs from the recording's: below x86-64-v3 "
-            "(no AVX2) some float32 functions (sin, cos, exp, log) round differently and "
-            "actions can change (see the README's golden run); that is this machine, not an "
-            "agent regression"
+            "numpy's version differs from the recording's (its kernels are pinned to "
+            "x86-64-v2 in both, golden_run.PINNED_SIMD_ENV, but another version may round "
+            "differently)"
         )
     if then.get("gl_renderer") != now["gl_renderer"] or then.get("gl_version") != now["gl_version"]:
         lines.append("the renderer differs from the recording's (see the first-frame checks)")
@@ -45,7 +46,7 @@ def _platform_note() -> str:
 
 
 @pytest.mark.parametrize("name", list(GROUPS))
-def test_golden_replay(name: str, scene_cache: dict[str, dict]) -> None:
+def test_golden_replay(name: str) -> None:
     group = GROUPS[name]
     entry = GOLDEN["groups"].get(name)
     assert entry is not None, f"group {name} is not recorded: run scripts/record_golden.py"
@@ -58,13 +59,20 @@ def test_golden_replay(name: str, scene_cache: dict[str, dict]) -> None:
         path = g.shared_file(g.DEV_FILE if group.source == "dev" else g.GIBSON_FILE)
         if not path.exists():
             pytest.skip(f"shared data not present: {path} (set HRO_SHARED_DATA to .../shared/data)")
-    if group.source not in scene_cache:
-        scene_cache[group.source] = {s.key: s for s in g.load_scenes(group.source)}
-    episodes = g.golden_episodes(entry)
-    traces = list(g.run_group(group, scene_cache[group.source], episodes))
-    problems = [p for e, t in zip(entry["episodes"], traces, strict=True) for p in g.explain(e, t)]
-    if problems:
-        pytest.fail("\n".join([*problems, _platform_note()]), pytrace=False)
+    # A child process with numpy's kernels pinned (golden_run.PINNED_SIMD_ENV): the same
+    # kernels on every x86-64 CPU, as in the recording.
+    env = {**os.environ, **g.PINNED_SIMD_ENV}
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(HERE), env.get("PYTHONPATH")]))
+    done = subprocess.run(
+        [sys.executable, str(HERE / "golden_run.py"), name],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=REPLAY_TIMEOUT_S,
+    )
+    if done.returncode != 0:
+        found = (done.stdout + done.stderr).strip()
+        pytest.fail("\n".join([found, _platform_note()]), pytrace=False)
 
 
 def test_explain_tells_renderer_map_and_decision_differences_apart() -> None:
