@@ -34,10 +34,11 @@ def _platform_note() -> str:
     lines = [f"recorded on: {then}", f"replayed on: {now}"]
     if then.get("numpy_simd") != now["numpy_simd"] or then.get("numpy") != now["numpy"]:
         lines.append(
-            "numpy (version or SIMD level) differs from the recording's: below x86-64-v3 "
-            "(no AVX2) some float32 functions (sin, cos, exp, log) round differently and "
-            "actions can change (see the README's golden run); that is this machine, not an "
-            "agent regression"
+            "numpy (version or SIMD level) differs from the recording's; the agent's sorts "
+            "are stable (ties in row-major order), and the replay passed with AVX2 and with "
+            "baseline kernels alike, but some float32 functions (sin, cos, exp, log) round "
+            "differently between kernels: check a difference on another machine before "
+            "calling it a regression"
         )
     if then.get("gl_renderer") != now["gl_renderer"] or then.get("gl_version") != now["gl_version"]:
         lines.append("the renderer differs from the recording's (see the first-frame checks)")
