@@ -3,9 +3,19 @@
 The 2-D maps carry no heights, so the 3-D world uses these choices:
 - floor at y = 0, a ceiling at ``WALL_HEIGHT_M``;
 - cells farther than ``WALL_OFFSET_CELLS`` from the traversable map are full-height walls
-  (the traversable map is channel 0 dilated by 2 cells, the benchmark's definition);
-- object cells (channels 1..15) are boxes between the heights in ``OBJECT_HEIGHTS_M``;
-  where channels overlap, the lower channel (the goal categories first) is drawn.
+  (the traversable map is channel 0 dilated by 2 cells, the benchmark's definition), except
+  support cells (below);
+- support: many objects (most tvs, many plants and toilets) sit a few cells away from the
+  floor, on cells that carry no label and no floor: the furniture they stand on (a tv stand, a
+  cabinet, a shelf) as the map's projection saw it. The unlabelled non-floor cells *between*
+  an object and the floor (``d_object + d_floor <= gap + SUPPORT_SLACK_CELLS``, gap = the
+  object's distance to the traversable map, at most ``SUPPORT_MAX_GAP_M``) and the cells under
+  objects that stand on something (``STACKED``) become boxes ``SUPPORT_HEIGHT_M`` high, so
+  the camera sees the object over them instead of a full-height wall in front of it;
+- object cells: each channel (1..15) gets its own boxes between the heights in
+  ``OBJECT_HEIGHTS_M``, so overlapping channels do not hide each other (a tv whose cells lie
+  inside a chair's is still drawn). A ``STACKED`` object whose cells lie on another object's
+  stands on top of it (its box moves up to that object's top, per connected component).
 Collisions, geodesic distances and success use the traversable map, as the benchmark does.
 """
 
@@ -22,7 +32,7 @@ from ..categories import load_categories
 from .config import GRID_RESOLUTION_M
 from .errors import SceneError
 from .geometry import GridFrame, MeshBuilder, disk
-from .palette import CEILING_RGB, FLOOR_RGB, WALL_RGB, category_colors
+from .palette import CEILING_RGB, FLOOR_RGB, SUPPORT_RGB, WALL_RGB, category_colors
 from .scene import Scene, SceneGeometry
 
 MAP_CELLS_PER_M = 20  # SemExp maps: 5 cm cells
@@ -38,7 +48,7 @@ OBJECT_HEIGHTS_M: dict[str, tuple[float, float]] = {
     "potted plant": (0.0, 1.0),
     "bed": (0.0, 0.6),
     "toilet": (0.0, 0.75),
-    "tv": (0.5, 1.3),
+    "tv": (0.4, 1.1),  # on its support (SUPPORT_HEIGHT_M), 0.7 m tall
     "dining table": (0.0, 0.75),
     "oven": (0.0, 0.9),
     "sink": (0.0, 0.9),
@@ -49,6 +59,13 @@ OBJECT_HEIGHTS_M: dict[str, tuple[float, float]] = {
     "cup": (0.7, 0.82),
     "bottle": (0.7, 0.95),
 }
+SUPPORT_HEIGHT_M = 0.4  # unlabelled furniture between an object and the floor
+SUPPORT_MAX_GAP_M = 1.0  # objects farther than this from the traversable map get no support
+SUPPORT_SLACK_CELLS = 3.0  # support cells: d_object + d_floor <= gap + this (cells)
+# Categories that stand on other furniture: a component lying on another channel's cells
+# moves up to that channel's top; one lying on bare cells gets a support box under it.
+STACKED = frozenset({"tv", "vase", "cup", "bottle"})
+_EIGHT = np.ones((3, 3), dtype=bool)
 
 
 def read_maps_file(path: str | Path) -> dict:
@@ -87,42 +104,87 @@ def _floor_map(
     return sem > 0, frame, floor_height
 
 
+def support_cells(objects: np.ndarray, traversable: np.ndarray, res: float) -> np.ndarray:
+    """Unlabelled non-floor cells between each object (8-connected component of ``objects``)
+    and the traversable map: ``d_object + d_floor <= gap + SUPPORT_SLACK_CELLS`` with gap the
+    component's distance to the floor, for components 0 < gap <= ``SUPPORT_MAX_GAP_M``."""
+    d_floor = ndimage.distance_transform_edt(~traversable)
+    dark = ~traversable & ~objects
+    support = np.zeros(objects.shape, dtype=bool)
+    max_gap = SUPPORT_MAX_GAP_M / res
+    lab, _ = ndimage.label(objects, structure=_EIGHT)
+    for k, box in enumerate(ndimage.find_objects(lab), start=1):
+        if box is None:
+            continue
+        comp = lab[box] == k
+        gap = float(d_floor[box][comp].min())
+        if gap <= 0.0 or gap > max_gap:
+            continue
+        pad = int(np.ceil(gap + SUPPORT_SLACK_CELLS)) + 1
+        r0, c0 = max(0, box[0].start - pad), max(0, box[1].start - pad)
+        r1 = min(objects.shape[0], box[0].stop + pad)
+        c1 = min(objects.shape[1], box[1].stop + pad)
+        mine = lab[r0:r1, c0:c1] == k
+        d_obj = ndimage.distance_transform_edt(~mine)
+        lens = d_obj + d_floor[r0:r1, c0:c1] <= gap + SUPPORT_SLACK_CELLS
+        support[r0:r1, c0:c1] |= lens & dark[r0:r1, c0:c1]
+    return support
+
+
+def _object_boxes(sem: np.ndarray) -> tuple[list[tuple[str, np.ndarray, float, float]], np.ndarray]:
+    """(category, cells, bottom, top) boxes of every channel and the cells under stacked
+    objects that stand on nothing labelled (they get a support box)."""
+    table = load_categories()
+    boxes: list[tuple[str, np.ndarray, float, float]] = []
+    under_stacked = np.zeros(sem.shape[1:], dtype=bool)
+    base_top = np.zeros(sem.shape[1:], dtype=np.float32)  # top of the non-stacked objects
+    for channel, name in enumerate(table.gibson_channels, start=1):
+        if name not in STACKED and sem[channel].any():
+            base_top[sem[channel]] = np.maximum(base_top[sem[channel]], OBJECT_HEIGHTS_M[name][1])
+    for channel, name in enumerate(table.gibson_channels, start=1):
+        mask = sem[channel]
+        if not mask.any():
+            continue
+        bottom, top = OBJECT_HEIGHTS_M[name]
+        if name not in STACKED:
+            boxes.append((name, mask, bottom, top))
+            continue
+        lab, n = ndimage.label(mask, structure=_EIGHT)
+        for k in range(1, n + 1):
+            comp = lab == k
+            below = float(base_top[comp].max())
+            if below > bottom:  # stands on another object
+                boxes.append((name, comp, below, below + top - bottom))
+            else:
+                boxes.append((name, comp, bottom, top))
+                under_stacked |= comp & (base_top == 0)
+    return boxes, under_stacked
+
+
 def _build_floor(sem: np.ndarray, frame: GridFrame) -> SceneGeometry:
     table = load_categories()
     colors = category_colors()
     start_cells = sem[0]
     traversable = ndimage.binary_dilation(start_cells, structure=disk(TRAVERSABLE_DILATION_CELLS))
     labels = np.zeros(frame.shape, dtype=np.int16)
-    for channel in range(MAP_CHANNELS - 1, 0, -1):  # lower channels overwrite higher ones
+    for channel in range(MAP_CHANNELS - 1, 0, -1):  # top-down map: lower channels on top
         labels[sem[channel]] = table.id_of(table.gibson_channels[channel - 1])
+    objects = np.asarray(sem[1:].any(axis=0), dtype=bool)
+    boxes, under_stacked = _object_boxes(sem)
+    support = support_cells(objects, traversable, frame.res) | under_stacked
     near = ndimage.binary_dilation(traversable, structure=disk(WALL_OFFSET_CELLS))
-    walls = ~near & (labels == 0)
+    walls = ~near & ~objects & ~support
 
     mesh = MeshBuilder()
     x0, z0 = frame.x0, frame.z0
     x1, z1 = x0 + frame.shape[0] * frame.res, z0 + frame.shape[1] * frame.res
-    mesh.add_quads(np.array([[[x0, 0, z0], [x1, 0, z0], [x1, 0, z1], [x0, 0, z1]]]), FLOOR_RGB, 0)
-    mesh.add_quads(
-        np.array(
-            [
-                [
-                    [x0, WALL_HEIGHT_M, z0],
-                    [x1, WALL_HEIGHT_M, z0],
-                    [x1, WALL_HEIGHT_M, z1],
-                    [x0, WALL_HEIGHT_M, z1],
-                ]
-            ]
-        ),
-        CEILING_RGB,
-        0,
-    )
+    for y, rgb in ((0.0, FLOOR_RGB), (WALL_HEIGHT_M, CEILING_RGB)):
+        mesh.add_quads(np.array([[[x0, y, z0], [x1, y, z0], [x1, y, z1], [x0, y, z1]]]), rgb, 0)
     mesh.add_grid_walls(walls, frame, 0.0, WALL_HEIGHT_M, WALL_RGB, 0)
-    for name in table.gibson_channels:
+    mesh.add_grid_walls(support, frame, 0.0, SUPPORT_HEIGHT_M, SUPPORT_RGB, 0)
+    mesh.add_grid_tops(support, frame, SUPPORT_HEIGHT_M, SUPPORT_RGB, 0)
+    for name, mask, bottom, top in boxes:
         cat = table.id_of(name)
-        mask = labels == cat
-        if not mask.any():
-            continue
-        bottom, top = OBJECT_HEIGHTS_M[name]
         mesh.add_grid_walls(mask, frame, bottom, top, colors[cat], cat)
         mesh.add_grid_tops(mask, frame, top, colors[cat], cat)
         if bottom > 0:

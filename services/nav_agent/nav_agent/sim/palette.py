@@ -13,6 +13,7 @@ GOLDEN_RATIO_HUE_STEP = 0.618033988749895  # spreads successive category hues ev
 WALL_RGB = (0.78, 0.76, 0.72)
 FLOOR_RGB = (0.55, 0.45, 0.35)
 CEILING_RGB = (0.92, 0.92, 0.90)
+SUPPORT_RGB = (0.45, 0.36, 0.30)  # unlabelled furniture under / in front of objects (Gibson)
 BACKGROUND_RGB = (0.0, 0.0, 0.0)
 
 
