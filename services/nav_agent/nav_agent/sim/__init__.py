@@ -23,6 +23,7 @@ from .config import SimConfig
 from .env import ObjectNavEnv
 from .episodes import (
     Episode,
+    GenerationReport,
     generate_episodes,
     load_episodes,
     load_gibson,
@@ -41,6 +42,7 @@ __all__ = [
     "ACTION_NAMES",
     "Episode",
     "EpisodeRecorder",
+    "GenerationReport",
     "LoadReport",
     "ObjectNavEnv",
     "RendererUnavailableError",

@@ -16,9 +16,10 @@ from ..contracts import (
     TURN_RIGHT,
     SensorSpec,
 )
-from .config import COLLISION_SAMPLE_M, MAX_TILT_DEG, SimConfig
+from .config import MAX_TILT_DEG, SimConfig
 from .episodes import Episode
 from .errors import SceneError
+from .motion import forward_vector, step_target
 from .render import get_renderer
 from .scene import Scene
 
@@ -27,11 +28,6 @@ def wrap_angle(a: float) -> float:
     """Angle in (-pi, pi]."""
     a = math.atan2(math.sin(a), math.cos(a))
     return math.pi if a == -math.pi else a
-
-
-def forward_vector(heading: float) -> tuple[float, float]:
-    """World (x, z) of the view direction; heading 0 looks along -z, positive turns left."""
-    return -math.sin(heading), -math.cos(heading)
 
 
 class ObjectNavEnv:
@@ -68,13 +64,13 @@ class ObjectNavEnv:
                 self.scene.source,
                 f"episode {self.episode.episode_id}: start ({x:.2f}, {z:.2f}) is not navigable",
             )
-        d0 = float(self._field.distance[i, j])
+        d0 = float(self._field.goal_distance[i, j])
         if not math.isfinite(d0):
             raise SceneError(
                 self.scene.source,
                 f"episode {self.episode.episode_id}: goal {self.episode.goal_name!r} unreachable",
             )
-        self._start_distance = d0 + self.config.success_distance_m
+        self._start_distance = d0  # geodesic start -> goal, the SPL's shortest path
         self.x, self.z = float(x), float(z)
         self.heading = wrap_angle(self.episode.start_heading)
         self.tilt = 0.0
@@ -135,17 +131,10 @@ class ObjectNavEnv:
 
     def _move(self, distance: float) -> bool:
         """Move forward if the whole segment stays on navigable cells; False on collision."""
-        geo = self.scene.geometry
-        fx, fz = forward_vector(self.heading)
-        n = max(1, math.ceil(distance / COLLISION_SAMPLE_M))
-        t = np.linspace(distance / n, distance, n)
-        pts = np.stack([self.x + fx * t, self.z + fz * t], axis=1)
-        cells = geo.frame.cells_of(pts)
-        h, w = geo.navigable.shape
-        inside = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
-        if not inside.all() or not geo.navigable[cells[:, 0], cells[:, 1]].all():
+        target = step_target(self.scene.geometry, self.x, self.z, self.heading, distance)
+        if target is None:
             return False
-        self.x, self.z = float(pts[-1, 0]), float(pts[-1, 1])
+        self.x, self.z = target
         self.path_length += distance
         self.trajectory.append((self.x, self.z))
         return True
@@ -178,12 +167,14 @@ class ObjectNavEnv:
 
     # ------------------------------------------------------------------ metrics
     def distance_to_goal(self) -> float:
-        """Geodesic distance (m) from the agent to the goal's success region (0 inside)."""
+        """Geodesic distance (m) from the agent to the goal's success region (0 inside): the
+        distance to the goal instances minus the success distance."""
         geo = self.scene.geometry
         i, j = geo.frame.cell_of(self.x, self.z)
         return float(self._field.distance[i, j])
 
     def in_success_region(self) -> bool:
+        """Geodesic distance to a goal instance <= the success distance (`DistanceField`)."""
         geo = self.scene.geometry
         i, j = geo.frame.cell_of(self.x, self.z)
         return bool(self._field.goal_region[i, j])

@@ -18,16 +18,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy import ndimage
 
 from ..categories import load_categories
 from .config import SUCCESS_DISTANCE_M
 from .errors import SceneError
 from .gibson import load_gibson_maps
-from .scene import Scene
+from .motion import can_drive_out
+from .scene import Scene, geodesic_distance
 
 SEMEXP_GOAL_NAMES = ("chair", "couch", "potted plant", "bed", "toilet", "tv")
 MIN_GEODESIC_M = 1.0  # generated starts: geodesic to the goal in (MIN, MAX]
 MAX_GEODESIC_M = 30.0
+MAX_DRAWS_PER_EPISODE = 20  # start draws per wanted episode before a goal gives fewer
 QUAT_ZERO_TOL = 1e-6  # components below this are zero when telling [w,x,y,z] from [x,y,z,w]
 
 
@@ -164,6 +167,51 @@ def _scene_rng(seed: int, scene: Scene) -> np.random.Generator:
     return np.random.default_rng([seed, zlib.crc32(f"{scene.name}/{scene.floor_id}".encode())])
 
 
+@dataclass
+class GenerationReport:
+    """Starts the generator rejected, by rule (the README gives the counts on ../shared).
+
+    - ``through_wall_cells``: start cells that a straight-line 1 m disk around the goal
+      instances would have made valid (that disk reaches the start's area) but whose geodesic
+      distance to the goal is infinite: the goal is reachable only through a wall.
+    - ``no_drive_out``: drawn starts from which forward steps and turns cannot take the agent
+      ``DRIVE_OUT_M`` away (`motion.can_drive_out`); another start is drawn instead, at most
+      ``MAX_DRAWS_PER_EPISODE`` draws per wanted episode.
+    """
+
+    candidate_cells: int = 0  # start cells within the geodesic range, summed over goals
+    through_wall_cells: int = 0
+    drawn: int = 0
+    no_drive_out: int = 0
+
+    def merge(self, other: GenerationReport) -> None:
+        self.candidate_cells += other.candidate_cells
+        self.through_wall_cells += other.through_wall_cells
+        self.drawn += other.drawn
+        self.no_drive_out += other.no_drive_out
+
+
+def _candidate_starts(
+    scene: Scene, goal: int, min_geodesic_m: float, report: GenerationReport
+) -> tuple[np.ndarray, np.ndarray]:
+    """Start cells (K, 2) whose geodesic distance to the goal lies in (min, MAX], and that
+    distance grid; counts the cells only a straight-line region through a wall would allow."""
+    geo = scene.geometry
+    geodesic = scene.distance_field(goal).goal_distance
+    ok = geo.start_cells & np.isfinite(geodesic)
+    ok &= (geodesic > max(min_geodesic_m, SUCCESS_DISTANCE_M)) & (geodesic <= MAX_GEODESIC_M)
+    disk_region = geo.navigable & (
+        ndimage.distance_transform_edt(~geo.goal_cells[goal]) * geo.frame.res <= SUCCESS_DISTANCE_M
+    )
+    straight = geodesic_distance(geo.navigable, disk_region, geo.frame.res)
+    report.through_wall_cells += int(
+        (geo.start_cells & np.isfinite(straight) & ~np.isfinite(geodesic)).sum()
+    )
+    cells = np.argwhere(ok)
+    report.candidate_cells += len(cells)
+    return cells, geodesic
+
+
 def generate_scene_episodes(
     scene: Scene,
     per_goal: int,
@@ -171,31 +219,33 @@ def generate_scene_episodes(
     goals: Sequence[int] | None = None,
     scene_id: str | None = None,
     min_geodesic_m: float = MIN_GEODESIC_M,
+    report: GenerationReport | None = None,
 ) -> list[Episode]:
-    """Seeded starts for each goal category present: start cells reachable with geodesic
-    distance to the goal instances in (min_geodesic_m, MAX_GEODESIC_M]."""
+    """Seeded starts for each goal category present: start cells with geodesic distance to
+    the goal instances in (min_geodesic_m, MAX_GEODESIC_M] from which the agent can drive
+    out (see `GenerationReport` for the rejections)."""
     rng = _scene_rng(seed, scene)
+    report = report if report is not None else GenerationReport()
     geo = scene.geometry
     present = scene.goals_present()
     chosen = [g for g in (goals if goals is not None else present) if g in present]
     episodes = []
     for goal in chosen:
-        dist = scene.distance_field(goal).distance
-        # distance to the success region + the success distance = geodesic to the instances
-        geodesic = dist + SUCCESS_DISTANCE_M
-        ok = geo.start_cells & (dist > 0) & np.isfinite(dist)
-        ok &= (geodesic > min_geodesic_m) & (geodesic <= MAX_GEODESIC_M)
-        cells = np.argwhere(ok)
-        if len(cells) == 0:
-            continue
-        picks = rng.choice(len(cells), size=min(per_goal, len(cells)), replace=False)
-        for k, pick in enumerate(sorted(picks.tolist())):
-            i, j = cells[pick]
-            x, z = geo.frame.center_of(int(i), int(j))
+        cells, geodesic = _candidate_starts(scene, goal, min_geodesic_m, report)
+        kept = 0
+        for pick in rng.permutation(len(cells))[: per_goal * MAX_DRAWS_PER_EPISODE].tolist():
+            if kept == per_goal:
+                break
+            i, j = (int(v) for v in cells[pick])
+            x, z = geo.frame.center_of(i, j)
             heading = float(rng.uniform(-math.pi, math.pi))
+            report.drawn += 1
+            if not can_drive_out(geo, x, z, heading):
+                report.no_drive_out += 1
+                continue
             episodes.append(
                 Episode(
-                    episode_id=f"{scene.name}:{scene.floor_id}:{SEMEXP_GOAL_NAMES[goal]}:{k}",
+                    episode_id=f"{scene.name}:{scene.floor_id}:{SEMEXP_GOAL_NAMES[goal]}:{kept}",
                     scene=scene.name,
                     goal=goal,
                     start_position=(round(x, 4), scene.floor_height, round(z, 4)),
@@ -205,6 +255,7 @@ def generate_scene_episodes(
                     info={"geodesic_distance": round(float(geodesic[i, j]), 4), "seed": seed},
                 )
             )
+            kept += 1
     return episodes
 
 
@@ -214,9 +265,11 @@ def generate_episodes(
     seed: int = 0,
     goals: Sequence[int] | None = None,
     min_geodesic_m: float = MIN_GEODESIC_M,
+    report: GenerationReport | None = None,
 ) -> list[Episode]:
     """Episodes for every scene and every goal category present in it (``per_goal`` each);
-    ``min_geodesic_m`` above the default 1 m keeps only harder starts."""
+    ``min_geodesic_m`` above the default 1 m keeps only harder starts. Rejected starts are
+    counted into ``report`` when given."""
     if per_goal < 1:
         raise ValueError("per_goal must be at least 1")
     if not MIN_GEODESIC_M <= min_geodesic_m < MAX_GEODESIC_M:
@@ -224,7 +277,9 @@ def generate_episodes(
     out: list[Episode] = []
     for scene in scenes:
         scene_id = f"gibson_semantic/{scene.name}.glb" if scene.kind == "gibson" else None
-        out.extend(generate_scene_episodes(scene, per_goal, seed, goals, scene_id, min_geodesic_m))
+        out.extend(
+            generate_scene_episodes(scene, per_goal, seed, goals, scene_id, min_geodesic_m, report)
+        )
     return out
 
 
@@ -266,11 +321,12 @@ def write_gibson_episodes(
     seed: int,
     per_scene: int | None = None,
     min_geodesic_m: float = MIN_GEODESIC_M,
+    report: GenerationReport | None = None,
 ) -> list[Path]:
     """Generate SemExp-format episode files ``out_dir/content/{scene}_episodes.json.gz``
     (at most ``per_scene`` episodes a scene when given, spread over its goals)."""
     episodes = generate_episodes(
-        load_gibson_maps(maps_file), per_goal, seed, min_geodesic_m=min_geodesic_m
+        load_gibson_maps(maps_file), per_goal, seed, min_geodesic_m=min_geodesic_m, report=report
     )
     if per_scene is not None:
         episodes = select_per_scene(episodes, per_scene, seed)

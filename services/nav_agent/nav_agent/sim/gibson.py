@@ -16,7 +16,8 @@ The 2-D maps carry no heights, so the 3-D world uses these choices:
   ``OBJECT_HEIGHTS_M``, so overlapping channels do not hide each other (a tv whose cells lie
   inside a chair's is still drawn). A ``STACKED`` object whose cells lie on another object's
   stands on top of it (its box moves up to that object's top, per connected component).
-Collisions, geodesic distances and success use the traversable map, as the benchmark does.
+Collisions use the traversable map, as the benchmark does; the distance to a goal may also cross
+object and support cells on its last metre (``SceneGeometry.reach``), never walls.
 """
 
 from __future__ import annotations
@@ -204,6 +205,7 @@ def _build_floor(sem: np.ndarray, frame: GridFrame) -> SceneGeometry:
         vertices,
         vcats,
         WALL_HEIGHT_M,
+        objects | support,  # the distance to a goal crosses objects and their support
     )
 
 

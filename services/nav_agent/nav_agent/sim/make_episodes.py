@@ -3,7 +3,9 @@
     python -m nav_agent.sim.make_episodes procthor HOUSES OUT.json.gz [--per-goal N] [--seed S]
     python -m nav_agent.sim.make_episodes gibson MAPS.pbz2 OUT_DIR [--per-goal N] [--seed S]
 
-The ProcTHOR form writes one episode file; the Gibson form writes SemExp-format files
+Rejected starts (goal reachable only through a wall; a pocket the agent cannot drive out of,
+see `episodes.GenerationReport`) are counted and printed. The ProcTHOR form writes one episode
+file; the Gibson form writes SemExp-format files
 ``OUT_DIR/content/{scene}_episodes.json.gz`` that ``load_gibson(MAPS, OUT_DIR)`` reads back.
 """
 
@@ -13,7 +15,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from .episodes import generate_episodes, save_episodes, select_per_scene, write_gibson_episodes
+from .episodes import (
+    GenerationReport,
+    generate_episodes,
+    save_episodes,
+    select_per_scene,
+    write_gibson_episodes,
+)
 from .errors import SceneError
 from .procthor import load_houses
 
@@ -37,10 +45,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.per_goal < 1:
         parser.error("--per-goal must be at least 1")
+    report = GenerationReport()
     try:
         if args.source == "procthor":
             episodes = generate_episodes(
-                load_houses(args.input), args.per_goal, args.seed, min_geodesic_m=args.min_geodesic
+                load_houses(args.input),
+                args.per_goal,
+                args.seed,
+                min_geodesic_m=args.min_geodesic,
+                report=report,
             )
             if args.per_scene is not None:
                 episodes = select_per_scene(episodes, args.per_scene, args.seed)
@@ -48,9 +61,20 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{args.out}: {len(episodes)} episodes")
         else:
             files = write_gibson_episodes(
-                args.input, args.out, args.per_goal, args.seed, args.per_scene, args.min_geodesic
+                args.input,
+                args.out,
+                args.per_goal,
+                args.seed,
+                args.per_scene,
+                args.min_geodesic,
+                report,
             )
             print(f"{args.out}: {len(files)} episode files")
+        print(
+            f"rejected: {report.through_wall_cells} start cells whose goal is reachable only "
+            f"through a wall ({report.candidate_cells} candidate cells kept); "
+            f"{report.no_drive_out} of {report.drawn} drawn starts the agent cannot drive out of"
+        )
     except (SceneError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -349,9 +349,21 @@ def _build_house(
     clearance_cells = (AGENT_RADIUS_M + res / 2) / res
     blocked = ndimage.binary_dilation(~floor | obstacles, structure=disk(clearance_cells))
     navigable = floor & ~blocked
+    # The distance to a goal may cross object footprints and their clearance, not walls.
+    objects = (obstacles & ~wall_cells) | (labels > 0)
+    reach = floor & ~wall_cells & ndimage.binary_dilation(objects, structure=disk(clearance_cells))
     vertices, vcats = mesh.build()
     return SceneGeometry(
-        frame, floor, navigable, navigable.copy(), labels, goal_cells, vertices, vcats, wall_height
+        frame,
+        floor,
+        navigable,
+        navigable.copy(),
+        labels,
+        goal_cells,
+        vertices,
+        vcats,
+        wall_height,
+        reach,
     )
 
 

@@ -14,7 +14,7 @@ from scipy import ndimage
 from ..categories import load_categories
 from .config import GRID_RESOLUTION_M, SUCCESS_DISTANCE_M
 from .errors import SceneError
-from .geometry import GridFrame, disk
+from .geometry import GridFrame
 
 _SCENE_UIDS = itertools.count(1)
 
@@ -40,14 +40,27 @@ class SceneGeometry:
     vertices: np.ndarray  # (N, 6) float32 x, y, z, r, g, b (triangles)
     vertex_categories: np.ndarray  # (N,) int32
     wall_height: float
+    # Cells the agent's centre cannot occupy but the distance to a goal may cross on its last
+    # metre: object footprints, their clearance and (Gibson) the furniture between an object
+    # and the floor. Never walls. None: only the navigable grid and the goal cells.
+    reach: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
 class DistanceField:
-    """Geodesic distance (metres) to a goal category's success region, inf where unreachable."""
+    """Geodesic distances (metres, inf where unreachable) for one goal category.
 
-    goal_region: np.ndarray  # bool grid: instances dilated by the success distance
-    distance: np.ndarray  # float32 grid
+    ``goal_distance`` is the FMM distance to the nearest goal instance's cells through the
+    navigable grid, plus, within the success distance of the instances, the scene's ``reach``
+    cells (the object's own furniture and clearance, never a wall): Habitat's distance to
+    goal. The success region is the navigable cells with ``goal_distance <= success
+    distance``; ``distance`` = max(0, goal_distance - success distance) is the distance to
+    that region (0 inside), used for DTS.
+    """
+
+    goal_region: np.ndarray  # bool grid: navigable cells within the success distance
+    distance: np.ndarray  # float32 grid: distance to the success region
+    goal_distance: np.ndarray  # float32 grid: distance to the goal instances
 
 
 class Scene:
@@ -73,7 +86,7 @@ class Scene:
         self.rooms = rooms or []  # (roomType, (K, 2) x/z polygon) for ProcTHOR houses
         self._build = build
         self._geometry: SceneGeometry | None = None
-        self._fields: dict[int, DistanceField] = {}
+        self._fields: dict[tuple[int, float], DistanceField] = {}
         self._lock = threading.Lock()
         # Renderer cache key: unique per scene object and geometry build (never reused).
         self.uid = next(_SCENE_UIDS)
@@ -118,8 +131,9 @@ class Scene:
     def distance_field(
         self, goal_index: int, success_distance_m: float = SUCCESS_DISTANCE_M
     ) -> DistanceField:
-        """FMM distance to the goal instances dilated by the success distance (cached)."""
-        cached = self._fields.get(goal_index)
+        """Geodesic distances to the goal instances and the success region (cached)."""
+        key = (goal_index, float(success_distance_m))
+        cached = self._fields.get(key)
         if cached is not None:
             return cached
         geo = self.geometry
@@ -127,10 +141,8 @@ class Scene:
         if instances is None or not instances.any():
             goal_name = load_categories().goal_names[goal_index]
             raise SceneError(self.source, f"scene {self.name!r} has no {goal_name!r}")
-        radius = success_distance_m / geo.frame.res
-        region = ndimage.binary_dilation(instances, structure=disk(radius))
-        field_ = DistanceField(region, geodesic_distance(geo.navigable, region, geo.frame.res))
-        self._fields[goal_index] = field_
+        field_ = goal_distance_field(geo, instances, success_distance_m)
+        self._fields[key] = field_
         return field_
 
     def drop_caches(self) -> None:
@@ -138,6 +150,21 @@ class Scene:
         self._geometry = None
         self._fields.clear()
         self.uid = next(_SCENE_UIDS)
+
+
+def goal_distance_field(
+    geo: SceneGeometry, instances: np.ndarray, success_distance_m: float = SUCCESS_DISTANCE_M
+) -> DistanceField:
+    """`DistanceField` of the given goal cells (see there): FMM from the instances through the
+    navigable grid and the reach cells within the success distance (straight line) of them."""
+    free = geo.navigable.copy()
+    if geo.reach is not None:
+        near = ndimage.distance_transform_edt(~instances) * geo.frame.res <= success_distance_m
+        free |= geo.reach & near
+    to_goal = geodesic_distance(free, instances, geo.frame.res)
+    region = geo.navigable & (to_goal <= success_distance_m)
+    to_region = np.maximum(to_goal - np.float32(success_distance_m), np.float32(0.0))
+    return DistanceField(region, to_region.astype(np.float32), to_goal)
 
 
 def geodesic_distance(
