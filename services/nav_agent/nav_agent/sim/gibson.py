@@ -10,8 +10,10 @@ The 2-D maps carry no heights, so the 3-D world uses these choices:
   cabinet, a shelf) as the map's projection saw it. The unlabelled non-floor cells *between*
   an object and the floor (``d_object + d_floor <= gap + SUPPORT_SLACK_CELLS``, gap = the
   object's distance to the traversable map, at most ``SUPPORT_MAX_GAP_M``) and the cells under
-  objects that stand on something (``STACKED``) become boxes ``SUPPORT_HEIGHT_M`` high, so
-  the camera sees the object over them instead of a full-height wall in front of it;
+  objects that stand on something (``STACKED``) are support: no wall stands there, and
+  beyond the ``WALL_OFFSET_CELLS`` margin (which stays empty, as beside any wall) and under
+  stacked objects they are boxes ``SUPPORT_HEIGHT_M`` high, so the camera sees the object over
+  them instead of a full-height wall in front of it;
 - object cells: each channel (1..15) gets its own boxes between the heights in
   ``OBJECT_HEIGHTS_M``, so overlapping channels do not hide each other (a tv whose cells lie
   inside a chair's is still drawn). A ``STACKED`` object whose cells lie on another object's
@@ -175,6 +177,9 @@ def _build_floor(sem: np.ndarray, frame: GridFrame) -> SceneGeometry:
     support = support_cells(objects, traversable, frame.res) | under_stacked
     near = ndimage.binary_dilation(traversable, structure=disk(WALL_OFFSET_CELLS))
     walls = ~near & ~objects & ~support
+    # Boxes only where walls could stand (and under stacked objects): the 15 cm margin beside
+    # the traversable map stays empty as before, so no new obstacle narrows a passage.
+    support_boxes = support & (~near | under_stacked)
 
     mesh = MeshBuilder()
     x0, z0 = frame.x0, frame.z0
@@ -182,8 +187,8 @@ def _build_floor(sem: np.ndarray, frame: GridFrame) -> SceneGeometry:
     for y, rgb in ((0.0, FLOOR_RGB), (WALL_HEIGHT_M, CEILING_RGB)):
         mesh.add_quads(np.array([[[x0, y, z0], [x1, y, z0], [x1, y, z1], [x0, y, z1]]]), rgb, 0)
     mesh.add_grid_walls(walls, frame, 0.0, WALL_HEIGHT_M, WALL_RGB, 0)
-    mesh.add_grid_walls(support, frame, 0.0, SUPPORT_HEIGHT_M, SUPPORT_RGB, 0)
-    mesh.add_grid_tops(support, frame, SUPPORT_HEIGHT_M, SUPPORT_RGB, 0)
+    mesh.add_grid_walls(support_boxes, frame, 0.0, SUPPORT_HEIGHT_M, SUPPORT_RGB, 0)
+    mesh.add_grid_tops(support_boxes, frame, SUPPORT_HEIGHT_M, SUPPORT_RGB, 0)
     for name, mask, bottom, top in boxes:
         cat = table.id_of(name)
         mesh.add_grid_walls(mask, frame, bottom, top, colors[cat], cat)
