@@ -13,16 +13,33 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from nav_agent.config import ConfigError
+from nav_agent.eval.category_report import per_category_markdown
 from nav_agent.eval.cli_args import (
     UsageError,
     compare_parser,
     eval_parser,
+    parse_overrides,
     parse_policies,
     parse_resolution,
     validate,
 )
-from nav_agent.eval.harness import API_KEY_ENV, EPISODES_SPEC, load_source, run_evaluation
+from nav_agent.eval.compare import (
+    paired_json,
+    paired_markdown,
+    paired_rows,
+    plot_paired,
+    read_policy_records,
+)
+from nav_agent.eval.harness import (
+    API_KEY_ENV,
+    EPISODES_SPEC,
+    agent_config,
+    load_source,
+    run_evaluation,
+)
 from nav_agent.eval.local_service import LocalReasonerService
+from nav_agent.eval.run_settings import RunSettingsMismatch
 from nav_agent.eval.run_spec import (
     ExecutorSettings,
     OutputSettings,
@@ -32,7 +49,8 @@ from nav_agent.eval.run_spec import (
     SourceSettings,
 )
 from nav_agent.eval.summary import plot_per_category
-from nav_agent.policies import LM_POLICIES
+from nav_agent.eval.targets import parse_targets
+from nav_agent.policies import SERVICE_POLICIES
 from nav_agent.sim import SceneError
 
 log = logging.getLogger("hro-eval")
@@ -41,10 +59,19 @@ log = logging.getLogger("hro-eval")
 def spec_from_args(args: argparse.Namespace, policy: str) -> RunSpec:
     width, height = parse_resolution(args.resolution)
     settings = {k: getattr(args, k) for k in ("backend", "model", "scoring")}
+    if args.no_knowledge_base:
+        settings["knowledge_base"] = False
+    houses = args.houses
+    if houses is not None:
+        houses = houses[0] if len(houses) == 1 else tuple(houses)
+    overrides = parse_overrides(getattr(args, "set", []) or [])
+    if getattr(args, "decision_rule", None) is not None:
+        overrides["policy.decision_rule"] = args.decision_rule
     return RunSpec(
         policy=policy,
+        agent_overrides=overrides,
         source=SourceSettings(
-            houses=args.houses,
+            houses=houses,
             episodes_per_house=args.episodes_per_house,
             seed=args.seed,
             min_geodesic_m=args.min_geodesic,
@@ -52,6 +79,8 @@ def spec_from_args(args: argparse.Namespace, policy: str) -> RunSpec:
             gibson_episodes=args.gibson_episodes,
             max_episodes=args.max_episodes,
             max_steps=args.max_steps,
+            targets=parse_targets(args.targets),
+            episodes_per_target=args.episodes_per_target,
         ),
         reasoner=ReasonerSettings(
             url=args.reasoner_url,
@@ -75,10 +104,14 @@ def shared_reasoner(spec: RunSpec, needs_lm: bool) -> Iterator[RunSpec]:
         return
     extra: list[str] = []
     for key, value in spec.reasoner.settings.items():
-        extra += [f"--{key}", str(value)]
+        flag = key.replace("_", "-")
+        if isinstance(value, bool):  # a switch: only "off" has a flag (--no-knowledge-base)
+            extra += [] if value else [f"--no-{flag}"]
+        else:
+            extra += [f"--{flag}", str(value)]
     with LocalReasonerService(spec.out_dir / "reasoner.log", extra) as url:
         log.info("started a local reasoner at %s for %d workers", url, spec.executor.workers)
-        yield replace(spec, reasoner=replace(spec.reasoner, url=url))
+        yield replace(spec, reasoner=replace(spec.reasoner, url=url, local_service=True))
 
 
 def _print_summary(summary: dict[str, Any], out_dir: Path) -> None:
@@ -95,16 +128,18 @@ def _run_main(argv: list[str] | None, compare: bool) -> int:
         validate(args)
         policies = parse_policies(args.policies) if compare else [args.policy]
         base = spec_from_args(args, policies[0])
-        needs_lm = any(p in LM_POLICIES for p in policies)
+        for policy in policies:  # a bad --set or --decision-rule fails before any episode
+            agent_config(replace(base, policy=policy))
+        needs_lm = any(p in SERVICE_POLICIES for p in policies)
         with shared_reasoner(base, needs_lm) as base:
             if not compare:
                 summary = run_evaluation(base)
                 _print_summary(summary, base.out_dir)
                 return 0
             return run_compare(base, policies)
-    except UsageError as exc:
+    except (UsageError, ConfigError) as exc:
         parser.error(str(exc))
-    except SceneError as exc:
+    except (SceneError, RunSettingsMismatch) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
@@ -131,12 +166,31 @@ def run_compare(base: RunSpec, policies: list[str]) -> int:
         )
         print(f"== policy {policy}")
         summaries[policy] = run_evaluation(spec)
-    (base.out_dir / "comparison.json").write_text(json.dumps(summaries, indent=2) + "\n")
-    table = comparison_markdown(summaries, semantic=base.sensor.semantic)
-    (base.out_dir / "comparison.md").write_text(table)
-    plot_per_category(summaries, base.out_dir / "per_category.png")
-    print(table)
+    by_category = base.source.targets is not None  # open vocabulary: one row per category
+    print(write_comparison(base.out_dir, summaries, base.sensor.semantic, by_category))
     return 0
+
+
+def write_comparison(
+    out_dir: Path, summaries: dict[str, dict[str, Any]], semantic: str, by_category: bool = False
+) -> str:
+    """comparison.{json,md} (summaries and the paired table), per_category.png and paired.png
+    (the paired differences with their intervals) of the runs
+    in out_dir/{name}/ for each name of `summaries`; returns the markdown. `by_category`
+    (open-vocabulary runs) adds a table with one row per category."""
+    names = list(summaries)
+    rows = paired_rows(read_policy_records(out_dir, names), names)
+    doc: dict[str, Any] = {**summaries, "paired": paired_json(rows)}
+    (out_dir / "comparison.json").write_text(json.dumps(doc, indent=2) + "\n")
+    table = comparison_markdown(summaries, semantic=semantic)
+    if by_category:
+        table += "\nPer category:\n\n" + per_category_markdown(summaries)
+    if rows:
+        table += "\n" + paired_markdown(rows)
+        plot_paired(rows, out_dir / "paired.png")
+    (out_dir / "comparison.md").write_text(table)
+    plot_per_category(summaries, out_dir / "per_category.png")
+    return table
 
 
 def comparison_markdown(summaries: dict[str, dict[str, Any]], semantic: str) -> str:

@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+from nav_agent.eval.targets import DEFAULT_EPISODES_PER_TARGET
 from nav_agent.policies import LM_POLICIES
 
 DEFAULT_EPISODES_PER_HOUSE = 3
@@ -26,7 +27,9 @@ DEFAULT_RESOLUTION = (160, 120)  # sensor width x height: cheap to render and to
 
 @dataclass(frozen=True)
 class SourceSettings:
-    houses: Path | None = None  # ProcTHOR house .json, JSON list, .jsonl.gz or folder
+    # ProcTHOR house .json, JSON list, .jsonl.gz or folder; several (a tuple): their scenes
+    # are named "{source}.{house}" (harness.source_label) so equal house names do not collide
+    houses: Path | tuple[Path, ...] | None = None
     episodes_per_house: int = DEFAULT_EPISODES_PER_HOUSE
     seed: int = 0  # episode generator seed
     min_geodesic_m: float = DEFAULT_MIN_GEODESIC_M  # generated: shortest start-to-goal geodesic
@@ -35,6 +38,16 @@ class SourceSettings:
     max_episodes: int | None = None
     episodes_file: Path | None = None  # a stored episode list to use instead of generating
     max_steps: int = DEFAULT_MAX_STEPS  # per episode
+    # Open-vocabulary targets (eval/targets.py): None = the six-goal benchmark; else canonical
+    # category names, each present one getting episodes_per_target episodes per house.
+    targets: tuple[str, ...] | None = None
+    episodes_per_target: int = DEFAULT_EPISODES_PER_TARGET
+
+    def house_paths(self) -> list[Path]:
+        """The house sources as a list (empty for Gibson)."""
+        if self.houses is None:
+            return []
+        return list(self.houses) if isinstance(self.houses, tuple) else [self.houses]
 
 
 @dataclass(frozen=True)
@@ -42,6 +55,7 @@ class ReasonerSettings:
     url: str | None = None  # None: the in-process reasoner (LM policies only)
     api_key: str | None = field(default=None, repr=False)  # never written to run.json
     settings: dict[str, Any] = field(default_factory=dict)  # in-process backend/model/scoring
+    local_service: bool = False  # the URL is a service the harness started with `settings`
 
 
 @dataclass(frozen=True)

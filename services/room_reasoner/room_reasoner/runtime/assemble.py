@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from room_reasoner.config import Settings
 from room_reasoner.domain.classifier import RoomClassifier
-from room_reasoner.domain.knowledge_base import KnowledgeBase, load_default_kb
+from room_reasoner.domain.knowledge_base import KnowledgeBase, empty_kb, load_default_kb
 from room_reasoner.domain.prompts import PromptScore
 from room_reasoner.domain.reasoner import Reasoner
 from room_reasoner.runtime.backends.base import ScoringBackend
@@ -14,15 +14,26 @@ from room_reasoner.runtime.batcher import MicroBatcher
 from room_reasoner.runtime.cache import LRUCache
 from room_reasoner.runtime.lm_classifier import LMPromptClassifier
 from room_reasoner.runtime.metrics import Metrics
+from room_reasoner.runtime.object_nb import ObjectNBClassifier
 
 # Entries of the small caches (content-free calibration scores, LM-derived target rooms).
 AUX_CACHE_SIZE = 1024
+# Folder of the object_nb score tables under the cache dir (runtime.score_table).
+SCORE_TABLE_SUBDIR = "score_tables"
 
 
 def build_classifier(
     settings: Settings, backend: ScoringBackend, metrics: Metrics
 ) -> RoomClassifier:
-    """The LM-prompt classifier over the (loaded) backend, with its micro-batcher."""
+    """The classifier of the settings over the (loaded) backend, with its micro-batcher:
+    the embedding classifier for the embedding backend, object_nb's per-object naive Bayes,
+    or the LM-prompt classifier of the other scoring modes."""
+    from room_reasoner.runtime.backends.embedding import EmbeddingBackend
+
+    if isinstance(backend, EmbeddingBackend):
+        from room_reasoner.runtime.embedding_classifier import EmbeddingClassifier
+
+        return EmbeddingClassifier(backend)
     batcher = MicroBatcher(
         backend.score,
         max_sentences=settings.max_batch_sentences,
@@ -32,6 +43,9 @@ def build_classifier(
         max_wait_ms=settings.max_queue_wait_ms,
         metrics=metrics,
     )
+    if settings.scoring == "object_nb":
+        table_dir = settings.cache_dir / SCORE_TABLE_SUBDIR if settings.score_tables else None
+        return ObjectNBClassifier(backend, batcher=batcher, table_dir=table_dir)
     content_free: LRUCache[PromptScore] = LRUCache(AUX_CACHE_SIZE)
     return LMPromptClassifier(
         backend,
@@ -40,6 +54,12 @@ def build_classifier(
         content_free=content_free,
         count_lookup=metrics.count_lookup,
     )
+
+
+def knowledge_base_of(settings: Settings) -> KnowledgeBase:
+    """The packaged knowledge base, or an empty one when the setting turns it off."""
+    kb = load_default_kb()
+    return kb if settings.knowledge_base else empty_kb(kb.rooms)
 
 
 def build_reasoner(
@@ -53,7 +73,7 @@ def build_reasoner(
     metrics = metrics or Metrics()
     return Reasoner(
         build_classifier(settings, backend, metrics),
-        kb=kb or load_default_kb(),
+        kb=kb or knowledge_base_of(settings),
         posteriors=LRUCache(settings.cache_size),
         lm_target_rooms=LRUCache(AUX_CACHE_SIZE),
         count_lookup=metrics.count_lookup,
