@@ -12,13 +12,16 @@ Usage: python bench/eval_int8.py [--max-procthor 150]
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
+import eval_scoring_modes
 import numpy as np
 from bench_lm_paths import int8_copy
-from eval_scoring_modes import SHARED, dev_rooms, procthor_rooms
+from eval_scoring_modes import dev_rooms, procthor_rooms
 
 from nav_agent.eval.paired import bootstrap_mean_interval
 from room_reasoner.config import DEFAULT_ROOMS, default_cache_dir
@@ -29,6 +32,8 @@ from room_reasoner.runtime.backends.packaged import PackagedBackend
 from room_reasoner.runtime.lm_prefix_cache import score_prompts_prefix_cache
 
 MAX_PROCTHOR = 150
+# The shared data: HRO_SHARED_DATA, else eval_scoring_modes' ../shared/data.
+SHARED = Path(os.environ.get("HRO_SHARED_DATA") or eval_scoring_modes.SHARED)
 # Sentences per forward pass (the service's default HRO_MAX_BATCH_SENTENCES).
 MAX_BATCH = 112
 
