@@ -30,6 +30,9 @@ from room_reasoner.runtime.lm_prefix_cache import score_prompts_prefix_cache
 from room_reasoner.runtime.lm_scoring import _pack, score_prompts_packed
 
 ROUNDS = 15
+# packed_old: each prefix, then every continuation token (the path before); packed: the same
+# without each continuation's last token (never a context); prefix_cache: lm_prefix_cache.
+PATHS = ("packed_old", "packed", "prefix_cache")
 THREADS = (1, 2)
 # Sentences per forward pass (the service's default HRO_MAX_BATCH_SENTENCES).
 MAX_BATCH = 256
@@ -37,16 +40,26 @@ MAX_BATCH = 256
 MATMUL_OPS = ("aten::addmm", "aten::mm", "aten::bmm", "aten::matmul", "aten::linear")
 
 
-def int8_copy(model: Any) -> Any:
-    """A copy of `model` with every nn.Linear dynamically quantised to int8."""
-    from torch.ao.quantization import quantize_dynamic
+def int8_copy(model: Any, per_channel: bool = False) -> Any:
+    """A copy of `model` with every nn.Linear dynamically quantised to int8 (one weight scale
+    per tensor, or per output channel)."""
+    from torch.ao.quantization import (
+        default_dynamic_qconfig,
+        per_channel_dynamic_qconfig,
+        quantize_dynamic,
+    )
 
+    qconfig = per_channel_dynamic_qconfig if per_channel else default_dynamic_qconfig
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # torch's deprecation notice of quantised tensors
-        return quantize_dynamic(copy.deepcopy(model), {torch.nn.Linear}, dtype=torch.qint8)
+        return quantize_dynamic(copy.deepcopy(model), {torch.nn.Linear: qconfig}, dtype=torch.qint8)
 
 
 def path_fn(path: str, model: Any, tok: Any) -> Callable[[Sequence[Prompt]], Any]:
+    if path == "packed_old":
+        return lambda p: score_prompts_packed(
+            model, tok, p, MAX_BATCH, totals=False, feed_last=True
+        )
     if path == "packed":
         return lambda p: score_prompts_packed(model, tok, p, MAX_BATCH, totals=False)
     return lambda p: score_prompts_prefix_cache(model, tok, p, MAX_BATCH)
@@ -78,11 +91,7 @@ def measure(
     threads: Sequence[int] = THREADS,
 ) -> dict[str, list[float]]:
     """Seconds per request of every (threads, precision, path) variant, `rounds` each."""
-    fns = {
-        (prec, path): path_fn(path, m, tok)
-        for prec, m in models.items()
-        for path in ("packed", "prefix_cache")
-    }
+    fns = {(prec, path): path_fn(path, m, tok) for prec, m in models.items() for path in PATHS}
     times: dict[str, list[float]] = {}
     before = torch.get_num_threads()
     try:
@@ -127,11 +136,15 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=ROUNDS)
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--no-int8", action="store_true")
+    parser.add_argument("--per-channel", action="store_true", help="int8 scales per channel")
+    parser.add_argument("--threads", type=int, nargs="+", default=list(THREADS))
     args = parser.parse_args()
     backend = PackagedBackend(default_cache_dir(), torch_threads=1)
     backend.load()
     model, tok = backend.model, backend.tokenizer
-    models = {"fp32": model} if args.no_int8 else {"fp32": model, "int8": int8_copy(model)}
+    models = {"fp32": model}
+    if not args.no_int8:
+        models["int8"] = int8_copy(model, args.per_channel)
     reqs = bench_reasoner.Requests()
 
     def new_prompts() -> list[Prompt]:
@@ -139,9 +152,9 @@ def main() -> int:
 
     counts = token_counts(new_prompts(), tok)
     print(f"tokens fed per request (one sample): {counts}")
-    times = measure(models, tok, new_prompts, args.rounds)
-    print("\n| variant | p50 | p95 | vs packed fp32 1t (p50) |\n|---|---|---|---|")
-    ref = statistics.median(times["packed fp32 1t"])
+    times = measure(models, tok, new_prompts, args.rounds, args.threads)
+    print("\n| variant | p50 | p95 | vs packed_old fp32 (p50) |\n|---|---|---|---|")
+    ref = statistics.median(times[f"packed_old fp32 {args.threads[0]}t"])
     for name, v in times.items():
         p50 = statistics.median(v)
         print(

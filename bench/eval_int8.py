@@ -58,6 +58,7 @@ def correct(scores: np.ndarray, rooms: list[tuple[set[str], list[str]]]) -> np.n
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--max-procthor", type=int, default=MAX_PROCTHOR)
+    parser.add_argument("--per-channel", action="store_true", help="int8 scales per channel")
     args = parser.parse_args()
     dev = SHARED / "rooms" / "dev_rooms.json"
     houses = SHARED / "houses" / "procthor-dev"
@@ -68,7 +69,7 @@ def main() -> int:
     rooms = dev_rooms(dev) + procthor_rooms(houses, assets, agent_view=True)[: args.max_procthor]
     backend = PackagedBackend(default_cache_dir(), torch_threads=1)
     backend.load()
-    models = {"fp32": backend.model, "int8": int8_copy(backend.model)}
+    models = {"fp32": backend.model, "int8": int8_copy(backend.model, args.per_channel)}
     table: dict[str, dict[str, np.ndarray]] = {}
     for name, model in models.items():
         start = time.perf_counter()

@@ -107,6 +107,7 @@ def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict
         for _ in range(rounds):
             for name, on in (("old", False), ("new", True)):
                 backend.prefix_cache = on
+                backend.feed_last = not on
                 body = reqs.body()
                 seen.clear()
                 times[name].append(bench_reasoner.timed(lambda b=body: svc.room_distribution(b)))
@@ -116,6 +117,7 @@ def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict
         for name, fn in real.items():
             setattr(hf, name, fn)
         backend.prefix_cache = True
+        backend.feed_last = False
     tokens = {k: statistics.fmean(c[k] for c in counts) for k in counts[0]}
     return {"times": times, "tokens": tokens, "mode_uses_cache": not backend.need_totals}
 
@@ -154,12 +156,12 @@ def scoring_before_after(svc: Any, reqs: Any, rounds: int) -> dict[str, float]:
             times[name].append(
                 bench_reasoner.timed(
                     lambda p=prompts, t=totals, g=gather: score_prompts_packed(
-                        model, tok, p, 256, totals=t, gather_head=g
+                        model, tok, p, 256, totals=t, gather_head=g, feed_last=True
                     )
                 )
             )
     rows, unpacked = _pack(bench_reasoner.prompts_of(reqs.body()), tok)
-    tokens = sum(r.length for r in rows)
+    tokens = sum(r.length(True) for r in rows)
     return {
         **{f"{name}_s": statistics.median(v) for name, v in times.items()},
         "tokens": float(tokens),

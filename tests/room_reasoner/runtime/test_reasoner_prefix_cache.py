@@ -128,3 +128,15 @@ def test_int8_backend_quantises_a_copy_and_says_so(tiny_gpt2) -> None:
     assert 0 < max(diffs) < 0.5  # quantised: close, not equal
     with pytest.raises(SettingsError, match="int8 needs device cpu"):
         Settings(int8=True, device="cuda")
+
+
+@pytest.mark.parametrize("totals", [True, False])
+def test_packed_rows_without_last_tokens_equal_the_old_rows(tiny_gpt2, totals) -> None:
+    model, tok = tiny_gpt2
+    old = score_prompts_packed(model, tok, prompts(), 8, totals=totals, feed_last=True)
+    new = score_prompts_packed(model, tok, prompts(), 8, totals=totals)
+    for a, b in zip(new, old, strict=True):
+        assert (a.total_tokens, a.cont_tokens) == (b.total_tokens, b.cont_tokens)
+        assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=TOLERANCE)
+        if totals:
+            assert a.total_logprob == pytest.approx(b.total_logprob, abs=TOLERANCE)

@@ -195,9 +195,11 @@ class _Row:
     prefix_ids: list[int]
     members: list[tuple[int, list[int]]]  # (prompt index, continuation ids)
 
-    @property
-    def length(self) -> int:
-        return len(self.prefix_ids) + sum(len(c) for _, c in self.members)
+    def length(self, feed_last: bool = False) -> int:
+        """Tokens the row feeds: the prefix and each continuation but its last token (only
+        predicted, never a context), or every continuation token with `feed_last`."""
+        cut = 0 if feed_last else 1
+        return len(self.prefix_ids) + sum(len(c) - cut for _, c in self.members)
 
 
 def _pack(prompts: Sequence[Prompt], tokenizer: Any) -> tuple[list[_Row], list[int]]:
@@ -223,7 +225,7 @@ def _pack(prompts: Sequence[Prompt], tokenizer: Any) -> tuple[list[_Row], list[i
             unpacked.append(i)
             continue
         group = rows.setdefault(p.prefix, [])
-        if not group or group[-1].length + len(cont) > MAX_PACKED_ROW_TOKENS:
+        if not group or group[-1].length(True) + len(cont) > MAX_PACKED_ROW_TOKENS:
             group.append(_Row(pre, []))
         group[-1].members.append((i, cont))
     return [r for group in rows.values() for r in group], unpacked
@@ -233,7 +235,7 @@ def _packed_batches(rows: list[_Row], max_batch: int) -> list[list[_Row]]:
     """Rows sorted by length (similar lengths share a batch), at most `max_batch` sentences
     per batch."""
     chunks: list[list[_Row]] = [[]]
-    for row in sorted(rows, key=lambda r: r.length):
+    for row in sorted(rows, key=lambda r: r.length()):
         if chunks[-1] and sum(len(r.members) for r in chunks[-1]) + len(row.members) > max_batch:
             chunks.append([])
         chunks[-1].append(row)
@@ -246,10 +248,12 @@ _PackedPick = tuple[int, int, int, int]
 
 
 def _packed_inputs(
-    chunk: list[_Row], pad_id: int, totals: bool
+    chunk: list[_Row], pad_id: int, totals: bool, feed_last: bool = False
 ) -> tuple[dict[str, torch.Tensor], list[_PackedPick]]:
-    """Token ids, 4-D attention mask and position ids of one packed batch, and its picks."""
-    width = max(r.length for r in chunk)
+    """Token ids, 4-D attention mask and position ids of one packed batch, and its picks.
+    Each continuation's last token is not fed (no scored token is predicted from it) unless
+    `feed_last` (the path before, kept for the benchmark)."""
+    width = max(r.length(feed_last) for r in chunk)
     ids = torch.full((len(chunk), width), pad_id, dtype=torch.long)
     pos = torch.zeros((len(chunk), width), dtype=torch.long)
     allow = torch.eye(width, dtype=torch.bool).repeat(len(chunk), 1, 1)
@@ -263,13 +267,15 @@ def _packed_inputs(
             picks += [(b, t - 1, row.prefix_ids[t], -1) for t in range(1, k)]
         start = k
         for i, cont in row.members:
-            n = len(cont)
+            fed = cont if feed_last else cont[:-1]
+            n = len(fed)
             end = start + n
-            ids[b, start:end] = torch.tensor(cont)
-            pos[b, start:end] = torch.arange(k, k + n)
-            allow[b, start:end, :k] = True
-            allow[b, start:end, start:end] = torch.tril(torch.ones(n, n, dtype=torch.bool))
-            sources = [k - 1, *range(start, end - 1)]
+            if n:
+                ids[b, start:end] = torch.tensor(fed)
+                pos[b, start:end] = torch.arange(k, k + n)
+                allow[b, start:end, :k] = True
+                allow[b, start:end, start:end] = torch.tril(torch.ones(n, n, dtype=torch.bool))
+            sources = [k - 1, *range(start, start + len(cont) - 1)]
             picks += [(b, src, tok, i) for src, tok in zip(sources, cont, strict=True)]
             start = end
     inputs = {"input_ids": ids, "attention_mask": allow[:, None], "position_ids": pos}
@@ -309,12 +315,14 @@ def score_prompts_packed(
     *,
     totals: bool = True,
     gather_head: bool = True,
+    feed_last: bool = False,
 ) -> list[PromptScore]:
     """Like score_prompts, but each shared prefix is run once: a row holds the prefix followed
     by all its continuations, a 4-D attention mask lets each continuation see only the prefix
     and itself, and position ids restart after the prefix. Equal to score_prompts up to float
     rounding; `max_batch` bounds the sentences per forward pass. `totals` and `gather_head`
-    as in score_prompts (without totals the prefix's own tokens are not scored at all)."""
+    as in score_prompts (without totals the prefix's own tokens are not scored at all).
+    `feed_last`: also feed each continuation's last token (the old path; see _packed_inputs)."""
     if not prompts:
         return []
     rows, unpacked = _pack(prompts, tokenizer)
@@ -334,7 +342,7 @@ def score_prompts_packed(
     pad_id = tokenizer.pad_token_id if tokenizer.pad_token_id is not None else 0
     with torch.inference_mode():
         for chunk in _packed_batches(rows, max_batch):
-            inputs, picks = _packed_inputs(chunk, pad_id, totals)
+            inputs, picks = _packed_inputs(chunk, pad_id, totals, feed_last)
             inputs = {name: tensor.to(device) for name, tensor in inputs.items()}
             lp = _pick_logprobs(model, inputs, [p[:3] for p in picks], gather_head)
             for i, score in _packed_scores(chunk, picks, lp, totals).items():

@@ -113,6 +113,9 @@ class HFBackend(ScoringBackend):
         # prefix_cache: continuation-only scores (need_totals False) from one prefix pass and
         # one step on its KV cache (lm_prefix_cache); the same numbers as packed, less work.
         self.prefix_cache = prefix_cache
+        # feed_last: the packed path also feeds each continuation's last token (the path
+        # before; benchmarks only).
+        self.feed_last = False
         # int8: the Linear layers dynamically quantised at load() (quantize_int8).
         self.int8 = int8
         # gather_head: the LM head runs only on the scored positions (lm_scoring.split_lm); set
@@ -181,6 +184,7 @@ class HFBackend(ScoringBackend):
             self.device,
             totals=self.need_totals,
             gather_head=self.gather_head,
+            **({"feed_last": True} if self.feed_last and self.packed else {}),
         )
 
     def info(self) -> dict[str, Any]:
