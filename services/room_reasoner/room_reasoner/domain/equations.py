@@ -27,8 +27,11 @@ from room_reasoner.config import ScoringMode
 from room_reasoner.domain.prompts import PromptScore
 
 # LM fallback of M(target): keep every room whose probability is at least this fraction of
-# the best room's (i.e. within ln 2 = 0.69 nats of the best score).
-KB_FALLBACK_RATIO = 0.5
+# the best room's (i.e. within ln 5 = 1.61 nats of the best score). Chosen by
+# bench/eval_target_rooms.py (issue 14, item 3; docs/results/target_rooms): the best micro F1
+# of the LM's rooms vs the knowledge base's, default mode, on half of the knowledge-base
+# targets (0.52 there; the sweep is flat, F1 0.47-0.48 over all targets for 0.2-0.5).
+KB_FALLBACK_RATIO = 0.2
 
 
 # -- eq. 3: score(r | O), one formula per scoring mode ----------------------------------------
