@@ -46,6 +46,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import lm_room_scores as lms
 from room_sets import MissingData, RoomSet, load_room_sets
 
+from nav_agent.eval.paired import paired_difference
 from room_reasoner.config import DEFAULT_ROOMS, SCORING_MODES, Settings, default_cache_dir
 from room_reasoner.domain.labels import canonical_objects
 from room_reasoner.domain.prompts import Prompt, PromptScore
@@ -97,9 +98,11 @@ def subject(room_objects: Sequence[str]) -> list[str]:
     return list(canonical_objects(list(room_objects)).kept)
 
 
-def evaluate(reasoner: InProcessReasoner, room_set: RoomSet) -> dict[str, float]:
+def evaluate(reasoner: InProcessReasoner, room_set: RoomSet) -> dict[str, Any]:
+    """top1, p_true, n and `hits` (1/0 per room, in set order, for paired differences)."""
     labels = list(DEFAULT_ROOMS)
     correct, p_true = 0, 0.0
+    hits: list[int] = []
     rooms = room_set.rooms
     for lo in range(0, len(rooms), EVAL_FRONTIERS):
         chunk = rooms[lo : lo + EVAL_FRONTIERS]
@@ -108,25 +111,47 @@ def evaluate(reasoner: InProcessReasoner, room_set: RoomSet) -> dict[str, float]
         for room, dist in zip(chunk, dists, strict=True):
             top = labels[max(range(len(dist)), key=dist.__getitem__)]
             correct += top in room.truth
+            hits.append(int(top in room.truth))
             p_true += sum(p for lab, p in zip(labels, dist, strict=True) if lab in room.truth)
-    return {"top1": correct / len(rooms), "p_true": p_true / len(rooms), "n": len(rooms)}
+    n = len(rooms)
+    return {"top1": correct / n, "p_true": p_true / n, "n": n, "hits": hits}
 
 
 def accuracy(
     sets: list[RoomSet], lm: ScoringBackend, emb: EmbeddingBackend
-) -> dict[str, dict[str, dict[str, float]]]:
+) -> dict[str, dict[str, dict[str, Any]]]:
     """{configuration: {set name: metrics}} for every LM mode and the embedding backend."""
     base = Settings(backend="packaged", cache_size=1 << 16, score_tables=False)
     configs: list[tuple[str, Settings, ScoringBackend]] = [
         (f"packaged/{mode}", base.with_overrides(scoring=mode), lm) for mode in SCORING_MODES
     ]
     configs.append(("embedding/object_nb", base.with_overrides(backend="embedding"), emb))
-    out: dict[str, dict[str, dict[str, float]]] = {}
+    out: dict[str, dict[str, dict[str, Any]]] = {}
     for name, settings, backend in configs:
         start = time.perf_counter()
         with InProcessReasoner(settings, backend=backend) as reasoner:
             out[name] = {s.name: evaluate(reasoner, s) for s in sets}
         print(f"{name}: {time.perf_counter() - start:.0f} s", flush=True)
+    return out
+
+
+# Paired top-1 differences reported: (A, B) = A minus B on the same rooms.
+PAIRS = (
+    ("packaged/object_nb", "packaged/calibrated"),
+    ("embedding/object_nb", "packaged/object_nb"),
+)
+
+
+def paired(acc: dict[str, Any], sets: list[RoomSet]) -> dict[str, dict[str, dict[str, Any]]]:
+    """{"A - B": {set: paired top-1 difference, 95 % bootstrap interval}}."""
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    for a, b in PAIRS:
+        rows = {}
+        for s in sets:
+            ha, hb = acc[a][s.name]["hits"], acc[b][s.name]["hits"]
+            d = paired_difference("top1", dict(enumerate(ha)), dict(enumerate(hb)), a, b)
+            rows[s.name] = d.to_json()
+        out[f"{a} - {b}"] = rows
     return out
 
 
@@ -201,6 +226,20 @@ def markdown(sets: list[RoomSet], acc: dict[str, Any], timing: dict[str, Any] | 
     for name, per_set in acc.items():
         cells = [f"{per_set[s.name]['top1']:.3f} / {per_set[s.name]['p_true']:.3f}" for s in sets]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Paired top-1 differences on the same rooms (mean, 95 % percentile-bootstrap interval, "
+        "nav_agent.eval.paired):",
+        "",
+        "| difference | " + " | ".join(s.name for s in sets) + " |",
+        "|---|" + "---|" * len(sets),
+    ]
+    for name, rows in paired(acc, sets).items():
+        cells = [
+            f"{rows[s.name]['mean']:+.3f} [{rows[s.name]['lo']:+.3f}, {rows[s.name]['hi']:+.3f}]"
+            for s in sets
+        ]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
     if timing:
         med = timing["median_ms"]
         lines += [
@@ -262,7 +301,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             "frontiers": EVAL_FRONTIERS,
         }
         sets_meta = [{"name": s.name, "split": s.split, "n": len(s.rooms)} for s in sets]
-        body = {"meta": meta, "sets": sets_meta, "accuracy": acc, "timing": timing}
+        body = {"meta": meta, "sets": sets_meta, "accuracy": acc, "paired": paired(acc, sets)}
+        body["timing"] = timing
         (args.out / "results.json").write_text(json.dumps(body, indent=1) + "\n")
         (args.out / "results.md").write_text(markdown(sets, acc, timing))
     if timing:
