@@ -8,7 +8,7 @@ import ast
 from pathlib import Path
 
 FIRST_PARTY = ("room_reasoner", "nav_agent")
-TESTS = Path(__file__).resolve().parent
+TESTS = Path(__file__).resolve().parents[1]  # tests/
 
 
 def first_party_importorskips(source: str) -> list[str]:
@@ -51,3 +51,22 @@ def test_no_test_skips_on_a_first_party_import() -> None:
         and (hits := first_party_importorskips(path.read_text()))
     }
     assert offenders == {}, f"import first-party modules plainly: {offenders}"
+
+
+def test_no_test_module_or_conftest_directly_in_tests() -> None:
+    """pytest (rootdir-based `prepend` imports) puts the folder of a test module or conftest
+    that is not in a package on sys.path. For tests/ itself that folder holds nav_agent/ and
+    room_reasoner/ (the test folders), which then shadow the installed packages as namespace
+    packages in every process started later (Ray workers failed with "No module named
+    nav_agent.eval.executors"). Shared helpers live in tests/support (pytest `pythonpath`)."""
+    stray = sorted(p.name for p in TESTS.glob("*.py"))
+    assert stray == [], f"move {stray} into a subfolder of tests/ (see this test's docstring)"
+
+
+def test_the_packages_are_the_installed_ones() -> None:
+    import nav_agent
+    import room_reasoner
+
+    for module in (nav_agent, room_reasoner):
+        assert module.__file__ is not None, f"{module.__name__} is a namespace package here"
+        assert "services" in Path(module.__file__).parts, module.__file__
