@@ -67,13 +67,15 @@ def path_fn(path: str, model: Any, tok: Any) -> Callable[[Sequence[Prompt]], Any
 
 def token_counts(prompts: Sequence[Prompt], tok: Any) -> dict[str, int]:
     """Tokens each path feeds for `prompts`: the distinct prefixes once (`prefix`), plus all
-    continuation tokens (`packed`), plus all but each continuation's last (`prefix_cache`)."""
+    continuation tokens (`packed_old`), plus all but each continuation's last (`packed`, and
+    `prefix_cache` in two passes)."""
     rows, _ = _pack(prompts, tok)
     prefix = sum(len(r.prefix_ids) for r in rows)
     cont = [c for r in rows for _, c in r.members]
     return {
         "prefix": prefix,
-        "packed": prefix + sum(len(c) for c in cont),
+        "packed_old": prefix + sum(len(c) for c in cont),
+        "packed": prefix + sum(len(c) - 1 for c in cont),
         "prefix_cache": prefix + sum(len(c) - 1 for c in cont),
     }
 

@@ -4,10 +4,11 @@
 
 Rows (each measured in this run, on this machine):
 - the decision (bench_lm_paths and this file's `decision_latency`): one cache-cold 4-frontier
-  request through the service, p50 / p95, the old LM path (packed rows: each prefix, then all
-  continuation tokens) vs the new (one pass over the prefixes, one step on their KV cache),
-  interleaved; the new path against the bound of reading the prompts' prefixes once and against
-  the bound of the tokens it feeds (2 x parameters x tokens at the 1-thread fp32 matmul rate
+  request through the service, p50 / p95, the old LM path (packed rows: each prefix, then every
+  continuation token) vs the new (the same rows without each continuation's last token) and vs
+  lm_prefix_cache (one pass over the prefixes, one step on their KV cache), interleaved; the
+  new path against the bound of reading the prompts' prefixes once and against the bound of
+  the tokens it feeds (2 x parameters x tokens at the 1-thread fp32 matmul rate
   measured here); the embedding backend's request when the service has one;
 - reasoner (bench_reasoner.measure, packaged SmolLM2 in-process through ReasonerService):
   the service's packed request vs the same sentences batched unpacked and one at a time,
@@ -98,16 +99,22 @@ def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict
 
         return scored
 
-    times: dict[str, list[float]] = {"old": [], "new": []}
+    times: dict[str, list[float]] = {"old": [], "new": [], "kv": []}
     counts: list[dict[str, int]] = []
     try:
         for name, fn in real.items():
             setattr(hf, name, recorder(fn))
         svc.room_distribution(reqs.body())  # content-free scores cached, as in a running agent
         for _ in range(rounds):
-            for name, on in (("old", False), ("new", True)):
-                backend.prefix_cache = on
-                backend.feed_last = not on
+            # old: packed rows feeding every token; new: without each continuation's last
+            # token (the default); kv: lm_prefix_cache (prefix pass + a step on its KV cache)
+            for name, kv, last in (
+                ("old", False, True),
+                ("new", False, False),
+                ("kv", True, False),
+            ):
+                backend.prefix_cache = kv
+                backend.feed_last = last
                 body = reqs.body()
                 seen.clear()
                 times[name].append(bench_reasoner.timed(lambda b=body: svc.room_distribution(b)))
@@ -116,7 +123,7 @@ def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict
     finally:
         for name, fn in real.items():
             setattr(hf, name, fn)
-        backend.prefix_cache = True
+        backend.prefix_cache = False
         backend.feed_last = False
     tokens = {k: statistics.fmean(c[k] for c in counts) for k in counts[0]}
     return {"times": times, "tokens": tokens, "mode_uses_cache": not backend.need_totals}
@@ -369,7 +376,7 @@ def decision_rows(
     t.add(
         f"decision, 4 frontiers, new path (p50, {len(new)} cold requests)",
         ms(p50["new"]),
-        "old path (packed rows), p50",
+        "old path (packed rows, every token fed), p50",
         ms(p50["old"]),
         faster(p50["old"], p50["new"]),
     )
@@ -380,8 +387,15 @@ def decision_rows(
         ms(p95["old"]),
         faster(p95["old"], p95["new"]),
     )
+    t.add(
+        "decision, prefix pass + KV-cache step (p50 / p95)",
+        f"{ms(p50['kv'])} / {ms(p95['kv'])}",
+        "old path, p50",
+        ms(p50["old"]),
+        faster(p50["old"], p50["kv"]),
+    )
     if not dec["mode_uses_cache"]:
-        t.add("(the scoring mode needs whole sentences: both rows ran the packed path)", "")
+        t.add("(the mode needs whole sentences: the KV-cache row ran the packed path)", "")
     rate = gflops * 1e9
     prefix_bound = 2 * params * tok["prefix"] / rate
     t.add(
@@ -391,11 +405,11 @@ def decision_rows(
         ms(prefix_bound),
         f"{p50['new'] / prefix_bound:.2f}x the bound",
     )
-    fed_bound = 2 * params * tok["prefix_cache"] / rate
+    fed_bound = 2 * params * tok["packed"] / rate
     t.add(
-        f"decision, new path (p50) vs the tokens it feeds ({tok['prefix_cache']:.0f})",
+        f"decision, new path (p50) vs the tokens it feeds ({tok['packed']:.0f})",
         ms(p50["new"]),
-        f"same rate; old path feeds {tok['packed']:.0f} tokens",
+        f"same rate; old path feeds {tok['packed_old']:.0f} tokens",
         ms(fed_bound),
         f"{p50['new'] / fed_bound:.2f}x the bound",
     )

@@ -68,6 +68,9 @@ def test_backend_uses_the_prefix_cache_only_without_totals(tiny_gpt2, monkeypatc
     backend = HFBackend("tiny", model=tiny_gpt2[0], tokenizer=tiny_gpt2[1], torch_threads=1)
     backend.load()
     backend.need_totals = False
+    backend.score([room_prompt(("bed",), "bedroom")])
+    assert calls == []  # off by default: the packed path
+    backend.prefix_cache = True
     (score,) = backend.score([room_prompt(("bed",), "bedroom")])
     assert calls == ["cache"] and math.isnan(score.total_logprob)
     backend.need_totals = True  # sentence_mean: the packed path, whole-sentence sums
@@ -75,7 +78,7 @@ def test_backend_uses_the_prefix_cache_only_without_totals(tiny_gpt2, monkeypatc
     assert calls == ["cache"] and math.isfinite(score.total_logprob)
 
 
-def _distributions(tiny_gpt2, prefix_cache: bool) -> list[list[float]]:
+def _distributions(tiny_gpt2, prefix_cache: bool, feed_last: bool = False) -> list[list[float]]:
     from room_reasoner.runtime.assemble import build_reasoner
 
     backend = HFBackend(
@@ -86,6 +89,7 @@ def _distributions(tiny_gpt2, prefix_cache: bool) -> list[list[float]]:
         prefix_cache=prefix_cache,
     )
     backend.load()
+    backend.feed_last = feed_last
     engine = build_reasoner(Settings(scoring="calibrated"), backend)
     try:
         return [list(d) for d in engine.posteriors("room", OBJECTS, DEFAULT_ROOMS)]
@@ -94,10 +98,10 @@ def _distributions(tiny_gpt2, prefix_cache: bool) -> list[list[float]]:
 
 
 def test_service_distributions_are_unchanged(tiny_gpt2) -> None:
-    fast = _distributions(tiny_gpt2, prefix_cache=True)
-    ref = _distributions(tiny_gpt2, prefix_cache=False)
-    for a, b in zip(fast, ref, strict=True):
-        assert a == pytest.approx(b, abs=1e-5)
+    ref = _distributions(tiny_gpt2, prefix_cache=False, feed_last=True)  # the path before
+    for fast in (_distributions(tiny_gpt2, False), _distributions(tiny_gpt2, True)):
+        for a, b in zip(fast, ref, strict=True):
+            assert a == pytest.approx(b, abs=1e-5)
 
 
 @pytest.mark.slow

@@ -97,7 +97,7 @@ class HFBackend(ScoringBackend):
         torch_threads: int | None = None,
         revision: str | None = None,
         packed: bool = True,
-        prefix_cache: bool = True,
+        prefix_cache: bool = False,
         int8: bool = False,
     ) -> None:
         self._model_id = model_id
@@ -111,7 +111,8 @@ class HFBackend(ScoringBackend):
         # packed: shared prefixes run once (lm_scoring.score_prompts_packed); else one row each.
         self.packed = packed
         # prefix_cache: continuation-only scores (need_totals False) from one prefix pass and
-        # one step on its KV cache (lm_prefix_cache); the same numbers as packed, less work.
+        # one step on its KV cache (lm_prefix_cache): the same numbers and tokens as packed, but
+        # two thinner passes; measured no faster on the CPU (README "Speed"), so off.
         self.prefix_cache = prefix_cache
         # feed_last: the packed path also feeds each continuation's last token (the path
         # before; benchmarks only).
