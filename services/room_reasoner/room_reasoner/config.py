@@ -93,9 +93,6 @@ class Settings:
     api_key: str | None = field(default=None, repr=False)
     rate_limit_rps: float = DEFAULT_RATE_LIMIT_RPS
     rate_limit_burst: int = DEFAULT_RATE_LIMIT_BURST
-    # hf/packaged on the CPU: int8 dynamic quantisation of the LM's Linear layers (HRO_INT8,
-    # --int8; README "Speed": faster, scores no longer equal the fp32 model's). Off by default.
-    int8: bool = False
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -107,10 +104,6 @@ class Settings:
         for name in ("cache_size", "max_batch_sentences", "max_queue"):
             if getattr(self, name) < 1:
                 raise SettingsError(f"{name} must be >= 1, got {getattr(self, name)}")
-        if self.int8 and self.device != "cpu":
-            raise SettingsError(
-                f"int8 needs device cpu (dynamic quantisation), got {self.device!r}"
-            )
         if self.torch_threads < 0:
             raise SettingsError(f"torch_threads must be >= 0, got {self.torch_threads}")
         if self.rate_limit_rps < 0 or self.rate_limit_burst < 1:

@@ -112,28 +112,6 @@ def test_prefix_cache_equals_packed_on_smollm2(packaged_backend) -> None:
     assert_same(score_prompts_prefix_cache(model, tok, prompts(), 256, gather_head=gather), ref)
 
 
-def test_int8_backend_quantises_a_copy_and_says_so(tiny_gpt2) -> None:
-    import torch
-
-    from room_reasoner.config import SettingsError
-
-    model, tok = tiny_gpt2
-    ref = HFBackend("tiny", model=model, tokenizer=tok, torch_threads=1)
-    ref.load()
-    ref.need_totals = False
-    q = HFBackend("tiny", model=model, tokenizer=tok, torch_threads=1, int8=True)
-    q.load()
-    q.need_totals = False
-    assert isinstance(q.model.lm_head, torch.ao.nn.quantized.dynamic.Linear)
-    assert isinstance(model.lm_head, torch.nn.Linear)  # the caller's model is untouched
-    assert q.info()["dtype"].startswith("int8")
-    a, b = ref.score(prompts()), q.score(prompts())
-    diffs = [abs(x.cont_logprob - y.cont_logprob) for x, y in zip(a, b, strict=True)]
-    assert 0 < max(diffs) < 0.5  # quantised: close, not equal
-    with pytest.raises(SettingsError, match="int8 needs device cpu"):
-        Settings(int8=True, device="cuda")
-
-
 @pytest.mark.parametrize("totals", [True, False])
 def test_packed_rows_without_last_tokens_equal_the_old_rows(tiny_gpt2, totals) -> None:
     model, tok = tiny_gpt2

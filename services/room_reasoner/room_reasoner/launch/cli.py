@@ -41,12 +41,6 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         help="requests per second per client IP (default 50; 0 = off; HRO_RATE_LIMIT_RPS)",
     )
-    serve.add_argument(
-        "--int8",
-        action="store_const",
-        const=True,
-        help="hf/packaged: int8 dynamic quantisation of the Linear layers (HRO_INT8)",
-    )
     serve.add_argument("--log-level", default="info", choices=["debug", "info", "warning"])
     return parser
 
@@ -68,7 +62,6 @@ def main(argv: list[str] | None = None) -> int:
             device=args.device,
             api_key=args.api_key,
             rate_limit_rps=args.rate_limit,
-            int8=args.int8,
         )
     except SettingsError as exc:
         print(f"hro-reasoner: {exc}", file=sys.stderr)

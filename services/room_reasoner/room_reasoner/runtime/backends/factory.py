@@ -22,7 +22,6 @@ def build_backend(settings: Settings) -> ScoringBackend:
     """
     threads = settings.resolved_torch_threads()
     batch = settings.max_batch_sentences
-    int8 = settings.int8
     if settings.backend == "auto":
         model = settings.model or REFERENCE_MODEL
         if in_local_hf_cache(model):
@@ -33,23 +32,14 @@ def build_backend(settings: Settings) -> ScoringBackend:
                 max_batch=batch,
                 local_files_only=True,
                 torch_threads=threads,
-                int8=int8,
             )
         log.info("backend auto: %s not in the local cache; using the packaged model", model)
         return PackagedBackend(
-            settings.cache_dir,
-            device=settings.device,
-            max_batch=batch,
-            torch_threads=threads,
-            int8=int8,
+            settings.cache_dir, device=settings.device, max_batch=batch, torch_threads=threads
         )
     if settings.backend == "packaged":
         return PackagedBackend(
-            settings.cache_dir,
-            device=settings.device,
-            max_batch=batch,
-            torch_threads=threads,
-            int8=int8,
+            settings.cache_dir, device=settings.device, max_batch=batch, torch_threads=threads
         )
     if settings.backend == "hf":
         model = settings.model or REFERENCE_MODEL
@@ -59,7 +49,6 @@ def build_backend(settings: Settings) -> ScoringBackend:
             max_batch=batch,
             local_files_only=not settings.allow_download or in_local_hf_cache(model),
             torch_threads=threads,
-            int8=int8,
         )
     if settings.backend == "openai":
         if not settings.model:

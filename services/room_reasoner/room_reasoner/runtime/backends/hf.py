@@ -59,22 +59,6 @@ def head_split_matches(model: Any, device: str = "cpu") -> bool:
     )
 
 
-def quantize_int8(model: Any) -> Any:
-    """`model` with every nn.Linear replaced by its int8 dynamically quantised form (weights
-    int8 per tensor, activations quantised per call; CPU only), as a copy: the given model is
-    left as it is. The embedding stays fp32; GPT-2's Conv1D layers are not nn.Linear (only its
-    head is quantised)."""
-    import warnings
-
-    from torch.ao.quantization import quantize_dynamic
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # torch's deprecation notice of quantised tensors
-        return quantize_dynamic(  # type: ignore[no-untyped-call]
-            model, {torch.nn.Linear}, dtype=torch.qint8, inplace=False
-        )
-
-
 def set_torch_threads(threads: int) -> None:
     if torch.get_num_threads() != threads:
         torch.set_num_threads(threads)
@@ -98,7 +82,6 @@ class HFBackend(ScoringBackend):
         revision: str | None = None,
         packed: bool = True,
         prefix_cache: bool = False,
-        int8: bool = False,
     ) -> None:
         self._model_id = model_id
         self.model = model
@@ -117,8 +100,6 @@ class HFBackend(ScoringBackend):
         # feed_last: the packed path also feeds each continuation's last token (the path
         # before; benchmarks only).
         self.feed_last = False
-        # int8: the Linear layers dynamically quantised at load() (quantize_int8).
-        self.int8 = int8
         # gather_head: the LM head runs only on the scored positions (lm_scoring.split_lm); set
         # at load() after a check that it reproduces the model's own logits.
         self.gather_head = False
@@ -135,8 +116,6 @@ class HFBackend(ScoringBackend):
             if self.model is None or self.tokenizer is None:
                 self._load_pretrained()
             self.model.eval()
-            if self.int8:
-                self.model = quantize_int8(self.model)
             if self.revision is None:
                 self.revision = getattr(self.model.config, "_commit_hash", None)
             self.gather_head = head_split_matches(self.model, self.device)
@@ -190,8 +169,6 @@ class HFBackend(ScoringBackend):
 
     def info(self) -> dict[str, Any]:
         dtype = str(next(self.model.parameters()).dtype) if self.model is not None else None
-        if dtype and self.int8:
-            dtype = "int8 (dynamic, Linear layers)"
         return {
             "revision": self.revision,
             "dtype": dtype.replace("torch.", "") if dtype else None,

@@ -86,7 +86,6 @@ class PackagedBackend(HFBackend):
         device: str = "cpu",
         max_batch: int = DEFAULT_MAX_BATCH_SENTENCES,
         torch_threads: int | None = None,
-        int8: bool = False,
     ) -> None:
         super().__init__(
             MODEL_NAME,
@@ -94,7 +93,6 @@ class PackagedBackend(HFBackend):
             max_batch=max_batch,
             local_files_only=True,
             torch_threads=torch_threads,
-            int8=int8,
         )
         self.cache_dir = cache_dir
         self.folder: Path | None = None
