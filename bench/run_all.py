@@ -59,6 +59,8 @@ SCORING_ROUNDS = 7
 LM_SCORING = "calibrated"
 # Cache-cold requests per path in the decision-latency rows (interleaved old / new).
 DECISION_ROUNDS = 20
+# Matmuls per rate sample taken between decision rounds (best of them).
+RATE_SAMPLE_REPS = 3
 # Steps of each agent run in the scipy / OpenCV morphology comparison (2 rounds each).
 MORPHOLOGY_STEPS = 100
 # Simulator frames timed (160 x 120).
@@ -83,7 +85,9 @@ def matmul_gflops(n: int = MATMUL_N, reps: int = MATMUL_REPS, threads: int = 1) 
 def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict[str, Any]:
     """Seconds per cache-cold 4-frontier request through the service with the old LM path
     (HFBackend.prefix_cache off: packed rows) and the new (on), interleaved; and the mean
-    tokens of the prompts the service scored per request (bench_lm_paths.token_counts)."""
+    tokens of the prompts the service scored per request (bench_lm_paths.token_counts); and
+    the best 1-thread matmul rate sampled after every round (GFLOP/s: on a shared machine the
+    load changes within seconds, one sample at the start can miss the rate the rounds had)."""
     from room_reasoner.runtime.backends import hf
 
     backend = bench_reasoner.lm_backend(svc)
@@ -101,6 +105,7 @@ def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict
 
     times: dict[str, list[float]] = {"old": [], "new": [], "kv": []}
     counts: list[dict[str, int]] = []
+    rates: list[float] = []
     try:
         for name, fn in real.items():
             setattr(hf, name, recorder(fn))
@@ -120,13 +125,19 @@ def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict
                 times[name].append(bench_reasoner.timed(lambda b=body: svc.room_distribution(b)))
                 prompts = [p for call in seen for p in call]
                 counts.append(bench_lm_paths.token_counts(prompts, backend.tokenizer))
+            rates.append(matmul_gflops(reps=RATE_SAMPLE_REPS, threads=1))
     finally:
         for name, fn in real.items():
             setattr(hf, name, fn)
         backend.prefix_cache = False
         backend.feed_last = False
     tokens = {k: statistics.fmean(c[k] for c in counts) for k in counts[0]}
-    return {"times": times, "tokens": tokens, "mode_uses_cache": not backend.need_totals}
+    return {
+        "times": times,
+        "tokens": tokens,
+        "mode_uses_cache": not backend.need_totals,
+        "gflops": max(rates),
+    }
 
 
 def embedding_latency(settings: Settings, reqs: Any, rounds: int) -> dict[str, float] | None:
@@ -272,7 +283,7 @@ def main() -> int:
     morph = bench_agent.morphology_comparison(MORPHOLOGY_STEPS)
 
     t = Table()
-    decision_rows(t, dec, params, gflops, emb)
+    decision_rows(t, dec, params, max(gflops, dec["gflops"]), emb)
     n = bench_reasoner.CLIENTS
     t.add(
         "4-frontier request, service (packed)",
@@ -401,7 +412,7 @@ def decision_rows(
     t.add(
         f"decision, new path (p50) vs reading the prefixes once ({tok['prefix']:.0f} tokens)",
         ms(p50["new"]),
-        f"2 x {params / 1e6:.1f}M params x tokens at {gflops:.0f} GFLOP/s (1 thread)",
+        f"2 x {params / 1e6:.1f}M params x tokens at {gflops:.0f} GFLOP/s (1 thread, best)",
         ms(prefix_bound),
         f"{p50['new'] / prefix_bound:.2f}x the bound",
     )
