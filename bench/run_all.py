@@ -4,10 +4,11 @@
 
 Rows (each measured in this run, on this machine):
 - the decision (bench_lm_paths and this file's `decision_latency`): one cache-cold 4-frontier
-  request through the service, p50 / p95, the old LM path (packed rows: each prefix, then all
-  continuation tokens) vs the new (one pass over the prefixes, one step on their KV cache),
-  interleaved; the new path against the bound of reading the prompts' prefixes once and against
-  the bound of the tokens it feeds (2 x parameters x tokens at the 1-thread fp32 matmul rate
+  request through the service, p50 / p95, the old LM path (packed rows: each prefix, then every
+  continuation token) vs the new (the same rows without each continuation's last token) and vs
+  lm_prefix_cache (one pass over the prefixes, one step on their KV cache), interleaved; the
+  new path against the bound of reading the prompts' prefixes once and against the bound of
+  the tokens it feeds (2 x parameters x tokens at the 1-thread fp32 matmul rate
   measured here); the embedding backend's request when the service has one;
 - reasoner (bench_reasoner.measure, packaged SmolLM2 in-process through ReasonerService):
   the service's packed request vs the same sentences batched unpacked and one at a time,
@@ -58,6 +59,8 @@ SCORING_ROUNDS = 7
 LM_SCORING = "calibrated"
 # Cache-cold requests per path in the decision-latency rows (interleaved old / new).
 DECISION_ROUNDS = 20
+# Matmuls per rate sample taken between decision rounds (best of them).
+RATE_SAMPLE_REPS = 3
 # Steps of each agent run in the scipy / OpenCV morphology comparison (2 rounds each).
 MORPHOLOGY_STEPS = 100
 # Simulator frames timed (160 x 120).
@@ -82,7 +85,9 @@ def matmul_gflops(n: int = MATMUL_N, reps: int = MATMUL_REPS, threads: int = 1) 
 def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict[str, Any]:
     """Seconds per cache-cold 4-frontier request through the service with the old LM path
     (HFBackend.prefix_cache off: packed rows) and the new (on), interleaved; and the mean
-    tokens of the prompts the service scored per request (bench_lm_paths.token_counts)."""
+    tokens of the prompts the service scored per request (bench_lm_paths.token_counts); and
+    the best 1-thread matmul rate sampled after every round (GFLOP/s: on a shared machine the
+    load changes within seconds, one sample at the start can miss the rate the rounds had)."""
     from room_reasoner.runtime.backends import hf
 
     backend = bench_reasoner.lm_backend(svc)
@@ -98,28 +103,41 @@ def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict
 
         return scored
 
-    times: dict[str, list[float]] = {"old": [], "new": []}
+    times: dict[str, list[float]] = {"old": [], "new": [], "kv": []}
     counts: list[dict[str, int]] = []
+    rates: list[float] = []
     try:
         for name, fn in real.items():
             setattr(hf, name, recorder(fn))
         svc.room_distribution(reqs.body())  # content-free scores cached, as in a running agent
         for _ in range(rounds):
-            for name, on in (("old", False), ("new", True)):
-                backend.prefix_cache = on
-                backend.feed_last = not on
+            # old: packed rows feeding every token; new: without each continuation's last
+            # token (the default); kv: lm_prefix_cache (prefix pass + a step on its KV cache)
+            for name, kv, last in (
+                ("old", False, True),
+                ("new", False, False),
+                ("kv", True, False),
+            ):
+                backend.prefix_cache = kv
+                backend.feed_last = last
                 body = reqs.body()
                 seen.clear()
                 times[name].append(bench_reasoner.timed(lambda b=body: svc.room_distribution(b)))
                 prompts = [p for call in seen for p in call]
                 counts.append(bench_lm_paths.token_counts(prompts, backend.tokenizer))
+            rates.append(matmul_gflops(reps=RATE_SAMPLE_REPS, threads=1))
     finally:
         for name, fn in real.items():
             setattr(hf, name, fn)
-        backend.prefix_cache = True
+        backend.prefix_cache = False
         backend.feed_last = False
     tokens = {k: statistics.fmean(c[k] for c in counts) for k in counts[0]}
-    return {"times": times, "tokens": tokens, "mode_uses_cache": not backend.need_totals}
+    return {
+        "times": times,
+        "tokens": tokens,
+        "mode_uses_cache": not backend.need_totals,
+        "gflops": max(rates),
+    }
 
 
 def embedding_latency(settings: Settings, reqs: Any, rounds: int) -> dict[str, float] | None:
@@ -265,7 +283,7 @@ def main() -> int:
     morph = bench_agent.morphology_comparison(MORPHOLOGY_STEPS)
 
     t = Table()
-    decision_rows(t, dec, params, gflops, emb)
+    decision_rows(t, dec, params, max(gflops, dec["gflops"]), emb)
     n = bench_reasoner.CLIENTS
     t.add(
         "4-frontier request, service (packed)",
@@ -369,7 +387,7 @@ def decision_rows(
     t.add(
         f"decision, 4 frontiers, new path (p50, {len(new)} cold requests)",
         ms(p50["new"]),
-        "old path (packed rows), p50",
+        "old path (packed rows, every token fed), p50",
         ms(p50["old"]),
         faster(p50["old"], p50["new"]),
     )
@@ -380,22 +398,29 @@ def decision_rows(
         ms(p95["old"]),
         faster(p95["old"], p95["new"]),
     )
+    t.add(
+        "decision, prefix pass + KV-cache step (p50 / p95)",
+        f"{ms(p50['kv'])} / {ms(p95['kv'])}",
+        "old path, p50",
+        ms(p50["old"]),
+        faster(p50["old"], p50["kv"]),
+    )
     if not dec["mode_uses_cache"]:
-        t.add("(the scoring mode needs whole sentences: both rows ran the packed path)", "")
+        t.add("(the mode needs whole sentences: the KV-cache row ran the packed path)", "")
     rate = gflops * 1e9
     prefix_bound = 2 * params * tok["prefix"] / rate
     t.add(
         f"decision, new path (p50) vs reading the prefixes once ({tok['prefix']:.0f} tokens)",
         ms(p50["new"]),
-        f"2 x {params / 1e6:.1f}M params x tokens at {gflops:.0f} GFLOP/s (1 thread)",
+        f"2 x {params / 1e6:.1f}M params x tokens at {gflops:.0f} GFLOP/s (1 thread, best)",
         ms(prefix_bound),
         f"{p50['new'] / prefix_bound:.2f}x the bound",
     )
-    fed_bound = 2 * params * tok["prefix_cache"] / rate
+    fed_bound = 2 * params * tok["packed"] / rate
     t.add(
-        f"decision, new path (p50) vs the tokens it feeds ({tok['prefix_cache']:.0f})",
+        f"decision, new path (p50) vs the tokens it feeds ({tok['packed']:.0f})",
         ms(p50["new"]),
-        f"same rate; old path feeds {tok['packed']:.0f} tokens",
+        f"same rate; old path feeds {tok['packed_old']:.0f} tokens",
         ms(fed_bound),
         f"{p50['new'] / fed_bound:.2f}x the bound",
     )

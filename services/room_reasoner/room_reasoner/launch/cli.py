@@ -47,12 +47,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="M(target) from the LM for every target, the knowledge base unused "
         "(HRO_KNOWLEDGE_BASE=off)",
     )
-    serve.add_argument(
-        "--int8",
-        action="store_const",
-        const=True,
-        help="hf/packaged: int8 dynamic quantisation of the Linear layers (HRO_INT8)",
-    )
     serve.add_argument("--log-level", default="info", choices=["debug", "info", "warning"])
     return parser
 
@@ -68,7 +62,6 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
         api_key=args.api_key,
         rate_limit_rps=args.rate_limit,
         knowledge_base=False if args.no_knowledge_base else None,
-        int8=args.int8,
     )
 
 
