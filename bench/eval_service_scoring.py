@@ -258,7 +258,7 @@ def markdown(sets: list[RoomSet], acc: dict[str, Any], timing: dict[str, Any] | 
             ("emb_warm", "embedding, vectors warm"),
             ("emb_cold", "embedding, every text new"),
         ):
-            lines.append(f"| {what} | {med[key]:.1f} | {med[key] / med['calibrated']:.3f} |")
+            lines.append(f"| {what} | {med[key]:.1f} | {med[key] / med['calibrated']:.4f} |")
     return "\n".join(lines) + "\n"
 
 
