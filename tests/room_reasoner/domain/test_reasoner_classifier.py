@@ -12,6 +12,7 @@ import pytest
 
 from room_reasoner.config import DEFAULT_GOALS, DEFAULT_ROOMS
 from room_reasoner.domain.classifier import Query, RoomClassifier, ServedBy, Subject
+from room_reasoner.domain.equations import target_rooms_from_lm
 from room_reasoner.domain.knowledge_base import load_default_kb
 from room_reasoner.domain.reasoner import Reasoner
 from room_reasoner.domain.schemas import AffinityRequest, RoomDistributionRequest
@@ -83,7 +84,12 @@ def test_affinity_uses_the_classifier_for_unknown_targets(setup) -> None:
     body = {"target": "bathroom scale", "frontiers": [{"objects": ["bath towel"]}]}
     out = reasoner.affinity(AffinityRequest.model_validate(body))
     assert out.target_rooms_source == "language_model"  # the KB has no "bathroom scale"
-    assert out.target_rooms == ["bathroom"]  # "A bathroom scale ... bathroom": one word shared
+    # "bathroom scale" shares one word with "bathroom" (score 1, the others 0): M(target) is
+    # every room within KB_FALLBACK_RATIO of the best (e^-1 = 0.37 >= 0.2: all of them)
+    scores = [1.0 if r == "bathroom" else 0.0 for r in DEFAULT_ROOMS]
+    want = target_rooms_from_lm(softmax(scores), DEFAULT_ROOMS)
+    assert out.target_rooms == list(want) and "bathroom" in want
+    assert target_rooms_from_lm(softmax(scores), DEFAULT_ROOMS, ratio=0.5) == ("bathroom",)
     assert [c[0] for c in classifier.calls] == ["target", "room"]
     bathroom = DEFAULT_ROOMS.index("bathroom")
     assert out.affinities == [out.distributions[0][bathroom]]

@@ -65,8 +65,11 @@ def test_target_rooms_from_kb_keep_the_candidate_order() -> None:
 
 def test_target_rooms_from_lm_keep_rooms_near_the_best() -> None:
     # ratio 0.5 of the best 0.5: 0.25 is kept (boundary included), 0.2499 is not
-    assert target_rooms_from_lm([0.5, 0.25, 0.25], ROOMS) == ROOMS
-    assert target_rooms_from_lm([0.5002, 0.2499, 0.2499], ROOMS) == ("living room",)
+    assert target_rooms_from_lm([0.5, 0.25, 0.25], ROOMS, ratio=0.5) == ROOMS
+    assert target_rooms_from_lm([0.5002, 0.2499, 0.2499], ROOMS, ratio=0.5) == ("living room",)
+    # the default KB_FALLBACK_RATIO = 0.2 (bench/eval_target_rooms.py): 0.1 of 0.5 is kept
+    assert target_rooms_from_lm([0.5, 0.4, 0.1], ROOMS) == ROOMS
+    assert target_rooms_from_lm([0.5, 0.4001, 0.0999], ROOMS) == ROOMS[:2]
     assert target_rooms_from_lm([0.2, 0.5, 0.3], ROOMS, ratio=0.6) == ("bedroom", "bathroom")
 
 

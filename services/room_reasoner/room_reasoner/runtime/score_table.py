@@ -28,6 +28,8 @@ log = logging.getLogger(__name__)
 
 # Bumped when the meaning of a stored number changes (old files are then ignored).
 TABLE_VERSION = 1
+# Permissions of a table file (readable by other users of a shared cache, like the models).
+TABLE_FILE_MODE = 0o644
 # Characters of the hex key in the file name.
 KEY_CHARS = 16
 
@@ -122,6 +124,7 @@ class ScoreTable:
             fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
             with os.fdopen(fd, "w") as fh:
                 json.dump(body, fh)
+            os.chmod(tmp, TABLE_FILE_MODE)  # mkstemp makes it owner-only
             os.replace(tmp, path)
         except OSError as exc:  # a read-only cache dir: keep serving from memory
             log.warning("cannot write score table %s (%s); kept in memory only", path, exc)
