@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from nav_agent.eval.category_report import (
+    all_pairs,
     category_rows,
     common_keys,
     paired_rows,
@@ -75,6 +76,13 @@ def markdown(result: dict[str, Any], labels: list[str], baseline: str) -> str:
         "|---|---|---:|---:|---:|",
     ]
     rows = result["paired"]
+    for sr, spl in zip(result["all_pairs"][0::2], result["all_pairs"][1::2], strict=True):
+        if sr["policy_b"] != baseline and sr["policy_a"] != baseline:
+            lines.append(
+                f"| {sr['policy_a']} - {sr['policy_b']} | all | {sr['n']} | "
+                f"{pct(sr['mean'])} [{pct(sr['lo'])}, {pct(sr['hi'])}] | "
+                f"{pct(spl['mean'])} [{pct(spl['lo'])}, {pct(spl['hi'])}] |"
+            )
     for sr, spl in zip(rows[0::2], rows[1::2], strict=True):
         lines.append(
             f"| {sr['policy_a']} | {sr['category']} | {sr['n']} | "
@@ -139,6 +147,7 @@ def main() -> int:
         "per_category": per_cat,
         "overall": total,
         "paired": paired_rows(runs, args.baseline, keys),
+        "all_pairs": all_pairs(runs, keys),
         "houses": sorted(s.name for s in used),
         "target_rooms": target_room_check(used, sources),
     }

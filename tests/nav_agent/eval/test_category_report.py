@@ -8,6 +8,7 @@ import pytest
 
 from nav_agent.categories import load_categories
 from nav_agent.eval.category_report import (
+    all_pairs,
     category_rows,
     common_keys,
     instance_rooms,
@@ -48,6 +49,9 @@ def test_rows_and_paired_differences_use_common_episodes_only():
     assert paired[("sink", "spl")]["mean"] == pytest.approx(0.5)
     assert paired[("book", "spl")]["mean"] == pytest.approx(-0.5)
     assert paired[("sink", "sr")]["lo"] <= 0.5 <= paired[("sink", "sr")]["hi"]
+    pairs = {(p["policy_a"], p["policy_b"], p["metric"]): p for p in all_pairs(runs, keys)}
+    assert set(pairs) == {("nearest", "hro", "sr"), ("nearest", "hro", "spl")}
+    assert pairs[("nearest", "hro", "spl")]["mean"] == pytest.approx((-0.8 - 0.2 + 0.5) / 3)
 
 
 def test_per_category_markdown_has_a_row_per_category():

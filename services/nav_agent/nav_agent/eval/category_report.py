@@ -176,3 +176,18 @@ def per_category_markdown(summaries: Mapping[str, Mapping[str, Any]]) -> str:
             )
         lines.append(f"| {cat} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def all_pairs(runs: Runs, keys: set[EpisodeKey]) -> list[dict[str, Any]]:
+    """Paired SR and SPL differences over all common episodes for every pair of runs (a, b)
+    with a listed after b (e.g. LM-only M(target) against the knowledge base)."""
+    labels = list(runs)
+    by_label = {lab: {r.key: r for r in runs[lab] if r.key in keys} for lab in labels}
+    out = []
+    for i, a in enumerate(labels):
+        for b in labels[:i]:
+            for metric in ("sr", "spl"):
+                xa = {k: _metric(r, metric) for k, r in by_label[a].items()}
+                xb = {k: _metric(r, metric) for k, r in by_label[b].items()}
+                out.append(paired_difference(metric, xa, xb, a, b).to_json())
+    return out
