@@ -110,6 +110,10 @@ MODE_SCORE_FACTOR = {
     "room_mean": lambda n: 1.0,
     "room_loglik": lambda n: float(n),
     "calibrated": lambda n: 2.0 * n,
+    # object_nb: a log-softmax of one object's row moves by <= 2 n tol (the entry and the
+    # normaliser); the rooms' score sums <= 12 of them times OBJECT_NB_SCALE = 0.0686, i.e.
+    # <= 1.65 n tol, so the target query's unscaled row (2 n tol) bounds both.
+    "object_nb": lambda n: 2.0 * n,
 }
 
 # ---------------------------------------------------------------------------- fixed cases

@@ -202,6 +202,7 @@ def test_tolerance_per_mode() -> None:
     assert cv.prob_tolerance("room_mean", n) == pytest.approx(tol / 2)
     assert cv.prob_tolerance("room_loglik", n) == pytest.approx(n * tol / 2)
     assert cv.prob_tolerance("calibrated", n) == pytest.approx(n * tol)
+    assert cv.prob_tolerance("object_nb", n) == pytest.approx(n * tol)
     assert set(cv.MODE_SCORE_FACTOR) == set(cv.SCORING_MODES)
 
 
