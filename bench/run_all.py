@@ -143,11 +143,14 @@ def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict
 def embedding_latency(settings: Settings, reqs: Any, rounds: int) -> dict[str, float] | None:
     """p50 / p95 (s) of a cache-cold request on the embedding backend, None when the service
     has none (this branch predates it)."""
-    from room_reasoner.config import BACKENDS
+    from room_reasoner import config
 
-    if "embedding" not in BACKENDS:
+    if "embedding" not in config.BACKENDS:
         return None
-    svc, _ = bench_reasoner.start_service(settings.with_overrides(backend="embedding"))
+    # the embedding backend serves only the modes it has scores for (object_nb)
+    modes = getattr(config, "EMBEDDING_SCORING_MODES", (settings.scoring,))
+    embedding = settings.with_overrides(backend="embedding", scoring=modes[0])
+    svc, _ = bench_reasoner.start_service(embedding)
     try:
         svc.room_distribution(reqs.body())
         v = [
