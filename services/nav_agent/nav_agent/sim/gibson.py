@@ -110,7 +110,8 @@ def _floor_map(
 def support_cells(objects: np.ndarray, traversable: np.ndarray, res: float) -> np.ndarray:
     """Unlabelled non-floor cells between each object (8-connected component of ``objects``)
     and the traversable map: ``d_object + d_floor <= gap + SUPPORT_SLACK_CELLS`` with gap the
-    component's distance to the floor, for components 0 < gap <= ``SUPPORT_MAX_GAP_M``."""
+    component's distance to the floor, for components with gap <= ``SUPPORT_MAX_GAP_M`` (a
+    component touching the floor still gets the slits of up to ``SUPPORT_SLACK_CELLS``)."""
     d_floor = ndimage.distance_transform_edt(~traversable)
     dark = ~traversable & ~objects
     support = np.zeros(objects.shape, dtype=bool)
@@ -121,7 +122,7 @@ def support_cells(objects: np.ndarray, traversable: np.ndarray, res: float) -> n
             continue
         comp = lab[box] == k
         gap = float(d_floor[box][comp].min())
-        if gap <= 0.0 or gap > max_gap:
+        if gap > max_gap:  # gap 0 (touching the floor somewhere) still fills narrow slits
             continue
         pad = int(np.ceil(gap + SUPPORT_SLACK_CELLS)) + 1
         r0, c0 = max(0, box[0].start - pad), max(0, box[1].start - pad)
