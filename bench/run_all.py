@@ -4,10 +4,11 @@
 
 Rows (each measured in this run, on this machine):
 - the decision (bench_lm_paths and this file's `decision_latency`): one cache-cold 4-frontier
-  request through the service, p50 / p95, the old LM path (packed rows: each prefix, then all
-  continuation tokens) vs the new (one pass over the prefixes, one step on their KV cache),
-  interleaved; the new path against the bound of reading the prompts' prefixes once and against
-  the bound of the tokens it feeds (2 x parameters x tokens at the 1-thread fp32 matmul rate
+  request through the service, p50 / p95, the old LM path (packed rows: each prefix, then every
+  continuation token) vs the new (the same rows without each continuation's last token) and vs
+  lm_prefix_cache (one pass over the prefixes, one step on their KV cache), interleaved; the
+  new path against the bound of reading the prompts' prefixes once and against the bound of
+  the tokens it feeds (2 x parameters x tokens at the 1-thread fp32 matmul rate
   measured here); the embedding backend's request when the service has one;
 - reasoner (bench_reasoner.measure, packaged SmolLM2 in-process through ReasonerService):
   the service's packed request vs the same sentences batched unpacked and one at a time,
@@ -54,8 +55,12 @@ MATMUL_N = 1024
 MATMUL_REPS = 10
 # Rounds of the before/after scoring comparison (interleaved, medians).
 SCORING_ROUNDS = 7
+# Scoring mode of the reasoner rows (see --scoring).
+LM_SCORING = "calibrated"
 # Cache-cold requests per path in the decision-latency rows (interleaved old / new).
 DECISION_ROUNDS = 20
+# Matmuls per rate sample taken between decision rounds (best of them).
+RATE_SAMPLE_REPS = 3
 # Steps of each agent run in the scipy / OpenCV morphology comparison (2 rounds each).
 MORPHOLOGY_STEPS = 100
 # Simulator frames timed (160 x 120).
@@ -80,43 +85,72 @@ def matmul_gflops(n: int = MATMUL_N, reps: int = MATMUL_REPS, threads: int = 1) 
 def decision_latency(svc: Any, reqs: Any, rounds: int = DECISION_ROUNDS) -> dict[str, Any]:
     """Seconds per cache-cold 4-frontier request through the service with the old LM path
     (HFBackend.prefix_cache off: packed rows) and the new (on), interleaved; and the mean
-    tokens of the prompts the service scored per request (bench_lm_paths.token_counts)."""
+    tokens of the prompts the service scored per request (bench_lm_paths.token_counts); and
+    the best 1-thread matmul rate sampled after every round (GFLOP/s: on a shared machine the
+    load changes within seconds, one sample at the start can miss the rate the rounds had)."""
+    from room_reasoner.runtime.backends import hf
+
     backend = bench_reasoner.lm_backend(svc)
     seen: list[Any] = []
-    score = backend.score
+    real = {
+        name: getattr(hf, name) for name in ("score_prompts_prefix_cache", "score_prompts_packed")
+    }
 
-    def recording(prompts: Any) -> Any:
-        seen.append(list(prompts))
-        return score(prompts)
+    def recorder(fn: Any) -> Any:
+        def scored(model: Any, tok: Any, prompts: Any, *args: Any, **kwargs: Any) -> Any:
+            seen.append(list(prompts))
+            return fn(model, tok, prompts, *args, **kwargs)
 
-    backend.score = recording  # type: ignore[method-assign]
-    times: dict[str, list[float]] = {"old": [], "new": []}
+        return scored
+
+    times: dict[str, list[float]] = {"old": [], "new": [], "kv": []}
     counts: list[dict[str, int]] = []
+    rates: list[float] = []
     try:
+        for name, fn in real.items():
+            setattr(hf, name, recorder(fn))
         svc.room_distribution(reqs.body())  # content-free scores cached, as in a running agent
         for _ in range(rounds):
-            for name, on in (("old", False), ("new", True)):
-                backend.prefix_cache = on
+            # old: packed rows feeding every token; new: without each continuation's last
+            # token (the default); kv: lm_prefix_cache (prefix pass + a step on its KV cache)
+            for name, kv, last in (
+                ("old", False, True),
+                ("new", False, False),
+                ("kv", True, False),
+            ):
+                backend.prefix_cache = kv
+                backend.feed_last = last
                 body = reqs.body()
                 seen.clear()
                 times[name].append(bench_reasoner.timed(lambda b=body: svc.room_distribution(b)))
                 prompts = [p for call in seen for p in call]
                 counts.append(bench_lm_paths.token_counts(prompts, backend.tokenizer))
+            rates.append(matmul_gflops(reps=RATE_SAMPLE_REPS, threads=1))
     finally:
-        backend.score = score  # type: ignore[method-assign]
-        backend.prefix_cache = True
+        for name, fn in real.items():
+            setattr(hf, name, fn)
+        backend.prefix_cache = False
+        backend.feed_last = False
     tokens = {k: statistics.fmean(c[k] for c in counts) for k in counts[0]}
-    return {"times": times, "tokens": tokens, "mode_uses_cache": not backend.need_totals}
+    return {
+        "times": times,
+        "tokens": tokens,
+        "mode_uses_cache": not backend.need_totals,
+        "gflops": max(rates),
+    }
 
 
 def embedding_latency(settings: Settings, reqs: Any, rounds: int) -> dict[str, float] | None:
     """p50 / p95 (s) of a cache-cold request on the embedding backend, None when the service
     has none (this branch predates it)."""
-    from room_reasoner.config import BACKENDS
+    from room_reasoner import config
 
-    if "embedding" not in BACKENDS:
+    if "embedding" not in config.BACKENDS:
         return None
-    svc, _ = bench_reasoner.start_service(settings.with_overrides(backend="embedding"))
+    # the embedding backend serves only the modes it has scores for (object_nb)
+    modes = getattr(config, "EMBEDDING_SCORING_MODES", (settings.scoring,))
+    embedding = settings.with_overrides(backend="embedding", scoring=modes[0])
+    svc, _ = bench_reasoner.start_service(embedding)
     try:
         svc.room_distribution(reqs.body())
         v = [
@@ -143,12 +177,12 @@ def scoring_before_after(svc: Any, reqs: Any, rounds: int) -> dict[str, float]:
             times[name].append(
                 bench_reasoner.timed(
                     lambda p=prompts, t=totals, g=gather: score_prompts_packed(
-                        model, tok, p, 256, totals=t, gather_head=g
+                        model, tok, p, 256, totals=t, gather_head=g, feed_last=True
                     )
                 )
             )
     rows, unpacked = _pack(bench_reasoner.prompts_of(reqs.body()), tok)
-    tokens = sum(r.length for r in rows)
+    tokens = sum(r.length(True) for r in rows)
     return {
         **{f"{name}_s": statistics.median(v) for name, v in times.items()},
         "tokens": float(tokens),
@@ -202,6 +236,12 @@ class Table:
             print("| " + " | ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) + " |")
 
 
+def faster(before: float, after: float) -> str:
+    """Speed-up of `after` over `before` (a ratio below 1 says slower)."""
+    ratio = before / after
+    return f"{ratio:.2f}x faster" if ratio >= 1 else f"{ratio:.2f}x (slower)"
+
+
 def ms(seconds: float) -> str:
     return f"{seconds * 1000:.1f} ms"
 
@@ -213,8 +253,11 @@ def main() -> int:
     parser.add_argument("--e2e-steps", type=int, default=150)
     parser.add_argument("--backend", default="packaged")
     parser.add_argument("--decision-rounds", type=int, default=DECISION_ROUNDS)
+    # A mode that runs the LM on every cache-cold request (a per-object score table, as in
+    # object_nb, would answer known objects without it and time no LM path).
+    parser.add_argument("--scoring", default=LM_SCORING)
     args = parser.parse_args()
-    settings = Settings.from_env().with_overrides(backend=args.backend)
+    settings = Settings.from_env().with_overrides(backend=args.backend, scoring=args.scoring)
     threads = settings.resolved_torch_threads()
     svc, load_s = bench_reasoner.start_service(settings)
     backend = bench_reasoner.lm_backend(svc)
@@ -243,7 +286,7 @@ def main() -> int:
     morph = bench_agent.morphology_comparison(MORPHOLOGY_STEPS)
 
     t = Table()
-    decision_rows(t, dec, params, gflops, emb)
+    decision_rows(t, dec, params, max(gflops, dec["gflops"]), emb)
     n = bench_reasoner.CLIENTS
     t.add(
         "4-frontier request, service (packed)",
@@ -347,33 +390,40 @@ def decision_rows(
     t.add(
         f"decision, 4 frontiers, new path (p50, {len(new)} cold requests)",
         ms(p50["new"]),
-        "old path (packed rows), p50",
+        "old path (packed rows, every token fed), p50",
         ms(p50["old"]),
-        f"{p50['old'] / p50['new']:.2f}x faster",
+        faster(p50["old"], p50["new"]),
     )
     t.add(
         "decision, new path (p95)",
         ms(p95["new"]),
         "old path, p95",
         ms(p95["old"]),
-        f"{p95['old'] / p95['new']:.2f}x faster",
+        faster(p95["old"], p95["new"]),
+    )
+    t.add(
+        "decision, prefix pass + KV-cache step (p50 / p95)",
+        f"{ms(p50['kv'])} / {ms(p95['kv'])}",
+        "old path, p50",
+        ms(p50["old"]),
+        faster(p50["old"], p50["kv"]),
     )
     if not dec["mode_uses_cache"]:
-        t.add("(the scoring mode needs whole sentences: both rows ran the packed path)", "")
+        t.add("(the mode needs whole sentences: the KV-cache row ran the packed path)", "")
     rate = gflops * 1e9
     prefix_bound = 2 * params * tok["prefix"] / rate
     t.add(
         f"decision, new path (p50) vs reading the prefixes once ({tok['prefix']:.0f} tokens)",
         ms(p50["new"]),
-        f"2 x {params / 1e6:.1f}M params x tokens at {gflops:.0f} GFLOP/s (1 thread)",
+        f"2 x {params / 1e6:.1f}M params x tokens at {gflops:.0f} GFLOP/s (1 thread, best)",
         ms(prefix_bound),
         f"{p50['new'] / prefix_bound:.2f}x the bound",
     )
-    fed_bound = 2 * params * tok["prefix_cache"] / rate
+    fed_bound = 2 * params * tok["packed"] / rate
     t.add(
-        f"decision, new path (p50) vs the tokens it feeds ({tok['prefix_cache']:.0f})",
+        f"decision, new path (p50) vs the tokens it feeds ({tok['packed']:.0f})",
         ms(p50["new"]),
-        f"same rate; old path feeds {tok['packed']:.0f} tokens",
+        f"same rate; old path feeds {tok['packed_old']:.0f} tokens",
         ms(fed_bound),
         f"{p50['new'] / fed_bound:.2f}x the bound",
     )
@@ -398,7 +448,7 @@ def morphology_rows(t: Table, morph: dict[str, dict[str, float]]) -> None:
             f"{new[part]:.2f} ms",
             "scipy.ndimage (before)",
             f"{old[part]:.2f} ms",
-            f"{old[part] / new[part]:.2f}x faster" if new[part] > 0 else "",
+            faster(old[part], new[part]) if new[part] > 0 else "",
         )
 
 

@@ -68,6 +68,9 @@ def test_backend_uses_the_prefix_cache_only_without_totals(tiny_gpt2, monkeypatc
     backend = HFBackend("tiny", model=tiny_gpt2[0], tokenizer=tiny_gpt2[1], torch_threads=1)
     backend.load()
     backend.need_totals = False
+    backend.score([room_prompt(("bed",), "bedroom")])
+    assert calls == []  # off by default: the packed path
+    backend.prefix_cache = True
     (score,) = backend.score([room_prompt(("bed",), "bedroom")])
     assert calls == ["cache"] and math.isnan(score.total_logprob)
     backend.need_totals = True  # sentence_mean: the packed path, whole-sentence sums
@@ -75,7 +78,7 @@ def test_backend_uses_the_prefix_cache_only_without_totals(tiny_gpt2, monkeypatc
     assert calls == ["cache"] and math.isfinite(score.total_logprob)
 
 
-def _distributions(tiny_gpt2, prefix_cache: bool) -> list[list[float]]:
+def _distributions(tiny_gpt2, prefix_cache: bool, feed_last: bool = False) -> list[list[float]]:
     from room_reasoner.runtime.assemble import build_reasoner
 
     backend = HFBackend(
@@ -86,6 +89,7 @@ def _distributions(tiny_gpt2, prefix_cache: bool) -> list[list[float]]:
         prefix_cache=prefix_cache,
     )
     backend.load()
+    backend.feed_last = feed_last
     engine = build_reasoner(Settings(scoring="calibrated"), backend)
     try:
         return [list(d) for d in engine.posteriors("room", OBJECTS, DEFAULT_ROOMS)]
@@ -94,10 +98,10 @@ def _distributions(tiny_gpt2, prefix_cache: bool) -> list[list[float]]:
 
 
 def test_service_distributions_are_unchanged(tiny_gpt2) -> None:
-    fast = _distributions(tiny_gpt2, prefix_cache=True)
-    ref = _distributions(tiny_gpt2, prefix_cache=False)
-    for a, b in zip(fast, ref, strict=True):
-        assert a == pytest.approx(b, abs=1e-5)
+    ref = _distributions(tiny_gpt2, prefix_cache=False, feed_last=True)  # the path before
+    for fast in (_distributions(tiny_gpt2, False), _distributions(tiny_gpt2, True)):
+        for a, b in zip(fast, ref, strict=True):
+            assert a == pytest.approx(b, abs=1e-5)
 
 
 @pytest.mark.slow
@@ -106,3 +110,15 @@ def test_prefix_cache_equals_packed_on_smollm2(packaged_backend) -> None:
     gather = packaged_backend.gather_head
     ref = score_prompts_packed(model, tok, prompts(), 256, totals=False, gather_head=gather)
     assert_same(score_prompts_prefix_cache(model, tok, prompts(), 256, gather_head=gather), ref)
+
+
+@pytest.mark.parametrize("totals", [True, False])
+def test_packed_rows_without_last_tokens_equal_the_old_rows(tiny_gpt2, totals) -> None:
+    model, tok = tiny_gpt2
+    old = score_prompts_packed(model, tok, prompts(), 8, totals=totals, feed_last=True)
+    new = score_prompts_packed(model, tok, prompts(), 8, totals=totals)
+    for a, b in zip(new, old, strict=True):
+        assert (a.total_tokens, a.cont_tokens) == (b.total_tokens, b.cont_tokens)
+        assert a.cont_logprob == pytest.approx(b.cont_logprob, abs=TOLERANCE)
+        if totals:
+            assert a.total_logprob == pytest.approx(b.total_logprob, abs=TOLERANCE)

@@ -81,7 +81,7 @@ class HFBackend(ScoringBackend):
         torch_threads: int | None = None,
         revision: str | None = None,
         packed: bool = True,
-        prefix_cache: bool = True,
+        prefix_cache: bool = False,
     ) -> None:
         self._model_id = model_id
         self.model = model
@@ -94,8 +94,12 @@ class HFBackend(ScoringBackend):
         # packed: shared prefixes run once (lm_scoring.score_prompts_packed); else one row each.
         self.packed = packed
         # prefix_cache: continuation-only scores (need_totals False) from one prefix pass and
-        # one step on its KV cache (lm_prefix_cache); the same numbers as packed, less work.
+        # one step on its KV cache (lm_prefix_cache): the same numbers and tokens as packed, but
+        # two thinner passes; measured no faster on the CPU (README "Speed"), so off.
         self.prefix_cache = prefix_cache
+        # feed_last: the packed path also feeds each continuation's last token (the path
+        # before; benchmarks only).
+        self.feed_last = False
         # gather_head: the LM head runs only on the scored positions (lm_scoring.split_lm); set
         # at load() after a check that it reproduces the model's own logits.
         self.gather_head = False
@@ -160,6 +164,7 @@ class HFBackend(ScoringBackend):
             self.device,
             totals=self.need_totals,
             gather_head=self.gather_head,
+            **({"feed_last": True} if self.feed_last and self.packed else {}),
         )
 
     def info(self) -> dict[str, Any]:
