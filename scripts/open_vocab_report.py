@@ -44,6 +44,15 @@ def lm_target_rooms(targets: list[str]) -> dict[str, list[str]]:
     return out
 
 
+def stored_lm_rooms(path: Path, targets: list[str]) -> dict[str, list[str]]:
+    """The LM's M(target) of an earlier results.json (every target must be there)."""
+    rows = {r["category"]: r for r in json.loads(path.read_text())["target_rooms"]}
+    missing = [t for t in targets if t not in rows]
+    if missing:
+        raise SystemExit(f"error: {path}: no LM rooms for {missing}")
+    return {t: list(rows[t]["language_model"]["rooms"]) for t in targets}
+
+
 def kb_target_rooms(targets: list[str]) -> dict[str, list[str]]:
     from room_reasoner.domain.knowledge_base import load_default_kb
 
@@ -119,6 +128,11 @@ def main() -> int:
     parser.add_argument("--baseline", required=True)
     parser.add_argument("--houses", type=Path, required=True)
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument(
+        "--lm-rooms-from",
+        type=Path,
+        help="a results.json of this script: take the LM's M(target) from it (no LM load)",
+    )
     args = parser.parse_args()
     dirs = dict(item.split("=", 1) for item in args.run)
     runs = {label: read_records(Path(d) / "episodes.jsonl") for label, d in dirs.items()}
@@ -138,7 +152,11 @@ def main() -> int:
     used = [s for s in load_houses(args.houses) if scene_label(s.name, s.floor_id) in names]
     sources = {
         "knowledge_base": kb_target_rooms(targets),
-        "language_model": lm_target_rooms(targets),
+        "language_model": (
+            lm_target_rooms(targets)
+            if args.lm_rooms_from is None
+            else stored_lm_rooms(args.lm_rooms_from, targets)
+        ),
     }
     result = {
         "episodes": len(keys),
