@@ -8,17 +8,22 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Literal, get_args
 
-BackendName = Literal["auto", "hf", "packaged", "openai"]
-ScoringMode = Literal["sentence_mean", "room_loglik", "room_mean", "calibrated"]
+BackendName = Literal["auto", "hf", "packaged", "openai", "embedding"]
+ScoringMode = Literal["object_nb", "sentence_mean", "room_loglik", "room_mean", "calibrated"]
 
 BACKENDS: tuple[str, ...] = get_args(BackendName)
 SCORING_MODES: tuple[str, ...] = get_args(ScoringMode)
 
-# Default scoring mode. bench/eval_scoring_modes.py ranks room_loglik and calibrated first on
-# room classification (tied top-1 on the dev rooms); on navigation (hro-compare, README)
-# calibrated wins: it divides out the LM's prior over rooms, so a frontier with no objects
-# (uniform distribution) and one with weak evidence are compared fairly.
-DEFAULT_SCORING: ScoringMode = "calibrated"
+# Default scoring mode: object_nb, per-object LM scores combined by naive Bayes with one fitted
+# temperature (equations.object_nb_score). Chosen by the room-classifier study
+# (bench/eval_room_classifiers.py, docs/results/room_classifiers) on its tuning rooms only
+# (procthor-large train + procthor-dev train, mean top-1 over 4 set views) among candidates
+# with <= 8 fitted numbers and a request time <= 1.25x the old default's; the old default
+# `calibrated` (chosen on navigation results) stays selectable. The paper's setting is
+# GPT-2 + sentence_mean (--backend hf --model gpt2 --scoring sentence_mean).
+DEFAULT_SCORING: ScoringMode = "object_nb"
+# Modes whose scores the embedding backend can produce (it has no token log-likelihoods).
+EMBEDDING_SCORING_MODES: tuple[str, ...] = ("object_nb",)
 # The reference model of the paper; used by backend "auto" when it is in the local HF cache.
 REFERENCE_MODEL = "gpt2"
 # Seven room types of the paper (candidate set R).
@@ -42,6 +47,12 @@ DEFAULT_MAX_BATCH_SENTENCES = 256
 DEFAULT_BATCH_WINDOW_MS = 2.0
 # Most scoring jobs waiting for the model; beyond it requests get 429 + Retry-After.
 DEFAULT_MAX_QUEUE = 64
+# Queue-wait deadline (milliseconds): a scoring job not expected to start within it is refused
+# with 429 + Retry-After, one still waiting at it is answered 503 unscored. Chosen from the
+# load test (README "Limits, caching, batching"): a cold 4-frontier request takes ~0.5-1 s
+# of forward pass on the shared 2-core CPU, so 2 s admits a queue of about 2-4 such requests
+# and keeps an admitted request's answer within ~2 s plus its own batch.
+DEFAULT_MAX_QUEUE_WAIT_MS = 2000.0
 # Torch intra-op threads; 0 = half the CPUs (at least 1, at most 4): the rest is left to the
 # HTTP server and to an agent on the same machine; oversubscribed threads slow small models.
 DEFAULT_TORCH_THREADS = 0
@@ -80,6 +91,7 @@ class Settings:
     max_batch_sentences: int = DEFAULT_MAX_BATCH_SENTENCES
     batch_window_ms: float = DEFAULT_BATCH_WINDOW_MS
     max_queue: int = DEFAULT_MAX_QUEUE
+    max_queue_wait_ms: float = DEFAULT_MAX_QUEUE_WAIT_MS
     retry_after_s: int = DEFAULT_RETRY_AFTER_S
     cache_dir: Path = field(default_factory=default_cache_dir)
     openai_base_url: str = "http://127.0.0.1:8001"
@@ -97,6 +109,9 @@ class Settings:
     # (HRO_KNOWLEDGE_BASE=off, `serve --no-knowledge-base`) derives M(target) with the LM for
     # every target (target_rooms_source "language_model"), to measure the LM alone.
     knowledge_base: bool = True
+    # object_nb: keep the per-object score table on disk under cache_dir/score_tables (keyed
+    # by backend, model, revision and template), so each object is scored once per model.
+    score_tables: bool = True
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -104,6 +119,11 @@ class Settings:
         if self.scoring not in SCORING_MODES:
             raise SettingsError(
                 f"scoring must be one of {list(SCORING_MODES)}, got {self.scoring!r}"
+            )
+        if self.backend == "embedding" and self.scoring not in EMBEDDING_SCORING_MODES:
+            raise SettingsError(
+                f"backend embedding supports scoring {list(EMBEDDING_SCORING_MODES)} only "
+                f"(no token log-likelihoods), got {self.scoring!r}"
             )
         for name in ("cache_size", "max_batch_sentences", "max_queue"):
             if getattr(self, name) < 1:
@@ -117,6 +137,10 @@ class Settings:
             )
         if self.api_key is not None and not self.api_key.strip():
             raise SettingsError("api_key must not be empty (unset HRO_API_KEY to disable it)")
+        if not 0 < self.max_queue_wait_ms < float("inf"):
+            raise SettingsError(
+                f"max_queue_wait_ms must be > 0 and finite, got {self.max_queue_wait_ms}"
+            )
         if self.batch_window_ms < 0 or self.openai_timeout_s <= 0 or self.openai_retries < 0:
             raise SettingsError("batch_window_ms, openai_timeout_s, openai_retries out of range")
 
