@@ -298,12 +298,9 @@ def _add_walls(mesh: MeshBuilder, walls: list[WallSpec], frame: GridFrame) -> np
 def _add_boxes(
     mesh: MeshBuilder, boxes: list[BoxSpec], frame: GridFrame, obstacles: np.ndarray
 ) -> tuple[np.ndarray, dict[int, np.ndarray]]:
-    """Add the object boxes to the mesh and, in place, the low ones to `obstacles`; returns
-    the category label of each cell and the cells of each target (the six goals always,
-    other categories when present), keyed by target index."""
-    table = load_categories()
-    shape = frame.shape
-    colors = category_colors()
+    """Add the boxes to the mesh, the low ones to `obstacles`; returns each cell's category and
+    each target's cells by target index (the six goals always, other categories if present)."""
+    table, shape, colors = load_categories(), frame.shape, category_colors()
     labels = np.zeros(shape, dtype=np.int16)
     goal_cells = {g: np.zeros(shape, dtype=bool) for g in range(len(table.goal_names))}
     goal_of_id = {table.id_of(name): g for g, name in enumerate(table.target_names)}
@@ -317,11 +314,9 @@ def _add_boxes(
             obstacles[cells[:, 0], cells[:, 1]] = True
         if box.category:
             labels[cells[:, 0], cells[:, 1]] = box.category
-            if box.category in goal_of_id:
-                target = goal_of_id[box.category]
-                if target not in goal_cells:
-                    goal_cells[target] = np.zeros(shape, dtype=bool)
-                goal_cells[target][cells[:, 0], cells[:, 1]] = True
+            if box.category in goal_of_id:  # a target's grid is made at its first instance
+                mask = goal_cells.setdefault(goal_of_id[box.category], np.zeros(shape, bool))
+                mask[cells[:, 0], cells[:, 1]] = True
     return labels, goal_cells
 
 
