@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -50,6 +51,9 @@ def records_of(path: Path) -> list[dict]:
     return [json.loads(line) for line in lines_of(path)]  # every line must be valid JSON
 
 
+SLOW_FAKE_MAX_WAIT_MS = 60_000  # admission deadline of the fake service: above any delay_s
+
+
 class FakeReasoner:
     """tests/reliability/scripts/fake_reasoner.py as a subprocess on a fixed port."""
 
@@ -68,6 +72,10 @@ class FakeReasoner:
                 ],
                 stdout=fh,
                 stderr=subprocess.STDOUT,
+                # A slow fake's forward passes (delay_s) would make admission control shed its
+                # requests (expected wait above the 2 s default deadline: 429 overloaded)
+                # before the client's read timeout; these tests are about the client's side.
+                env={**os.environ, "HRO_MAX_QUEUE_WAIT_MS": str(SLOW_FAKE_MAX_WAIT_MS)},
             )
         wait_for(self._ready, START_TIMEOUT_S, "the fake reasoner")
         return self

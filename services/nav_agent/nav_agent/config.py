@@ -105,9 +105,11 @@ class PolicyConfig:
 
     name: PolicyName = "hro"
     affinity_weight: float = 0.6  # a in  a * affinity/max + (1 - a) * mixed-criteria
-    # How the affinity becomes eq. 8's affinity term (nav_agent.scoring): "paper" (S_aff / max),
-    # "prior" (no objects -> the room prior's affinity) or "ratio" (S_aff relative to it).
-    decision_rule: DecisionRule = "paper"
+    # How the affinity becomes eq. 8's affinity term (nav_agent.scoring): "paper" (S_aff / max,
+    # the paper's rule), "prior" (no objects -> the expected affinity of the episode's frontiers
+    # with objects) or "ratio" (S_aff relative to it). "prior" was chosen on the tuning set
+    # (procthor-large + procthor-dev train; README "Results: decision rules").
+    decision_rule: DecisionRule = "prior"
     decision_interval_steps: int = 10  # k: decide again every k steps (or on reaching the goal)
     initial_spin_turns: int = 12  # turn_left x 12 = a full look around before the first decision
     seed: int = 0  # seed of the random policy

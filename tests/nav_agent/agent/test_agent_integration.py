@@ -25,7 +25,7 @@ pytestmark = pytest.mark.slow
 # (house, goal): an easy one (target in view after the first look around) and one where the
 # agent has to explore with reasoner decisions first; both succeed with the defaults.
 EASY = ("house_100", "toilet")
-EXPLORE = ("procthor_klbr_house_11", "bed")
+EXPLORE = ("procthor_houses_20_house_14", "bed")  # 2 reasoner calls before the bed is seen
 IMAGE = (160, 120)  # small frames keep the episodes quick on a 2-core CPU
 
 

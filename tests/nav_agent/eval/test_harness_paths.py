@@ -87,7 +87,7 @@ def test_gibson_maps_through_the_cli(tmp_path):
 def test_real_lm_in_process_and_through_the_local_service_give_equal_results(tmp_path):
     """HRO with the packaged SmolLM2: loaded in this process (1 worker) and behind the
     loopback service the harness starts for 2 workers; the same records."""
-    argv = ["--houses", str(HOUSES / "procthor_klbr_house_11.json"), "--policy", "hro"]
+    argv = ["--houses", str(HOUSES / "procthor_houses_20_house_18.json"), "--policy", "hro"]
     argv += ["--episodes-per-house", "2", "--max-steps", "60", "--quiet"]
     assert eval_main([*argv, "--backend", "packaged", "--out", str(tmp_path / "w1")]) == 0
     w2 = tmp_path / "w2"
