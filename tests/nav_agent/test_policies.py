@@ -48,10 +48,10 @@ class FakeReasoner:
         }
 
 
-def select(name: str, client=None, weight: float = 0.6):
-    sel = FrontierSelector(
-        PolicyConfig(name=name, affinity_weight=weight), FrontierConfig(), client
-    )
+def select(name: str, client=None, weight: float = 0.6, rule: str = "paper"):
+    """The paper's rule unless `rule` says otherwise (eq. 8 as published is checked here)."""
+    policy = PolicyConfig(name=name, affinity_weight=weight, decision_rule=rule)  # type: ignore[arg-type]
+    sel = FrontierSelector(policy, FrontierConfig(), client)
     return sel, sel.choose(frontiers(), "bed")
 
 

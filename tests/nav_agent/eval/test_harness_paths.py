@@ -92,7 +92,8 @@ def test_real_lm_in_process_and_through_the_local_service_give_equal_results(tmp
     assert eval_main([*argv, "--backend", "packaged", "--out", str(tmp_path / "w1")]) == 0
     w2 = tmp_path / "w2"
     assert eval_main([*argv, "--backend", "packaged", "--workers", "2", "--out", str(w2)]) == 0
-    one, two = records(tmp_path / "w1"), records(w2)
+    # workers finish in any order: compare the records episode by episode
+    one, two = (sorted(records(d), key=lambda r: r["episode_id"]) for d in (tmp_path / "w1", w2))
     assert len(one) == 2 and one == two  # steps, path length, calls, outcome: all equal
     assert sum(r["reasoner_calls"] for r in one) >= 1 and not any(r["degraded"] for r in one)
     assert (w2 / "reasoner.log").exists()  # the harness started the service

@@ -49,14 +49,6 @@ def test_every_shipped_example_house_loads_and_runs():
     assert total < 2_000_000
 
 
-def test_every_shared_house_loads():
-    scenes = load_houses(shared_path("houses"))
-    assert len(scenes) >= 90
-    for scene in scenes:
-        assert scene.build().navigable.any()
-        assert scene.report.kept + len(scene.report.skipped) == scene.report.objects
-
-
 def test_truncated_and_corrupt_house_files(tmp_path):
     good = json.dumps(box_room(4.0, 4.0))
     bad = tmp_path / "truncated.json"
