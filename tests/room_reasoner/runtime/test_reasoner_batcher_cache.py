@@ -84,7 +84,16 @@ def test_errors_reach_every_caller() -> None:
 
 
 def test_http_429_with_retry_after(tiny_backend) -> None:
-    settings = Settings(backend="hf", max_queue=1, max_batch_sentences=7, batch_window_ms=0)
+    # The queue bound itself (429 queue_full): one LM job per request (room_loglik; object_nb
+    # would split it into per-object jobs) and no admission deadline in the way.
+    settings = Settings(
+        backend="hf",
+        scoring="room_loglik",
+        max_queue=1,
+        max_batch_sentences=7,
+        batch_window_ms=0,
+        max_queue_wait_ms=60_000,
+    )
     app = create_app(settings, backend=tiny_backend, load_in_background=False)
     with TestClient(app) as client:
         engine = app.state.service.reasoner.classifier
