@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import threading
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
@@ -83,6 +84,9 @@ def test_errors_reach_every_caller() -> None:
         batcher.stop()
 
 
+QUEUE_FILL_TIMEOUT_S = 5.0  # both busy requests are posted well within this
+
+
 def test_http_429_with_retry_after(tiny_backend) -> None:
     # The queue bound itself (429 queue_full): one LM job per request (room_loglik; object_nb
     # would split it into per-object jobs) and no admission deadline in the way.
@@ -100,7 +104,10 @@ def test_http_429_with_retry_after(tiny_backend) -> None:
         gate = threading.Event()
         original = engine.batcher.score_fn
 
+        scoring = threading.Event()
+
         def slow(prompts):
+            scoring.set()
             gate.wait(5)
             return original(prompts)
 
@@ -108,7 +115,13 @@ def test_http_429_with_retry_after(tiny_backend) -> None:
         pool = ThreadPoolExecutor(2)
         bodies = [{"frontiers": [{"objects": [f"x{i}"]}]} for i in range(3)]
         busy = [pool.submit(client.post, "/room-distribution", json=b) for b in bodies[:2]]
-        threading.Event().wait(0.3)
+        # wait until one job is being scored (held at the gate) and the other fills the queue
+        # (a fixed sleep raced with the thread pool's start on a slow machine)
+        until = time.monotonic() + QUEUE_FILL_TIMEOUT_S
+        assert scoring.wait(QUEUE_FILL_TIMEOUT_S), "the first request was never scored"
+        while engine.batcher._queue.qsize() < 1 and time.monotonic() < until:
+            time.sleep(0.01)
+        assert engine.batcher._queue.qsize() == 1, "the second request never reached the queue"
         resp = client.post("/room-distribution", json=bodies[2])
         gate.set()
         assert resp.status_code == 429, resp.text
