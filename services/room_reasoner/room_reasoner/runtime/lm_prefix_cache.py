@@ -30,12 +30,11 @@ import torch
 
 from room_reasoner.domain.prompts import Prompt, PromptScore
 from room_reasoner.runtime.lm_scoring import (
-    _pack,
     _packed_batches,
     _Row,
     forward_states,
     gather_logprobs,
-    score_prompts,
+    pack_or_score,
     split_lm,
 )
 
@@ -168,20 +167,9 @@ def score_prompts_prefix_cache(
     tokenisation does not split at the prefix go through score_prompts."""
     if not prompts:
         return []
-    rows, unpacked = _pack(prompts, tokenizer)
-    results: list[PromptScore | None] = [None] * len(prompts)
-    if unpacked:
-        fallback = score_prompts(
-            model,
-            tokenizer,
-            [prompts[i] for i in unpacked],
-            max_batch,
-            device,
-            totals=False,
-            gather_head=gather_head,
-        )
-        for i, sc in zip(unpacked, fallback, strict=True):
-            results[i] = sc
+    rows, results = pack_or_score(
+        model, tokenizer, prompts, max_batch, device, totals=False, gather_head=gather_head
+    )
     pad_id = tokenizer.pad_token_id if tokenizer.pad_token_id is not None else 0
     parts = split_lm(model) if gather_head else None
     with torch.inference_mode():

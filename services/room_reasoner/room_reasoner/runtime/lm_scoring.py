@@ -202,6 +202,35 @@ class _Row:
         return len(self.prefix_ids) + sum(len(c) - cut for _, c in self.members)
 
 
+def pack_or_score(
+    model: Any,
+    tokenizer: Any,
+    prompts: Sequence[Prompt],
+    max_batch: int,
+    device: str,
+    *,
+    totals: bool,
+    gather_head: bool,
+) -> tuple[list[_Row], list[PromptScore | None]]:
+    """The packed rows of `prompts`, and a result slot per prompt: filled (by score_prompts)
+    for the prompts that cannot pack, None for those the rows will score."""
+    rows, unpacked = _pack(prompts, tokenizer)
+    results: list[PromptScore | None] = [None] * len(prompts)
+    if unpacked:
+        fallback = score_prompts(
+            model,
+            tokenizer,
+            [prompts[i] for i in unpacked],
+            max_batch,
+            device,
+            totals=totals,
+            gather_head=gather_head,
+        )
+        for i, sc in zip(unpacked, fallback, strict=True):
+            results[i] = sc
+    return rows, results
+
+
 def _pack(prompts: Sequence[Prompt], tokenizer: Any) -> tuple[list[_Row], list[int]]:
     """Group prompts sharing a prefix into rows; return rows and prompts that cannot pack
     (their tokenisation does not split cleanly at the prefix)."""
@@ -325,20 +354,9 @@ def score_prompts_packed(
     `feed_last`: also feed each continuation's last token (the old path; see _packed_inputs)."""
     if not prompts:
         return []
-    rows, unpacked = _pack(prompts, tokenizer)
-    results: list[PromptScore | None] = [None] * len(prompts)
-    if unpacked:
-        fallback = score_prompts(
-            model,
-            tokenizer,
-            [prompts[i] for i in unpacked],
-            max_batch,
-            device,
-            totals=totals,
-            gather_head=gather_head,
-        )
-        for i, sc in zip(unpacked, fallback, strict=True):
-            results[i] = sc
+    rows, results = pack_or_score(
+        model, tokenizer, prompts, max_batch, device, totals=totals, gather_head=gather_head
+    )
     pad_id = tokenizer.pad_token_id if tokenizer.pad_token_id is not None else 0
     with torch.inference_mode():
         for chunk in _packed_batches(rows, max_batch):
