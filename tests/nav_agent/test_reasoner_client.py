@@ -6,10 +6,9 @@ import json
 
 import httpx
 import pytest
+from fake_clock import Clock, mock_client
 
-from nav_agent.config import ReasonerClientConfig
 from nav_agent.reasoner_client import (
-    HTTPReasonerClient,
     InProcessReasonerClient,
     ReasonerRequestError,
     ReasonerResponseError,
@@ -28,26 +27,6 @@ OK = {
 }
 
 
-class Clock:
-    def __init__(self) -> None:
-        self.t = 0.0
-        self.sleeps: list[float] = []
-
-    def sleep(self, s: float) -> None:
-        self.sleeps.append(s)
-        self.t += s
-
-    def __call__(self) -> float:
-        return self.t
-
-
-def client(handler, clock: Clock, **cfg) -> HTTPReasonerClient:
-    conf = ReasonerClientConfig(base_url="http://reasoner.test", **cfg)
-    return HTTPReasonerClient(
-        conf, transport=httpx.MockTransport(handler), sleep=clock.sleep, clock=clock
-    )
-
-
 def test_success_posts_the_body_once():
     seen = []
 
@@ -56,7 +35,7 @@ def test_success_posts_the_body_once():
         return httpx.Response(200, json=OK)
 
     clock = Clock()
-    c = client(handler, clock)
+    c = mock_client(handler, clock)
     assert c.affinity(BODY) == OK
     assert seen == [("/affinity", BODY)] and clock.sleeps == []
 
@@ -70,7 +49,7 @@ def test_retries_503_and_429_with_backoff_and_retry_after():
         ]
     )
     clock = Clock()
-    c = client(lambda r: next(replies), clock, max_attempts=3, backoff_initial_s=0.25)
+    c = mock_client(lambda r: next(replies), clock, max_attempts=3, backoff_initial_s=0.25)
     assert c.affinity(BODY)["affinities"] == [0.7, 0.1]
     assert clock.sleeps == [0.25, 1.5]  # backoff, then the server's Retry-After
 
@@ -85,7 +64,7 @@ def test_unreachable_is_bounded_then_cooldown_then_recovers():
         return httpx.Response(200, json=OK)
 
     clock = Clock()
-    c = client(
+    c = mock_client(
         handler, clock, max_attempts=3, backoff_initial_s=0.5, backoff_max_s=0.75, cooldown_s=5.0
     )
     with pytest.raises(ReasonerUnavailable, match="3 attempts"):
@@ -101,7 +80,7 @@ def test_unreachable_is_bounded_then_cooldown_then_recovers():
 
 def test_retry_after_is_capped():
     clock = Clock()
-    c = client(
+    c = mock_client(
         lambda r: httpx.Response(503, headers={"Retry-After": "600"}),
         clock,
         max_attempts=2,
@@ -123,7 +102,7 @@ def test_client_errors_are_not_retried_and_carry_the_message():
         calls.append(1)
         return httpx.Response(422, json={"detail": "frontiers must not be empty"})
 
-    c = client(handler, Clock())
+    c = mock_client(handler, Clock())
     with pytest.raises(ReasonerRequestError, match="422: frontiers must not be empty"):
         c.affinity(BODY)
     assert len(calls) == 1
@@ -148,7 +127,7 @@ def test_info_is_a_get_with_the_same_retries_and_key():
             return httpx.Response(503, json={"detail": "loading"})
         return httpx.Response(200, json={"model": "m", "backend": "b"})
 
-    c = client(handler, Clock(), api_key="k")
+    c = mock_client(handler, Clock(), api_key="k")
     assert c.info() == {"model": "m", "backend": "b"}
     assert seen == [("GET", "/info", "k")] * 2
 

@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import httpx
 import pytest
+from fake_clock import Clock
+from fake_clock import mock_client as make_client
 
-from nav_agent.config import ReasonerClientConfig
 from nav_agent.reasoner_client import (
-    HTTPReasonerClient,
     InProcessReasonerClient,
     ReasonerRequestError,
     ReasonerUnavailable,
@@ -33,26 +33,6 @@ def shed(status: int, code: str, retry_after: str | None) -> httpx.Response:
     headers = {"Retry-After": retry_after} if retry_after is not None else {}
     body = {"error": {"status": status, "code": code, "message": "busy"}}
     return httpx.Response(status, json=body, headers=headers)
-
-
-class Clock:
-    def __init__(self) -> None:
-        self.t = 0.0
-        self.sleeps: list[float] = []
-
-    def sleep(self, s: float) -> None:
-        self.sleeps.append(s)
-        self.t += s
-
-    def __call__(self) -> float:
-        return self.t
-
-
-def make_client(handler, clock: Clock, **cfg) -> HTTPReasonerClient:
-    conf = ReasonerClientConfig(base_url="http://reasoner.test", **cfg)
-    return HTTPReasonerClient(
-        conf, transport=httpx.MockTransport(handler), sleep=clock.sleep, clock=clock
-    )
 
 
 @pytest.mark.parametrize(("status", "code"), [(429, "overloaded"), (503, "deadline_exceeded")])

@@ -7,25 +7,12 @@ import dataclasses
 import json
 
 import httpx
+from fake_clock import Clock, mock_client
 from fake_world import FakeWorld, two_rooms
 
 from nav_agent.agent import HROAgent
 from nav_agent.categories import load_categories
-from nav_agent.config import AgentConfig, MapConfig, ReasonerClientConfig
-from nav_agent.reasoner_client import HTTPReasonerClient
-
-
-class Clock:
-    def __init__(self) -> None:
-        self.t = 0.0
-        self.sleeps: list[float] = []
-
-    def sleep(self, s: float) -> None:
-        self.sleeps.append(s)
-        self.t += s
-
-    def __call__(self) -> float:
-        return self.t
+from nav_agent.config import AgentConfig, MapConfig
 
 
 def ok_for(n: int) -> dict:
@@ -61,12 +48,7 @@ def test_the_agent_decides_on_mixed_criteria_while_shed_then_uses_the_service() 
     cfg = dataclasses.replace(
         cfg, policy=dataclasses.replace(cfg.policy, decision_interval_steps=3)
     )  # decide often, so that some decisions fall in the Retry-After
-    client = HTTPReasonerClient(
-        ReasonerClientConfig(base_url="http://reasoner.test"),
-        transport=httpx.MockTransport(handler),
-        sleep=clock.sleep,
-        clock=clock,
-    )
+    client = mock_client(handler, clock)
     agent = HROAgent(cfg, client, env.sensor_spec)
     obs = env.reset()
     agent.reset(int(obs["objectgoal"][0]))
