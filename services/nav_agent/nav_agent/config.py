@@ -40,6 +40,10 @@ class MapConfig:
     pixel_stride: int = 1  # use every n-th depth pixel in both directions (1 = all)
     far_margin_m: float = 0.05  # depth >= max depth - this is a clipped far hit: free space
     # along the ray up to it, but no obstacle / explored / category point at it
+    # Heights of the top layers (the highest obstacle point and the highest point of the
+    # counted category seen in each cell), stored as uint8 in steps of this: 2 cm steps reach
+    # 5.1 m, above the obstacle band's top (camera height + obstacle_above_camera_m).
+    top_height_step_m: float = 0.02
 
     @property
     def map_cells(self) -> int:
@@ -80,6 +84,12 @@ class PlannerConfig:
     # cells labelled with an object category (the table or tv stand the target stands on)
     # and collision marks do not hide a target the agent has walked up to.
     stop_sight_through_objects: bool = True
+    # ... and only by obstacle cells tall enough to hide the target: a cell whose highest
+    # mapped point is below min(camera height, the target's highest mapped point) lies under
+    # every sight line from the camera to the target's top (a tv over its stand, a plant
+    # beyond a low shelf) and does not block it. False: every obstacle cell blocks (before
+    # issue 11).
+    stop_sight_over_low_obstacles: bool = True
     # A target on furniture (plant on a table, tv on a stand): when the cells within the
     # inflation of it cannot be reached even with min_inflation_m, the approach goal becomes
     # the cells within this distance of the target (still inside stop_distance_m).

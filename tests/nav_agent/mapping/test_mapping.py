@@ -149,3 +149,51 @@ def test_query_api_windows_and_the_changed_window():
     rows, cols = np.nonzero(m.blocked)
     assert m.occupied_count(rows, cols) == rows.size
     assert m.occupied_count(np.array([-1, m.cells]), np.array([0, 0])) == 0  # outside: ignored
+
+
+def box_front_depth(distance_m: float, top_m: float, cam: SensorSpec = CAM) -> np.ndarray:
+    """Floor with a box face `top_m` high across the view at `distance_m` (nothing behind it
+    within the sensor's range but more floor), level camera."""
+    f = cam.focal_px
+    yz = (np.arange(cam.height) + 0.5 - cam.height / 2) / f
+    z_floor = np.where(yz > 0, cam.camera_height_m / np.maximum(yz, 1e-9), cam.max_depth_m)
+    up_at_box = cam.camera_height_m - distance_m * yz
+    on_box = (z_floor > distance_m) & (up_at_box >= 0.0) & (up_at_box <= top_m)
+    z = np.where(on_box, distance_m, np.minimum(z_floor, cam.max_depth_m))
+    return (z[:, None] * np.ones((1, cam.width)))[..., None].astype(np.float32)
+
+
+def test_top_heights_tell_a_low_box_from_a_wall():
+    step = MapConfig().top_height_step_m
+    low = make_map()
+    low.update(box_front_depth(1.5, 0.4), None, AgentPose(0, 0, 0))
+    whole = low.window_around((low.centre, low.centre), low.window_radius)
+    tops = low.top_heights_m(whole)
+    obstacles = low.obstacle_mask(whole)
+    assert obstacles.any() and (tops > 0).sum() == obstacles.sum()  # a top for each obstacle
+    assert tops.max() == pytest.approx(0.4, abs=step + 1e-6)
+    wall = make_map()
+    wall.update(wall_depth(2.0), None, AgentPose(0, 0, 0))
+    top_band = CAM.camera_height_m + MapConfig().obstacle_above_camera_m
+    wall_tops = wall.top_heights_m(whole)[wall.obstacle_mask(whole)]
+    assert wall_tops.min() == pytest.approx(top_band, abs=step + 1e-6)  # the band's top
+    wall.reset()
+    assert not wall.obstacle_top.any() and not wall.target_top.any()
+
+
+def test_target_top_holds_the_highest_labelled_point_of_the_counted_category():
+    m = make_map()
+    m.count_category(3)
+    sem = np.zeros((CAM.height, CAM.width), np.int32)
+    sem[40:60, 70:90] = 3  # on the wall, from just below the image centre row up
+    sem[10:30, 70:90] = 2  # higher, but not the counted category
+    m.update(wall_depth(2.0), sem, AgentPose(0, 0, 0))
+    whole = m.window_around((m.centre, m.centre), m.window_radius)
+    tops = m.top_heights_m(whole, of="target")
+    labelled = m.category(3)[whole[0] : whole[1], whole[2] : whole[3]].astype(bool)
+    assert np.array_equal(tops > 0, labelled)
+    yz_top = (40 + 0.5 - CAM.height / 2) / CAM.focal_px  # the patch's highest pixel row
+    expected = CAM.camera_height_m - 2.0 * yz_top
+    assert tops.max() == pytest.approx(expected, abs=MapConfig().top_height_step_m + 1e-3)
+    with pytest.raises(ValueError, match="'walls'"):
+        m.top_heights_m(whole, of="walls")  # type: ignore[arg-type]

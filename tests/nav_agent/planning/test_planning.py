@@ -125,3 +125,47 @@ def test_local_action_breaks_distance_ties_in_row_major_order():
         if dist[r, c] == 5.0 and math.hypot(r - 20, c - 20) <= lookahead
     ]
     assert sub == min(lowest)  # the first of the tied lowest cells in row-major order
+
+
+def _map_with_target_beyond(obstacle_top_m: float, target_top_m: float) -> tuple:
+    """A map with the agent at the centre, a mapped target cell 0.6 m to its right and one
+    unlabelled obstacle column between them whose highest point is `obstacle_top_m`."""
+    from nav_agent.config import MapConfig
+    from nav_agent.contracts import SensorSpec
+    from nav_agent.mapping import SemanticMap
+
+    m = SemanticMap(MapConfig(map_size_m=6.0), SensorSpec(width=160, height=120), 5)
+    step = m.config.top_height_step_m
+    c = m.centre
+    m.grid[0, c - 5 : c + 6, c + 6] = 1  # the stand / wall, 0.3 m ahead
+    m.obstacle_top[c - 5 : c + 6, c + 6] = round(obstacle_top_m / step)
+    m.grid[0, c, c + 12] = 1  # the target's own cell is an obstacle too
+    m.target_top[c, c + 12] = round(target_top_m / step)
+    return m, (c, c), np.array([[c, c + 12]])
+
+
+def test_low_obstacles_do_not_hide_a_target_above_them_but_walls_do():
+    from nav_agent.config import PlannerConfig
+    from nav_agent.planning.stop_rule import StopRule
+
+    on, off = PlannerConfig(), PlannerConfig(stop_sight_over_low_obstacles=False)
+    stand, agent, target = _map_with_target_beyond(obstacle_top_m=0.4, target_top_m=1.1)
+    assert StopRule(stand, on).holds(agent, target)  # a tv over its 0.4 m stand
+    assert not StopRule(stand, off).holds(agent, target)  # the rule before issue 11
+    wall, agent, target = _map_with_target_beyond(obstacle_top_m=1.38, target_top_m=1.1)
+    assert not StopRule(wall, on).holds(agent, target)  # taller than the camera: a wall
+    shelf, agent, target = _map_with_target_beyond(obstacle_top_m=0.6, target_top_m=0.4)
+    assert not StopRule(shelf, on).holds(agent, target)  # a low target behind a taller box
+    unseen, agent, target = _map_with_target_beyond(obstacle_top_m=0.1, target_top_m=0.0)
+    assert not StopRule(unseen, on).holds(agent, target)  # no target height: all obstacles
+
+
+def test_sight_block_height_is_the_lower_of_camera_and_target_top():
+    from nav_agent.planning.stop_rule import low_obstacles_hidden, sight_block_height_m
+
+    assert sight_block_height_m(0.88, np.array([0.3, 1.1])) == pytest.approx(0.88)
+    assert sight_block_height_m(0.88, np.array([0.3, 0.5])) == pytest.approx(0.5)
+    assert sight_block_height_m(0.88, np.array([])) == 0.0
+    obstacles = np.array([True, True, False])
+    tops = np.array([0.4, 0.9, 0.0], dtype=np.float32)
+    assert low_obstacles_hidden(obstacles, tops, 0.5).tolist() == [False, True, False]

@@ -16,6 +16,10 @@ binned into cell x height-band voxels (np.bincount, no per-point Python loop):
   obstacle (or, with no obstacle, the farthest point) in each `ray_bin_deg` bearing bin;
   readings at the max depth (farther hits clipped by the sensor) only extend these rays.
 - category c: cells with at least `category_min_points` points labelled c.
+- top heights (`obstacle_top`, `target_top`, uint8 in `top_height_step_m` steps, rounded
+  up): the highest obstacle point and the highest point of the counted category (the
+  agent's target) seen in each cell, so that the stop rule can tell a low stand under a tv
+  from a wall.
 
 The new window is fused with the previous map by a cell-wise max (logical or). A separate
 `blocked` layer holds cells found blocked by collisions; planners treat it as obstacles.
@@ -28,7 +32,7 @@ arrays: `grid`, `blocked` and `hit_frames` are for reading whole (the video, tes
 from __future__ import annotations
 
 import math
-from typing import cast
+from typing import Literal, cast
 
 import numpy as np
 
@@ -69,6 +73,8 @@ class SemanticMap:
         # so that a one-frame false detection can be told from a repeatedly seen object
         self._counted: int | None = None
         self.hit_frames = np.zeros((self.cells, self.cells), dtype=np.uint8)
+        self.obstacle_top = np.zeros((self.cells, self.cells), dtype=np.uint8)
+        self.target_top = np.zeros((self.cells, self.cells), dtype=np.uint8)
 
     # ----------------------------------------------------------------- coordinates
     def reset(self, counted_category: int | None = None) -> None:
@@ -80,6 +86,8 @@ class SemanticMap:
         self.mapped_categories.clear()
         self._changed = None
         self.hit_frames[:] = 0
+        self.obstacle_top[:] = 0
+        self.target_top[:] = 0
         self._counted = counted_category
 
     def count_category(self, category_id: int | None) -> None:
@@ -112,6 +120,18 @@ class SemanticMap:
         if with_blocked:
             mask |= crop(self.blocked, window)
         return mask
+
+    def top_heights_m(
+        self, window: Window, of: Literal["obstacle", "target"] = "obstacle"
+    ) -> np.ndarray:
+        """Highest mapped point (metres, rounded up to `top_height_step_m`; 0 where none) of
+        each cell of the window: of the obstacle points (`of="obstacle"`) or of the counted
+        category's points (`of="target"`)."""
+        layers = {"obstacle": self.obstacle_top, "target": self.target_top}
+        if of not in layers:
+            raise ValueError(f"top heights of {of!r}: expected one of {sorted(layers)}")
+        layer = layers[of]
+        return crop(layer, window).astype(np.float32) * np.float32(self.config.top_height_step_m)
 
     def explored_mask(self, window: Window) -> BoolGrid:
         mask: BoolGrid = crop(self.explored, window).astype(bool)
@@ -212,6 +232,10 @@ class SemanticMap:
         )
         obs_pts = inside & band
         obstacle = np.bincount(local[obs_pts], minlength=n) >= cfg.obstacle_min_points
+        heights = self._height_steps(pc.up)
+        obstacle_top = np.zeros(n, dtype=np.uint8)
+        np.maximum.at(obstacle_top, local[obs_pts], heights[obs_pts])
+        obstacle_top[~obstacle] = 0
         explored = np.bincount(local[inside], minlength=n) > 0
         explored = binary_closing(explored.reshape(wh, ww), _CLOSE)
         explored |= free_ray_cells(
@@ -230,14 +254,23 @@ class SemanticMap:
         win = np.s_[r0:r1, c0:c1]
         np.bitwise_or(self.grid[OBSTACLES][win], obstacle.reshape(wh, ww), out=self.grid[0][win])
         np.bitwise_or(self.grid[EXPLORED][win], explored, out=self.grid[EXPLORED][win])
+        np.maximum(self.obstacle_top[win], obstacle_top.reshape(wh, ww), out=self.obstacle_top[win])
 
         if semantic is not None:
-            self._update_categories(semantic, pc.pixel_index, inside, local, (r0, r1, c0, c1))
+            self._update_categories(
+                semantic, pc.pixel_index, inside, local, heights, (r0, r1, c0, c1)
+            )
 
         er = np.flatnonzero(explored.any(axis=1))
         ec = np.flatnonzero(explored.any(axis=0))
         if er.size:
             self._grow_bbox(r0 + er[0], r0 + er[-1] + 1, c0 + ec[0], c0 + ec[-1] + 1)
+
+    def _height_steps(self, up: np.ndarray) -> np.ndarray:
+        """Point heights as uint8 steps of `top_height_step_m`, rounded up (0 at or below
+        the floor, 255 at the top of the range)."""
+        steps = np.ceil(np.asarray(up, dtype=np.float64) / self.config.top_height_step_m)
+        return np.clip(steps, 0, 255).astype(np.uint8)
 
     def _update_categories(
         self,
@@ -245,6 +278,7 @@ class SemanticMap:
         pixel_index: np.ndarray,
         inside: np.ndarray,
         local: np.ndarray,
+        heights: np.ndarray,
         window: tuple[int, int, int, int],
     ) -> None:
         sem = np.asarray(semantic)
@@ -262,6 +296,7 @@ class SemanticMap:
             return
         labels = labels[sel]
         loc = local[sel]
+        point_steps = heights[sel]
         r0, r1, c0, c1 = window
         wh, ww = r1 - r0, c1 - c0
         for cid in np.unique(labels):  # loop over the few categories in view, not points
@@ -274,6 +309,12 @@ class SemanticMap:
                 if int(cid) == self._counted:
                     frames = self.hit_frames[r0:r1, c0:c1]
                     frames[hit & (frames < 255)] += 1
+                    top = np.zeros(wh * ww, dtype=np.uint8)
+                    mine = labels == cid
+                    np.maximum.at(top, loc[mine], point_steps[mine])
+                    top = np.where(hit, top.reshape(wh, ww), np.uint8(0))
+                    tops = self.target_top[r0:r1, c0:c1]
+                    np.maximum(tops, top, out=tops)
 
     def mark_blocked(
         self, pose: AgentPose, depth_m: float, width_m: float, start_m: float = 0.0
