@@ -21,7 +21,7 @@ import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-from room_reasoner.config import DEFAULT_ROOMS, SCORING_MODES, Settings
+from room_reasoner.config import DEFAULT_ROOMS, PREFIX_ONLY_SCORING_MODES, SCORING_MODES, Settings
 from room_reasoner.domain.labels import normalize_label
 from room_reasoner.domain.prompts import Prompt, PromptScore
 from room_reasoner.domain.reasoner import Reasoner
@@ -183,7 +183,9 @@ def main() -> int:
     print(header)
     print("|" + "---|" * (1 + 2 * len(sets)))
     for mode in SCORING_MODES:
-        engine = build_reasoner(base.with_overrides(scoring=mode), backend)
+        # the prefix-only mode needs the real backend's first-token pass (not the memo)
+        scorer = backend.inner if mode in PREFIX_ONLY_SCORING_MODES else backend
+        engine = build_reasoner(base.with_overrides(scoring=mode), scorer)
         start = time.perf_counter()
         cells = []
         for rooms in sets.values():

@@ -47,7 +47,13 @@ import lm_room_scores as lms
 from room_sets import MissingData, RoomSet, load_room_sets
 
 from nav_agent.eval.paired import paired_difference
-from room_reasoner.config import DEFAULT_ROOMS, SCORING_MODES, Settings, default_cache_dir
+from room_reasoner.config import (
+    DEFAULT_ROOMS,
+    PREFIX_ONLY_SCORING_MODES,
+    SCORING_MODES,
+    Settings,
+    default_cache_dir,
+)
 from room_reasoner.domain.labels import canonical_objects
 from room_reasoner.domain.prompts import Prompt, PromptScore
 from room_reasoner.inprocess import InProcessReasoner
@@ -98,11 +104,15 @@ def subject(room_objects: Sequence[str]) -> list[str]:
     return list(canonical_objects(list(room_objects)).kept)
 
 
-def evaluate(reasoner: InProcessReasoner, room_set: RoomSet) -> dict[str, Any]:
-    """top1, p_true, n and `hits` (1/0 per room, in set order, for paired differences)."""
+def evaluate(
+    reasoner: InProcessReasoner, room_set: RoomSet, *, with_p_true: bool = False
+) -> dict[str, Any]:
+    """top1, p_true, n and `hits` (1/0 per room, in set order, for paired differences);
+    `with_p_true`: also `p_trues`, each room's P(true)."""
     labels = list(DEFAULT_ROOMS)
     correct, p_true = 0, 0.0
     hits: list[int] = []
+    p_trues: list[float] = []
     rooms = room_set.rooms
     for lo in range(0, len(rooms), EVAL_FRONTIERS):
         chunk = rooms[lo : lo + EVAL_FRONTIERS]
@@ -112,9 +122,11 @@ def evaluate(reasoner: InProcessReasoner, room_set: RoomSet) -> dict[str, Any]:
             top = labels[max(range(len(dist)), key=dist.__getitem__)]
             correct += top in room.truth
             hits.append(int(top in room.truth))
-            p_true += sum(p for lab, p in zip(labels, dist, strict=True) if lab in room.truth)
+            p_trues.append(sum(p for lab, p in zip(labels, dist, strict=True) if lab in room.truth))
+            p_true += p_trues[-1]
     n = len(rooms)
-    return {"top1": correct / n, "p_true": p_true / n, "n": n, "hits": hits}
+    out = {"top1": correct / n, "p_true": p_true / n, "n": n, "hits": hits}
+    return out | {"p_trues": p_trues} if with_p_true else out
 
 
 def accuracy(
@@ -122,8 +134,16 @@ def accuracy(
 ) -> dict[str, dict[str, dict[str, Any]]]:
     """{configuration: {set name: metrics}} for every LM mode and the embedding backend."""
     base = Settings(backend="packaged", cache_size=1 << 16, score_tables=False)
+    # The prefix-only mode scores through the real backend's first-token pass (the memo holds
+    # whole-sentence scores only); it is cheap.
+    inner = lm.inner if isinstance(lm, MemoBackend) else lm
     configs: list[tuple[str, Settings, ScoringBackend]] = [
-        (f"packaged/{mode}", base.with_overrides(scoring=mode), lm) for mode in SCORING_MODES
+        (
+            f"packaged/{mode}",
+            base.with_overrides(scoring=mode),
+            inner if mode in PREFIX_ONLY_SCORING_MODES else lm,
+        )
+        for mode in SCORING_MODES
     ]
     configs.append(("embedding/object_nb", base.with_overrides(backend="embedding"), emb))
     out: dict[str, dict[str, dict[str, Any]]] = {}
@@ -139,6 +159,7 @@ def accuracy(
 PAIRS = (
     ("packaged/object_nb", "packaged/calibrated"),
     ("embedding/object_nb", "packaged/object_nb"),
+    ("packaged/object_nb_prefix", "packaged/object_nb"),
 )
 
 

@@ -50,7 +50,13 @@ from typing import Any
 
 import httpx
 
-from room_reasoner.config import DEFAULT_GOALS, DEFAULT_ROOMS, SCORING_MODES, Settings
+from room_reasoner.config import (
+    DEFAULT_GOALS,
+    DEFAULT_ROOMS,
+    PREFIX_ONLY_SCORING_MODES,
+    SCORING_MODES,
+    Settings,
+)
 from room_reasoner.inprocess import InProcessReasoner
 
 REPO = Path(__file__).resolve().parents[1]
@@ -104,6 +110,9 @@ LOG_TAIL_LINES = 40
 
 # fp32 rounding bound on one token's log-probability (nats); derivation in the docstring.
 TOKEN_LOGPROB_TOL = 1e-3
+# The modes the openai backend serves (the prefix-only ones need a local next-token
+# distribution; Settings refuses them for backend openai).
+OPENAI_SCORING_MODES = tuple(m for m in SCORING_MODES if m not in PREFIX_ONLY_SCORING_MODES)
 # Score-error multiplier per mode, as a function of n = most continuation tokens of a label.
 MODE_SCORE_FACTOR = {
     "sentence_mean": lambda n: 1.0,
@@ -606,7 +615,9 @@ def openai_answers_and_compare(
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--vllm-python", type=Path, default=DEFAULT_VLLM_PYTHON)
-    ap.add_argument("--scoring", nargs="+", choices=SCORING_MODES, default=list(SCORING_MODES))
+    ap.add_argument(
+        "--scoring", nargs="+", choices=OPENAI_SCORING_MODES, default=list(OPENAI_SCORING_MODES)
+    )
     ap.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S, help="whole check, s")
     ap.add_argument("--logs", type=Path, default=DEFAULT_LOG_DIR, help="server logs")
     ap.add_argument("--details", action="store_true", help="every label, not only mismatches")

@@ -203,7 +203,10 @@ def test_tolerance_per_mode() -> None:
     assert cv.prob_tolerance("room_loglik", n) == pytest.approx(n * tol / 2)
     assert cv.prob_tolerance("calibrated", n) == pytest.approx(n * tol)
     assert cv.prob_tolerance("object_nb", n) == pytest.approx(n * tol)
-    assert set(cv.MODE_SCORE_FACTOR) == set(cv.SCORING_MODES)
+    assert set(cv.MODE_SCORE_FACTOR) == set(cv.OPENAI_SCORING_MODES)
+    assert (
+        "object_nb_prefix" in cv.SCORING_MODES and "object_nb_prefix" not in cv.OPENAI_SCORING_MODES
+    )
 
 
 def test_label_tokens_counts_the_longest_label() -> None:

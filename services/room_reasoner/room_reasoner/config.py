@@ -9,7 +9,9 @@ from pathlib import Path
 from typing import Any, Literal, get_args
 
 BackendName = Literal["auto", "hf", "packaged", "openai", "embedding"]
-ScoringMode = Literal["object_nb", "sentence_mean", "room_loglik", "room_mean", "calibrated"]
+ScoringMode = Literal[
+    "object_nb", "object_nb_prefix", "sentence_mean", "room_loglik", "room_mean", "calibrated"
+]
 
 BACKENDS: tuple[str, ...] = get_args(BackendName)
 SCORING_MODES: tuple[str, ...] = get_args(ScoringMode)
@@ -24,6 +26,12 @@ SCORING_MODES: tuple[str, ...] = get_args(ScoringMode)
 DEFAULT_SCORING: ScoringMode = "object_nb"
 # Modes whose scores the embedding backend can produce (it has no token log-likelihoods).
 EMBEDDING_SCORING_MODES: tuple[str, ...] = ("object_nb",)
+# Modes that read each room's first token from the next-token distribution after one pass
+# over the prefix (object_nb_prefix: object_nb's table from "A {o} is usually found in the"
+# alone, README "Scoring"); only the local torch backends can (a remote completions API
+# returns prompt log-probabilities of the tokens sent, not a next-token distribution).
+PREFIX_ONLY_SCORING_MODES: tuple[str, ...] = ("object_nb_prefix",)
+PREFIX_ONLY_BACKENDS: tuple[str, ...] = ("auto", "hf", "packaged")
 # The reference model of the paper; used by backend "auto" when it is in the local HF cache.
 REFERENCE_MODEL = "gpt2"
 # Seven room types of the paper (candidate set R).
@@ -124,6 +132,13 @@ class Settings:
             raise SettingsError(
                 f"backend embedding supports scoring {list(EMBEDDING_SCORING_MODES)} only "
                 f"(no token log-likelihoods), got {self.scoring!r}"
+            )
+        if self.scoring in PREFIX_ONLY_SCORING_MODES and self.backend not in PREFIX_ONLY_BACKENDS:
+            raise SettingsError(
+                f"scoring {self.scoring!r} (prefix-only: one pass over each prompt's prefix, "
+                f"the rooms' first tokens read from its next-token distribution) needs a local "
+                f"torch backend {list(PREFIX_ONLY_BACKENDS)}, got backend {self.backend!r}; "
+                "use scoring object_nb there"
             )
         for name in ("cache_size", "max_batch_sentences", "max_queue"):
             if getattr(self, name) < 1:

@@ -89,6 +89,11 @@ def needs_content_free(mode: ScoringMode) -> bool:
 # SmolLM2-135M; docs/results/room_classifiers/results.json, candidate "LM per-object NB
 # (uncalibrated) + T", weights[0] = 0.06859791). It sets how peaked P(r | O) is, not its top-1.
 OBJECT_NB_SCALE = 0.0686
+# Inverse temperature a' of `object_nb_prefix_score` (scoring mode object_nb_prefix), fitted
+# the same way (one number, NLL of the true room) on the same tuning rooms (procthor-large
+# train + procthor-dev train, both views pooled) by bench/eval_prefix_only.py
+# (docs/results/prefix_only/results.json, "fitted_scales"."prefix").
+OBJECT_NB_PREFIX_SCALE = 0.08863
 # Inverse temperature of `embedding_object_score`, fitted the same way for all-MiniLM-L6-v2
 # (same results.json, candidate "embedding per-object (emb.obj.list) + T", 37.1792).
 EMBEDDING_OBJECT_SCALE = 37.18
@@ -117,6 +122,16 @@ def object_nb_score(
         raise ValueError("object_nb_score needs at least one object")
     rows = np.asarray([log_softmax(row) for row in per_object], dtype=np.float64)
     return [float(scale * x) for x in rows.sum(axis=0)]
+
+
+def object_nb_prefix_score(
+    per_object: Sequence[Sequence[float]], scale: float = OBJECT_NB_PREFIX_SCALE
+) -> list[float]:
+    """The prefix-only variant (mode object_nb_prefix): `object_nb_score` with each object's
+    row log P(first token of " {r}" | "A {o} is usually found in the") (one pass over the
+    prefix gives all rooms; the rest of a multi-token name and the full stop are not read)
+    and its own fitted a' = OBJECT_NB_PREFIX_SCALE."""
+    return object_nb_score(per_object, scale)
 
 
 def embedding_object_score(

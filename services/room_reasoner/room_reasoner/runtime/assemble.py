@@ -4,11 +4,12 @@ ensemble) is chosen; the domain and the HTTP layer do not change for it."""
 
 from __future__ import annotations
 
-from room_reasoner.config import Settings
+from room_reasoner.config import EMBEDDING_SCORING_MODES, Settings
 from room_reasoner.domain.classifier import RoomClassifier
 from room_reasoner.domain.knowledge_base import KnowledgeBase, empty_kb, load_default_kb
 from room_reasoner.domain.prompts import PromptScore
 from room_reasoner.domain.reasoner import Reasoner
+from room_reasoner.errors import BackendConfigError
 from room_reasoner.runtime.backends.base import ScoringBackend
 from room_reasoner.runtime.batcher import MicroBatcher
 from room_reasoner.runtime.cache import LRUCache
@@ -33,6 +34,11 @@ def build_classifier(
     if isinstance(backend, EmbeddingBackend):
         from room_reasoner.runtime.embedding_classifier import EmbeddingClassifier
 
+        if settings.scoring not in EMBEDDING_SCORING_MODES:
+            raise BackendConfigError(
+                f"backend embedding supports scoring {list(EMBEDDING_SCORING_MODES)} only, "
+                f"got {settings.scoring!r}"
+            )
         return EmbeddingClassifier(backend)
     batcher = MicroBatcher(
         backend.score,
@@ -43,9 +49,16 @@ def build_classifier(
         max_wait_ms=settings.max_queue_wait_ms,
         metrics=metrics,
     )
-    if settings.scoring == "object_nb":
+    if settings.scoring in ("object_nb", "object_nb_prefix"):
         table_dir = settings.cache_dir / SCORE_TABLE_SUBDIR if settings.score_tables else None
-        return ObjectNBClassifier(backend, batcher=batcher, table_dir=table_dir)
+        prefix_only = settings.scoring == "object_nb_prefix"
+        try:
+            return ObjectNBClassifier(
+                backend, batcher=batcher, table_dir=table_dir, prefix_only=prefix_only
+            )
+        except BaseException:
+            batcher.stop()
+            raise
     content_free: LRUCache[PromptScore] = LRUCache(AUX_CACHE_SIZE)
     return LMPromptClassifier(
         backend,

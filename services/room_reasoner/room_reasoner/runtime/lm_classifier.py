@@ -42,6 +42,7 @@ class LMPromptClassifier:
         self._content_free = content_free
         self._count = count_lookup
         backend.need_totals = equations.needs_totals(mode)
+        backend.first_token_only = False
 
     @property
     def served_by(self) -> ServedBy:

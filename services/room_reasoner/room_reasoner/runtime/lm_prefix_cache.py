@@ -17,6 +17,12 @@ The packed path (lm_scoring.score_prompts_packed) runs each prefix once too, but
 every continuation token, last ones included, through the whole model in the same long rows;
 here the last tokens are never fed (they are only predicted) and the prefix pass is short.
 The scores equal the packed path's up to float rounding (tests: tiny GPT-2 and SmolLM2).
+
+`score_prompts_first_token` is the prefix pass alone (scoring mode object_nb_prefix): each
+prompt's score is log P(first continuation token | prefix), read from the next-token
+distribution at the prefix's last position, so a prefix shared by the 7 room prompts is read
+once and the LM head runs on one position per prefix. Its continuation is taken as the full
+prompt tokenises it (the room name's first token with its leading space).
 """
 
 from __future__ import annotations
@@ -30,8 +36,10 @@ import torch
 
 from room_reasoner.domain.prompts import Prompt, PromptScore
 from room_reasoner.runtime.lm_scoring import (
+    _pack,
     _packed_batches,
     _Row,
+    continuation_mask,
     forward_states,
     gather_logprobs,
     pack_or_score,
@@ -150,6 +158,66 @@ def _score_chunk(
         for row in chunk
         for i, cont in row.members
     }
+
+
+class PrefixSplitError(ValueError):
+    """A prompt whose tokens do not split at its prefix: it has no first continuation token
+    that the prefix alone predicts."""
+
+
+def first_token_ids(tokenizer: Any, prompts: Sequence[Prompt]) -> list[int]:
+    """The id of each prompt's first continuation token, as the full prompt tokenises
+    (PrefixSplitError when no token starts at the prefix's end)."""
+    if not prompts:
+        return []
+    enc = tokenizer([p.text for p in prompts], return_offsets_mapping=True)
+    out = []
+    for p, ids, offs in zip(prompts, enc["input_ids"], enc["offset_mapping"], strict=True):
+        mask = continuation_mask(offs, len(p.prefix))
+        k = mask.index(True) if True in mask else len(mask)
+        if k == 0 or k == len(mask) or offs[k][0] < len(p.prefix):
+            raise PrefixSplitError(
+                f"prefix-only scoring: the tokens of {p.text!r} do not split after {p.prefix!r}"
+            )
+        out.append(int(ids[k]))
+    return out
+
+
+def score_prompts_first_token(
+    model: Any,
+    tokenizer: Any,
+    prompts: Sequence[Prompt],
+    max_batch: int,
+    device: str = "cpu",
+    *,
+    gather_head: bool = True,
+) -> list[PromptScore]:
+    """Per prompt, log P(first continuation token | prefix) from one forward pass over the
+    distinct prefixes (laid end to end in lanes, as in the prefix pass above); cont_tokens 1,
+    total_logprob NaN, total_tokens the prefix's tokens. `max_batch` bounds the sentences per
+    batch, `gather_head` as in lm_scoring.score_prompts. PrefixSplitError for a prompt whose
+    tokenisation does not split at its prefix."""
+    if not prompts:
+        return []
+    rows, unpacked = _pack(prompts, tokenizer)
+    if unpacked:
+        bad = prompts[unpacked[0]]
+        raise PrefixSplitError(
+            f"prefix-only scoring: the tokens of {bad.text!r} do not split after {bad.prefix!r}"
+        )
+    pad_id = tokenizer.pad_token_id if tokenizer.pad_token_id is not None else 0
+    parts = split_lm(model) if gather_head else None
+    results: list[PromptScore | None] = [None] * len(prompts)
+    with torch.inference_mode():
+        for chunk in _packed_batches(rows, max_batch):
+            inputs, picks = _prefix_pass(_lanes(chunk), pad_id)
+            inputs = {name: t.to(device) for name, t in inputs.items()}
+            states, _ = forward_states(model, parts, inputs, use_cache=False)
+            values = gather_logprobs(states, parts, [p[:3] for p in picks])
+            length = {i: len(row.prefix_ids) for row in chunk for i, _ in row.members}
+            for (_, _, _, i), v in zip(picks, values, strict=True):
+                results[i] = PromptScore(math.nan, length[i], v, 1)
+    return [r for r in results if r is not None]
 
 
 def score_prompts_prefix_cache(

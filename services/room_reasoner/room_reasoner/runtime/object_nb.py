@@ -13,55 +13,140 @@ Per query, from the rows of a subject's distinct objects:
 - "room", "object": equations.object_nb_score (sum of per-object log-softmaxes, scaled by
   OBJECT_NB_SCALE, fitted for rooms; the goal query reuses it untuned);
 - "target": the target's own row (log-softmax, no scale): P(r | g) for eq. 6's LM fallback.
+
+Mode object_nb_prefix (`prefix_only=True`): each number is log P(first token of " {r}" |
+"A {o} is usually found in the") instead, from one pass over the prefix per object (the
+backend's first-token path), combined with its own fitted scale
+(equations.object_nb_prefix_score). It needs a backend that supports it (the local torch
+backends) and labels whose first tokens differ (checked once per label set, at start-up for
+the default rooms and goals): two labels with one first token would get one score.
+Its tables are separate from the full path's (the path is part of the table identity).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import threading
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from room_reasoner.config import DEFAULT_GOALS, DEFAULT_ROOMS
 from room_reasoner.domain import equations
 from room_reasoner.domain.classifier import Query, ServedBy, Subject
 from room_reasoner.domain.prompts import PROMPT_FAMILIES, PromptFamily
+from room_reasoner.errors import BackendConfigError, RequestValidationFailed
 from room_reasoner.runtime.backends.base import ScoringBackend
 from room_reasoner.runtime.batcher import MicroBatcher
 from room_reasoner.runtime.score_table import ScoreTable
 
-# The scoring mode's name (config.ScoringMode).
+# The scoring modes' names (config.ScoringMode): the full continuation, or its first token.
 MODE = "object_nb"
+PREFIX_MODE = "object_nb_prefix"
+# The table identity's part naming the path, so full and prefix-only tables never mix.
+ROW_PATHS = {MODE: "rows=continuation", PREFIX_MODE: "rows=first-token"}
+# Stand-in object of the start-up check of the default labels' first tokens.
+PROBE_OBJECT = "bed"
 # Which prompt family gives the per-object rows of each query: rooms and target rooms share
 # the M(target) template, so one table serves both.
 ROW_FAMILY: dict[Query, Query] = {"room": "target", "target": "target", "object": "object"}
 
 
-def table_identity(backend: ScoringBackend, template: str) -> tuple[list[str], bool]:
-    """(identity parts of the backend's table for `template`, whether it may persist).
-    Only a backend with a known revision persists (an in-memory test model or a remote
-    server without one keeps its table in memory)."""
+def table_identity(
+    backend: ScoringBackend, template: str, mode: str = MODE
+) -> tuple[list[str], bool]:
+    """(identity parts of the backend's table for `template` under `mode`, whether it may
+    persist). Only a backend with a known revision persists (an in-memory test model or a
+    remote server without one keeps its table in memory)."""
     revision = backend.info().get("revision")
-    identity = [backend.name, backend.model_id, str(revision), template]
+    identity = [backend.name, backend.model_id, str(revision), template, ROW_PATHS[mode]]
     return identity, revision is not None
+
+
+class SharedFirstTokenError(ValueError):
+    """Labels whose first tokens are one token: prefix-only scoring cannot tell them apart."""
+
+
+def check_distinct_first_tokens(
+    labels: Sequence[str], token_ids: Sequence[int], describe: Callable[[int], str]
+) -> None:
+    """SharedFirstTokenError naming the first two labels that share a first-token id
+    (`describe` turns an id into its text)."""
+    seen: dict[int, str] = {}
+    for label, tok in zip(labels, token_ids, strict=True):
+        if tok in seen and seen[tok] != label:
+            raise SharedFirstTokenError(
+                f"labels {seen[tok]!r} and {label!r} start with the same token "
+                f"{describe(tok)!r}; scoring object_nb_prefix reads only each label's first "
+                "token and cannot tell them apart (use scoring object_nb)"
+            )
+        seen[tok] = label
 
 
 class ObjectNBClassifier:
     """RoomClassifier of the object_nb mode over a ScoringBackend (thread-safe)."""
 
     def __init__(
-        self, backend: ScoringBackend, *, batcher: MicroBatcher, table_dir: Path | None
+        self,
+        backend: ScoringBackend,
+        *,
+        batcher: MicroBatcher,
+        table_dir: Path | None,
+        prefix_only: bool = False,
     ) -> None:
-        """`table_dir`: where the score tables live (None: memory only)."""
+        """`table_dir`: where the score tables live (None: memory only); `prefix_only`: mode
+        object_nb_prefix (BackendConfigError for a backend without first-token scoring or
+        default labels that share a first token)."""
+        if prefix_only and not backend.supports_first_token:
+            raise BackendConfigError(
+                f"scoring {PREFIX_MODE} needs a backend with first-token scoring from one "
+                f"prefix pass (hf, packaged); backend {backend.name!r} has none"
+            )
         self.backend = backend
         self.batcher = batcher
+        self.prefix_only = prefix_only
+        self.mode = PREFIX_MODE if prefix_only else MODE
         backend.need_totals = False
+        backend.first_token_only = prefix_only
         self.tables: dict[Query, ScoreTable] = {}
         for family_name in dict.fromkeys(ROW_FAMILY.values()):
             family = PROMPT_FAMILIES[family_name]
-            identity, persist = table_identity(backend, family.template)
+            identity, persist = table_identity(backend, family.template, self.mode)
             self.tables[family_name] = ScoreTable.in_dir(identity, table_dir if persist else None)
+        self._checked: set[tuple[Query, tuple[str, ...]]] = set()
+        self._lock = threading.Lock()
+        if prefix_only:
+            defaults: tuple[tuple[Query, tuple[str, ...]], ...] = (
+                ("room", DEFAULT_ROOMS),
+                ("object", DEFAULT_GOALS),
+            )
+            for query, labels in defaults:
+                try:
+                    self._check_labels(query, labels)
+                except SharedFirstTokenError as exc:
+                    raise BackendConfigError(
+                        f"model {backend.model_id!r}: default {query} {exc}"
+                    ) from exc
 
     @property
     def served_by(self) -> ServedBy:
-        return ServedBy(self.backend.name, self.backend.model_id, MODE)
+        return ServedBy(self.backend.name, self.backend.model_id, self.mode)
+
+    def _check_labels(self, query: Query, labels: Sequence[str]) -> None:
+        """SharedFirstTokenError when two of `labels` share a first token (prefix-only mode;
+        each label set is checked once)."""
+        key = (query, tuple(labels))
+        with self._lock:
+            if key in self._checked:
+                return
+        family = PROMPT_FAMILIES[ROW_FAMILY[query]]
+        prompts = [family.make((PROBE_OBJECT,), label) for label in labels]
+        ids = self.backend.first_token_ids(prompts)
+        tokenizer = getattr(self.backend, "tokenizer", None)
+        describe: Callable[[int], str] = (
+            (lambda t: str(tokenizer.decode([t]))) if tokenizer is not None else str
+        )
+        check_distinct_first_tokens(labels, ids, describe)
+        with self._lock:
+            self._checked.add(key)
 
     def object_rows(
         self, query: Query, objects: Sequence[str], labels: Sequence[str]
@@ -70,6 +155,11 @@ class ObjectNBClassifier:
         family_name = ROW_FAMILY[query]
         family: PromptFamily = PROMPT_FAMILIES[family_name]
         table = self.tables[family_name]
+        if self.prefix_only:
+            try:
+                self._check_labels(query, labels)
+            except SharedFirstTokenError as exc:
+                raise RequestValidationFailed(str(exc)) from exc
         todo = table.missing(objects, labels)
         if todo:
             prompts = [family.make((obj,), label) for obj, label in todo]
@@ -87,6 +177,8 @@ class ObjectNBClassifier:
             distinct = list(dict.fromkeys(subject))
             if query == "target":
                 out.append(equations.log_softmax(rows[distinct[0]]))
+            elif self.prefix_only:
+                out.append(equations.object_nb_prefix_score([rows[o] for o in distinct]))
             else:
                 out.append(equations.object_nb_score([rows[o] for o in distinct]))
         return out

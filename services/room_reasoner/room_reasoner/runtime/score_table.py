@@ -5,9 +5,10 @@ the continuation log-likelihood of one prompt of o alone ("A {o} is usually foun
 {r}."). Those do not depend on the rest of a frontier, so each is computed once per model and
 kept: in memory, and (when the scorer has a stable identity) in one JSON file under
 `<cache_dir>/score_tables/<key>.json`, the key a hash of (backend, model, revision, template,
-TABLE_VERSION). A new (object, label) pair is scored on demand by the caller and added; the
-file is rewritten atomically (temporary file + rename) after each addition, so a crash never
-leaves a half-written table and a restarted service does not score known objects again.
+the row path: the whole continuation or only its first token, TABLE_VERSION). A new
+(object, label) pair is scored on demand by the caller and added; the file is rewritten
+atomically (temporary file + rename) after each addition, so a crash never leaves a
+half-written table and a restarted service does not score known objects again.
 A file that is unreadable or belongs to another key is ignored (logged) and rebuilt.
 """
 
@@ -36,7 +37,7 @@ KEY_CHARS = 16
 
 def table_key(identity: Sequence[str]) -> str:
     """Hex key of a table: sha256 over the identity parts (backend, model, revision,
-    template, version)."""
+    template, row path; see runtime.object_nb.table_identity) and the version."""
     text = "\x1f".join([*identity, f"v{TABLE_VERSION}"])
     return hashlib.sha256(text.encode()).hexdigest()[:KEY_CHARS]
 

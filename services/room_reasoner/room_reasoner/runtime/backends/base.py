@@ -21,6 +21,16 @@ class ScoringBackend(ABC):
     # the scoring mode (only sentence_mean needs them); a backend may then skip the prefix
     # tokens and leave total_logprob NaN.
     need_totals: bool = True
+    # Whether the backend can score a prompt by its first continuation token alone from one
+    # pass over the prefix (scoring mode object_nb_prefix; the local torch backends), and
+    # whether it does so now (set by the object_nb classifier). A backend that does must also
+    # give `first_token_ids`.
+    supports_first_token: bool = False
+    first_token_only: bool = False
+
+    def first_token_ids(self, prompts: Sequence[Prompt]) -> list[int]:
+        """Token id of each prompt's first continuation token (backends that support it)."""
+        raise NotImplementedError(f"backend {self.name} has no first-token scoring")
 
     @property
     @abstractmethod

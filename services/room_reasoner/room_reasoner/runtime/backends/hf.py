@@ -14,7 +14,11 @@ from room_reasoner.config import DEFAULT_MAX_BATCH_SENTENCES
 from room_reasoner.domain.prompts import Prompt, PromptScore
 from room_reasoner.errors import BackendConfigError
 from room_reasoner.runtime.backends.base import ScoringBackend
-from room_reasoner.runtime.lm_prefix_cache import score_prompts_prefix_cache
+from room_reasoner.runtime.lm_prefix_cache import (
+    first_token_ids,
+    score_prompts_first_token,
+    score_prompts_prefix_cache,
+)
 from room_reasoner.runtime.lm_scoring import score_prompts, score_prompts_packed, split_lm
 
 log = logging.getLogger(__name__)
@@ -68,6 +72,7 @@ class HFBackend(ScoringBackend):
     """Scores prompts with a transformers causal LM in fp32 on CPU (or a given device)."""
 
     name = "hf"
+    supports_first_token = True
 
     def __init__(
         self,
@@ -146,6 +151,15 @@ class HFBackend(ScoringBackend):
     def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
         if self.model is None:
             raise RuntimeError("HFBackend.score called before load()")
+        if self.first_token_only:
+            return score_prompts_first_token(
+                self.model,
+                self.tokenizer,
+                prompts,
+                self.max_batch,
+                self.device,
+                gather_head=self.gather_head,
+            )
         if self.prefix_cache and not self.need_totals:
             return score_prompts_prefix_cache(
                 self.model,
@@ -166,6 +180,11 @@ class HFBackend(ScoringBackend):
             gather_head=self.gather_head,
             **({"feed_last": True} if self.feed_last and self.packed else {}),
         )
+
+    def first_token_ids(self, prompts: Sequence[Prompt]) -> list[int]:
+        if self.tokenizer is None:
+            raise RuntimeError("HFBackend.first_token_ids called before load()")
+        return first_token_ids(self.tokenizer, prompts)
 
     def info(self) -> dict[str, Any]:
         dtype = str(next(self.model.parameters()).dtype) if self.model is not None else None
