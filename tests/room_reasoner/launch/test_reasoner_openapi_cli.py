@@ -67,3 +67,12 @@ def test_module_entry_point_help() -> None:
         check=True,
     )
     assert "--backend" in out.stdout and "--scoring" in out.stdout
+
+
+def test_cli_prefix_only_scoring_on_openai_fails_cleanly(capsys) -> None:
+    args = build_parser().parse_args(["serve", "--scoring", "object_nb_prefix"])
+    assert args.scoring == "object_nb_prefix"
+    assert (
+        main(["serve", "--backend", "openai", "--model", "m", "--scoring", "object_nb_prefix"]) == 2
+    )
+    assert "needs a local torch backend" in capsys.readouterr().err
