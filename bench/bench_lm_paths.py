@@ -10,7 +10,14 @@ them alike; a fresh object set per request, so nothing is cached):
 
 Prints p50 / p95 per variant, the tokens each path feeds, and with --profile the share of the
 new path's time in matrix products (torch.profiler), which decides whether ONNX Runtime is
-worth trying. Usage: python bench/bench_lm_paths.py [--rounds 15] [--profile]
+worth trying.
+
+`object_nb_decisions` (run_all's object_nb rows; `--object-nb` here): the default mode's
+cache-cold 4-frontier decision through the service (InProcessReasoner, every object new to
+a fresh score table), object_nb (full continuation, packed rows) vs object_nb_prefix (one
+pass over each object's prefix), the same body for both in each round, their order
+alternating, with the tokens each fed and the 1-thread matmul rate sampled after each round.
+Usage: python bench/bench_lm_paths.py [--rounds 15] [--profile] [--object-nb]
 """
 
 from __future__ import annotations
@@ -113,6 +120,77 @@ def measure(
     return times
 
 
+# The object_nb paths of `object_nb_decisions`: scoring mode per path name.
+NB_PATHS = {"nb_full": "object_nb", "nb_prefix": "object_nb_prefix"}
+
+
+def object_nb_decisions(
+    backend: Any,
+    new_body: Callable[[], dict[str, Any]],
+    rounds: int,
+    rate_sample: Callable[[], float],
+) -> dict[str, Any]:
+    """Seconds per cache-cold decision of each NB_PATHS mode through an InProcessReasoner on
+    the loaded torch `backend` (threads as set), the mean tokens each fed (token_counts of
+    the prompts it scored: "packed" for the full path, "prefix" for the prefix-only path),
+    and the best `rate_sample()` (GFLOP/s) taken after each round. The backend's scoring
+    flags are restored afterwards."""
+    from room_reasoner.config import Settings
+    from room_reasoner.inprocess import InProcessReasoner
+    from room_reasoner.runtime.backends import hf
+    from room_reasoner.runtime.score_table import ScoreTable
+
+    settings = Settings(backend="hf", cache_size=1, score_tables=False)
+    flags = (backend.need_totals, backend.first_token_only)
+    names = ("score_prompts_packed", "score_prompts_first_token")
+    real = {name: getattr(hf, name) for name in names}
+    seen: list[Any] = []
+
+    def recorder(fn: Any) -> Any:
+        def scored(model: Any, tok: Any, prompts: Any, *args: Any, **kwargs: Any) -> Any:
+            seen.extend(prompts)
+            return fn(model, tok, prompts, *args, **kwargs)
+
+        return scored
+
+    times: dict[str, list[float]] = {name: [] for name in NB_PATHS}
+    tokens: dict[str, list[int]] = {name: [] for name in NB_PATHS}
+    rates: list[float] = []
+    try:
+        for name, fn in real.items():
+            setattr(hf, name, recorder(fn))
+        for r in range(rounds + 1):  # round 0 warms both paths up, untimed
+            body = new_body()
+            order = list(NB_PATHS) if r % 2 else list(NB_PATHS)[::-1]
+            for name in order:
+                mode = NB_PATHS[name]
+                with InProcessReasoner(
+                    settings.with_overrides(scoring=mode), backend=backend
+                ) as svc:
+                    clf = svc.service.reasoner.classifier  # type: ignore[union-attr]
+                    # every object new: fresh in-memory tables (start-up scored "bed")
+                    clf.tables = {k: ScoreTable(t.identity) for k, t in clf.tables.items()}
+                    seen.clear()
+                    start = time.perf_counter()
+                    svc.room_distribution(body)
+                    elapsed = time.perf_counter() - start
+                if r:
+                    times[name].append(elapsed)
+                    counts = token_counts(seen, backend.tokenizer)
+                    tokens[name].append(counts["prefix" if name == "nb_prefix" else "packed"])
+            if r:
+                rates.append(rate_sample())
+    finally:
+        for name, fn in real.items():
+            setattr(hf, name, fn)
+        backend.need_totals, backend.first_token_only = flags
+    return {
+        "times": times,
+        "tokens": {k: statistics.fmean(v) for k, v in tokens.items()},
+        "gflops": max(rates),
+    }
+
+
 def matmul_share(model: Any, tok: Any, prompts: Sequence[Prompt], reps: int = 3) -> float:
     """Fraction of the prefix-cache path's CPU time spent in matrix-product ops."""
     from torch.profiler import ProfilerActivity, profile
@@ -140,6 +218,7 @@ def main() -> int:
     parser.add_argument("--no-int8", action="store_true")
     parser.add_argument("--per-channel", action="store_true", help="int8 scales per channel")
     parser.add_argument("--threads", type=int, nargs="+", default=list(THREADS))
+    parser.add_argument("--object-nb", action="store_true", help="object_nb full vs prefix")
     args = parser.parse_args()
     backend = PackagedBackend(default_cache_dir(), torch_threads=1)
     backend.load()
@@ -152,6 +231,20 @@ def main() -> int:
     def new_prompts() -> list[Prompt]:
         return bench_reasoner.prompts_of(reqs.body())
 
+    if args.object_nb:
+        from run_all import matmul_gflops
+
+        torch.set_num_threads(1)
+        nb = object_nb_decisions(backend, reqs.body, args.rounds, lambda: matmul_gflops(reps=3))
+        params = sum(p.numel() for p in model.parameters())
+        for name, v in nb["times"].items():
+            bound = 2 * params * nb["tokens"][name] / (nb["gflops"] * 1e9)
+            print(
+                f"{name}: p50 {statistics.median(v) * 1000:.1f} ms, p95 "
+                f"{percentile(v, 0.95) * 1000:.1f} ms, {nb['tokens'][name]:.0f} tokens, "
+                f"{statistics.median(v) / bound:.2f}x the bound at {nb['gflops']:.0f} GFLOP/s"
+            )
+        return 0
     counts = token_counts(new_prompts(), tok)
     print(f"tokens fed per request (one sample): {counts}")
     times = measure(models, tok, new_prompts, args.rounds, args.threads)

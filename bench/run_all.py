@@ -10,6 +10,12 @@ Rows (each measured in this run, on this machine):
   new path against the bound of reading the prompts' prefixes once and against the bound of
   the tokens it feeds (2 x parameters x tokens at the 1-thread fp32 matmul rate
   measured here); the embedding backend's request when the service has one;
+- the default mode's decision (bench_lm_paths.object_nb_decisions): a cache-cold 4-frontier
+  request (every object new to a fresh score table) with object_nb (full continuations,
+  packed rows) vs object_nb_prefix (one pass over each object's prefix), p50 / p95, the same
+  bodies interleaved, each against its own bound (2 x parameters x the tokens it feeds; for
+  the prefix-only path that is the bound of reading the prefixes once) at the best 1-thread
+  fp32 matmul rate sampled after each round;
 - reasoner (bench_reasoner.measure, packaged SmolLM2 in-process through ReasonerService):
   the service's packed request vs the same sentences batched unpacked and one at a time,
   cache hit vs cold, 8 concurrent clients (micro-batched) vs 1;
@@ -268,6 +274,12 @@ def main() -> int:
     gflops = matmul_gflops(threads=1)
     reqs = bench_reasoner.Requests()
     dec = decision_latency(svc, reqs, args.decision_rounds)
+    nb = bench_lm_paths.object_nb_decisions(
+        backend,
+        reqs.body,
+        args.decision_rounds,
+        lambda: matmul_gflops(reps=RATE_SAMPLE_REPS, threads=1),
+    )
     m = bench_reasoner.measure(svc, reqs, args.rounds)
     sc = scoring_before_after(svc, reqs, SCORING_ROUNDS)
     agent = bench_agent.run(
@@ -287,6 +299,7 @@ def main() -> int:
 
     t = Table()
     decision_rows(t, dec, params, max(gflops, dec["gflops"]), emb)
+    object_nb_rows(t, nb, params, max(gflops, nb["gflops"]))
     n = bench_reasoner.CLIENTS
     t.add(
         "4-frontier request, service (packed)",
@@ -437,6 +450,53 @@ def decision_rows(
             ms(p50["new"]),
             f"{p50['new'] / emb['p50']:.1f}x faster",
         )
+
+
+def object_nb_rows(t: Table, nb: dict[str, Any], params: int, gflops: float) -> None:
+    """The default mode's cold decision: full path vs prefix-only, and each vs its bound."""
+    p50 = {k: statistics.median(v) for k, v in nb["times"].items()}
+    p95 = {k: bench_lm_paths.percentile(v, 0.95) for k, v in nb["times"].items()}
+    tok = nb["tokens"]
+    n = len(nb["times"]["nb_prefix"])
+    t.add(
+        f"decision, object_nb cold, prefix-only (p50, {n} requests)",
+        ms(p50["nb_prefix"]),
+        "object_nb full path (default), p50",
+        ms(p50["nb_full"]),
+        faster(p50["nb_full"], p50["nb_prefix"]),
+    )
+    t.add(
+        "decision, object_nb cold, prefix-only (p95)",
+        ms(p95["nb_prefix"]),
+        "object_nb full path, p95",
+        ms(p95["nb_full"]),
+        faster(p95["nb_full"], p95["nb_prefix"]),
+    )
+    rate = gflops * 1e9
+    prefix_bound = 2 * params * tok["nb_prefix"] / rate
+    full_bound = 2 * params * tok["nb_full"] / rate
+    t.add(
+        f"decision, object_nb prefix-only (p50) vs reading the prefixes once "
+        f"({tok['nb_prefix']:.0f} tokens)",
+        ms(p50["nb_prefix"]),
+        f"2 x {params / 1e6:.1f}M params x tokens at {gflops:.0f} GFLOP/s (1 thread, best)",
+        ms(prefix_bound),
+        f"{p50['nb_prefix'] / prefix_bound:.2f}x the bound",
+    )
+    t.add(
+        f"decision, object_nb full path (p50) vs the tokens it feeds ({tok['nb_full']:.0f})",
+        ms(p50["nb_full"]),
+        "same rate",
+        ms(full_bound),
+        f"{p50['nb_full'] / full_bound:.2f}x the bound",
+    )
+    t.add(
+        "decision, object_nb full path (p50) vs reading the prefixes once",
+        ms(p50["nb_full"]),
+        "same rate, prefix tokens",
+        ms(prefix_bound),
+        f"{p50['nb_full'] / prefix_bound:.2f}x the bound",
+    )
 
 
 def morphology_rows(t: Table, morph: dict[str, dict[str, float]]) -> None:
