@@ -69,6 +69,10 @@ DECISION_ROUNDS = 20
 RATE_SAMPLE_REPS = 3
 # Steps of each agent run in the scipy / OpenCV morphology comparison (2 rounds each).
 MORPHOLOGY_STEPS = 100
+# Queue-wait deadline of the benchmark's service (ms): the throughput rows time 8 concurrent
+# clients, whose jobs admission would shed (429) on a loaded machine where a batch takes
+# seconds; the benchmark measures throughput, not shedding (README "Limits" for that).
+BENCH_QUEUE_WAIT_MS = 600_000.0
 # Simulator frames timed (160 x 120).
 SIM_FRAMES = 200
 SIM_RESOLUTION = (160, 120)
@@ -263,7 +267,9 @@ def main() -> int:
     # object_nb, would answer known objects without it and time no LM path).
     parser.add_argument("--scoring", default=LM_SCORING)
     args = parser.parse_args()
-    settings = Settings.from_env().with_overrides(backend=args.backend, scoring=args.scoring)
+    settings = Settings.from_env().with_overrides(
+        backend=args.backend, scoring=args.scoring, max_queue_wait_ms=BENCH_QUEUE_WAIT_MS
+    )
     threads = settings.resolved_torch_threads()
     svc, load_s = bench_reasoner.start_service(settings)
     backend = bench_reasoner.lm_backend(svc)
