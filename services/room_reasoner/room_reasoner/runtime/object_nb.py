@@ -25,7 +25,6 @@ Its tables are separate from the full path's (the path is part of the table iden
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -36,6 +35,7 @@ from room_reasoner.domain.prompts import PROMPT_FAMILIES, PromptFamily
 from room_reasoner.errors import BackendConfigError, RequestValidationFailed
 from room_reasoner.runtime.backends.base import ScoringBackend
 from room_reasoner.runtime.batcher import MicroBatcher
+from room_reasoner.runtime.cache import LRUCache
 from room_reasoner.runtime.score_table import ScoreTable
 
 # The scoring modes' names (config.ScoringMode): the full continuation, or its first token.
@@ -43,8 +43,12 @@ MODE = "object_nb"
 PREFIX_MODE = "object_nb_prefix"
 # The table identity's part naming the path, so full and prefix-only tables never mix.
 ROW_PATHS = {MODE: "rows=continuation", PREFIX_MODE: "rows=first-token"}
-# Stand-in object of the start-up check of the default labels' first tokens.
+# Stand-in object of the first-token check of a label set (a label's first token follows
+# the prefix's last word, "the" or "and", whatever the object).
 PROBE_OBJECT = "bed"
+# Label sets whose first tokens were checked, remembered (LRU; request overrides are
+# client-chosen, so the memory is bounded).
+CHECKED_LABEL_SETS = 1024
 # Which prompt family gives the per-object rows of each query: rooms and target rooms share
 # the M(target) template, so one table serves both.
 ROW_FAMILY: dict[Query, Query] = {"room": "target", "target": "target", "object": "object"}
@@ -111,8 +115,7 @@ class ObjectNBClassifier:
             family = PROMPT_FAMILIES[family_name]
             identity, persist = table_identity(backend, family.template, self.mode)
             self.tables[family_name] = ScoreTable.in_dir(identity, table_dir if persist else None)
-        self._checked: set[tuple[Query, tuple[str, ...]]] = set()
-        self._lock = threading.Lock()
+        self._checked: LRUCache[bool] = LRUCache(CHECKED_LABEL_SETS)
         if prefix_only:
             defaults: tuple[tuple[Query, tuple[str, ...]], ...] = (
                 ("room", DEFAULT_ROOMS),
@@ -134,9 +137,8 @@ class ObjectNBClassifier:
         """SharedFirstTokenError when two of `labels` share a first token (prefix-only mode;
         each label set is checked once)."""
         key = (query, tuple(labels))
-        with self._lock:
-            if key in self._checked:
-                return
+        if self._checked.get(key):
+            return
         family = PROMPT_FAMILIES[ROW_FAMILY[query]]
         prompts = [family.make((PROBE_OBJECT,), label) for label in labels]
         ids = self.backend.first_token_ids(prompts)
@@ -145,8 +147,7 @@ class ObjectNBClassifier:
             (lambda t: str(tokenizer.decode([t]))) if tokenizer is not None else str
         )
         check_distinct_first_tokens(labels, ids, describe)
-        with self._lock:
-            self._checked.add(key)
+        self._checked.put(key, True)
 
     def object_rows(
         self, query: Query, objects: Sequence[str], labels: Sequence[str]
