@@ -178,7 +178,7 @@ def test_top_heights_tell_a_low_box_from_a_wall():
     wall_tops = wall.top_heights_m(whole)[wall.obstacle_mask(whole)]
     assert wall_tops.min() == pytest.approx(top_band, abs=step + 1e-6)  # the band's top
     wall.reset()
-    assert not wall.obstacle_top.any() and not wall.target_top.any()
+    assert not wall.tops.obstacle.any() and not wall.tops.target.any()
 
 
 def test_target_top_holds_the_highest_labelled_point_of_the_counted_category():

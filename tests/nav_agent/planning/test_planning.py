@@ -138,9 +138,9 @@ def _map_with_target_beyond(obstacle_top_m: float, target_top_m: float) -> tuple
     step = m.config.top_height_step_m
     c = m.centre
     m.grid[0, c - 5 : c + 6, c + 6] = 1  # the stand / wall, 0.3 m ahead
-    m.obstacle_top[c - 5 : c + 6, c + 6] = round(obstacle_top_m / step)
+    m.tops.obstacle[c - 5 : c + 6, c + 6] = round(obstacle_top_m / step)
     m.grid[0, c, c + 12] = 1  # the target's own cell is an obstacle too
-    m.target_top[c, c + 12] = round(target_top_m / step)
+    m.tops.target[c, c + 12] = round(target_top_m / step)
     return m, (c, c), np.array([[c, c + 12]])
 
 

@@ -98,3 +98,33 @@ def camera_points(
         pixel_index=valid,
         far=z >= cam.max_depth_m - far_margin_m,
     )
+
+
+def rectangle_ahead(
+    pose: AgentPose, start_m: float, depth_m: float, width_m: float, spacing_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Start-frame (forward, left) metres of a grid of points `spacing_m` apart covering the
+    depth x width rectangle from `start_m` in front of the agent (flattened)."""
+    along = np.arange(start_m, start_m + depth_m + spacing_m / 2, spacing_m)
+    across = np.arange(-width_m / 2, width_m / 2 + spacing_m / 2, spacing_m)
+    a, x = np.meshgrid(along, across)
+    ch, sh = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+    fwd = pose.forward_m + a * ch - x * sh
+    left = pose.left_m + a * sh + x * ch
+    return fwd.ravel(), left.ravel()
+
+
+def point_labels(
+    semantic: np.ndarray, cam: SensorSpec, stride: int, pixel_index: np.ndarray
+) -> np.ndarray:
+    """The semantic label of each point (`PointCloud.pixel_index` into the strided image); a
+    label image of another shape than the sensor's is a ValueError naming both."""
+    sem = np.asarray(semantic)
+    if sem.ndim == 3:
+        sem = sem[..., 0]
+    if sem.shape != (cam.height, cam.width):
+        raise ValueError(
+            f"semantic shape {sem.shape} does not match sensor {cam.height}x{cam.width}"
+        )
+    labels: np.ndarray = sem[::stride, ::stride].ravel()[pixel_index]
+    return labels

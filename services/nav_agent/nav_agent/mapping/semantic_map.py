@@ -16,10 +16,8 @@ binned into cell x height-band voxels (np.bincount, no per-point Python loop):
   obstacle (or, with no obstacle, the farthest point) in each `ray_bin_deg` bearing bin;
   readings at the max depth (farther hits clipped by the sensor) only extend these rays.
 - category c: cells with at least `category_min_points` points labelled c.
-- top heights (`obstacle_top`, `target_top`, uint8 in `top_height_step_m` steps, rounded
-  up): the highest obstacle point and the highest point of the counted category (the
-  agent's target) seen in each cell, so that the stop rule can tell a low stand under a tv
-  from a wall.
+- top heights (`tops`, mapping/top_heights.py): the highest obstacle point and the highest
+  point of the counted category (the agent's target) seen in each cell.
 
 The new window is fused with the previous map by a cell-wise max (logical or). A separate
 `blocked` layer holds cells found blocked by collisions; planners treat it as obstacles.
@@ -32,7 +30,7 @@ arrays: `grid`, `blocked` and `hit_frames` are for reading whole (the video, tes
 from __future__ import annotations
 
 import math
-from typing import Literal, cast
+from typing import cast
 
 import numpy as np
 
@@ -40,7 +38,13 @@ from nav_agent.config import MapConfig
 from nav_agent.contracts import SensorSpec
 from nav_agent.grid import AnyArray, BoolGrid, Cells, Window, crop, disc_in_window, square_window
 from nav_agent.mapping.free_space import free_ray_cells
-from nav_agent.mapping.projection import AgentPose, camera_points
+from nav_agent.mapping.projection import (
+    AgentPose,
+    camera_points,
+    point_labels,
+    rectangle_ahead,
+)
+from nav_agent.mapping.top_heights import TopHeights, TopLayer, cell_max, height_steps
 from nav_agent.morphology import binary_closing
 
 OBSTACLES = 0
@@ -73,8 +77,7 @@ class SemanticMap:
         # so that a one-frame false detection can be told from a repeatedly seen object
         self._counted: int | None = None
         self.hit_frames = np.zeros((self.cells, self.cells), dtype=np.uint8)
-        self.obstacle_top = np.zeros((self.cells, self.cells), dtype=np.uint8)
-        self.target_top = np.zeros((self.cells, self.cells), dtype=np.uint8)
+        self.tops = TopHeights(self.cells, config.top_height_step_m)
 
     # ----------------------------------------------------------------- coordinates
     def reset(self, counted_category: int | None = None) -> None:
@@ -86,8 +89,7 @@ class SemanticMap:
         self.mapped_categories.clear()
         self._changed = None
         self.hit_frames[:] = 0
-        self.obstacle_top[:] = 0
-        self.target_top[:] = 0
+        self.tops.reset()
         self._counted = counted_category
 
     def count_category(self, category_id: int | None) -> None:
@@ -121,17 +123,10 @@ class SemanticMap:
             mask |= crop(self.blocked, window)
         return mask
 
-    def top_heights_m(
-        self, window: Window, of: Literal["obstacle", "target"] = "obstacle"
-    ) -> np.ndarray:
-        """Highest mapped point (metres, rounded up to `top_height_step_m`; 0 where none) of
-        each cell of the window: of the obstacle points (`of="obstacle"`) or of the counted
-        category's points (`of="target"`)."""
-        layers = {"obstacle": self.obstacle_top, "target": self.target_top}
-        if of not in layers:
-            raise ValueError(f"top heights of {of!r}: expected one of {sorted(layers)}")
-        layer = layers[of]
-        return crop(layer, window).astype(np.float32) * np.float32(self.config.top_height_step_m)
+    def top_heights_m(self, window: Window, of: TopLayer = "obstacle") -> np.ndarray:
+        """Highest mapped point (metres, rounded up to 2 cm; 0 where none) of each cell of
+        the window: of the obstacle points or of the counted category's points."""
+        return self.tops.metres(window, of)
 
     def explored_mask(self, window: Window) -> BoolGrid:
         mask: BoolGrid = crop(self.explored, window).astype(bool)
@@ -232,9 +227,8 @@ class SemanticMap:
         )
         obs_pts = inside & band
         obstacle = np.bincount(local[obs_pts], minlength=n) >= cfg.obstacle_min_points
-        heights = self._height_steps(pc.up)
-        obstacle_top = np.zeros(n, dtype=np.uint8)
-        np.maximum.at(obstacle_top, local[obs_pts], heights[obs_pts])
+        heights = height_steps(pc.up, cfg.top_height_step_m)
+        obstacle_top = cell_max(local[obs_pts], heights[obs_pts], n)
         obstacle_top[~obstacle] = 0
         explored = np.bincount(local[inside], minlength=n) > 0
         explored = binary_closing(explored.reshape(wh, ww), _CLOSE)
@@ -254,7 +248,7 @@ class SemanticMap:
         win = np.s_[r0:r1, c0:c1]
         np.bitwise_or(self.grid[OBSTACLES][win], obstacle.reshape(wh, ww), out=self.grid[0][win])
         np.bitwise_or(self.grid[EXPLORED][win], explored, out=self.grid[EXPLORED][win])
-        np.maximum(self.obstacle_top[win], obstacle_top.reshape(wh, ww), out=self.obstacle_top[win])
+        self.tops.fuse("obstacle", (r0, r1, c0, c1), obstacle_top.reshape(wh, ww))
 
         if semantic is not None:
             self._update_categories(
@@ -266,12 +260,6 @@ class SemanticMap:
         if er.size:
             self._grow_bbox(r0 + er[0], r0 + er[-1] + 1, c0 + ec[0], c0 + ec[-1] + 1)
 
-    def _height_steps(self, up: np.ndarray) -> np.ndarray:
-        """Point heights as uint8 steps of `top_height_step_m`, rounded up (0 at or below
-        the floor, 255 at the top of the range)."""
-        steps = np.ceil(np.asarray(up, dtype=np.float64) / self.config.top_height_step_m)
-        return np.clip(steps, 0, 255).astype(np.uint8)
-
     def _update_categories(
         self,
         semantic: np.ndarray,
@@ -281,16 +269,7 @@ class SemanticMap:
         heights: np.ndarray,
         window: tuple[int, int, int, int],
     ) -> None:
-        sem = np.asarray(semantic)
-        if sem.ndim == 3:
-            sem = sem[..., 0]
-        if sem.shape != (self.camera.height, self.camera.width):
-            raise ValueError(
-                f"semantic shape {sem.shape} does not match sensor "
-                f"{self.camera.height}x{self.camera.width}"
-            )
-        stride = self.config.pixel_stride
-        labels = sem[::stride, ::stride].ravel()[pixel_index]
+        labels = point_labels(semantic, self.camera, self.config.pixel_stride, pixel_index)
         sel = inside & (labels > 0) & (labels <= self.num_categories)
         if not sel.any():
             return
@@ -309,26 +288,18 @@ class SemanticMap:
                 if int(cid) == self._counted:
                     frames = self.hit_frames[r0:r1, c0:c1]
                     frames[hit & (frames < 255)] += 1
-                    top = np.zeros(wh * ww, dtype=np.uint8)
                     mine = labels == cid
-                    np.maximum.at(top, loc[mine], point_steps[mine])
-                    top = np.where(hit, top.reshape(wh, ww), np.uint8(0))
-                    tops = self.target_top[r0:r1, c0:c1]
-                    np.maximum(tops, top, out=tops)
+                    top = cell_max(loc[mine], point_steps[mine], wh * ww).reshape(wh, ww)
+                    self.tops.fuse("target", window, np.where(hit, top, np.uint8(0)))
 
     def mark_blocked(
         self, pose: AgentPose, depth_m: float, width_m: float, start_m: float = 0.0
     ) -> None:
         """Mark a depth x width rectangle from `start_m` in front of the agent as blocked
         (after a collision)."""
-        res = self.config.cell_size_m
-        along = np.arange(start_m, start_m + depth_m + res / 4, res / 2)
-        across = np.arange(-width_m / 2, width_m / 2 + res / 4, res / 2)
-        a, x = np.meshgrid(along, across)
-        ch, sh = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
-        fwd = pose.forward_m + a * ch - x * sh
-        left = pose.left_m + a * sh + x * ch
-        rows, cols = self.to_cells(fwd.ravel(), left.ravel())
+        spacing = self.config.cell_size_m / 2
+        fwd, left = rectangle_ahead(pose, start_m, depth_m, width_m, spacing)
+        rows, cols = self.to_cells(fwd, left)
         ok = (rows >= 0) & (rows < self.cells) & (cols >= 0) & (cols < self.cells)
         self.blocked[rows[ok], cols[ok]] = True
         if ok.any():
