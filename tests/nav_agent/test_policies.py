@@ -49,9 +49,10 @@ class FakeReasoner:
 
 
 def select(name: str, client=None, weight: float = 0.6, rule: str = "paper"):
-    """The paper's rule unless `rule` says otherwise (eq. 8 as published is checked here)."""
+    """The paper's rule and n = 4 unless `rule` says otherwise (eq. 8 as published is checked
+    here; the defaults are n = 8 and a = 0.2, chosen on the tuning set)."""
     policy = PolicyConfig(name=name, affinity_weight=weight, decision_rule=rule)  # type: ignore[arg-type]
-    sel = FrontierSelector(policy, FrontierConfig(), client)
+    sel = FrontierSelector(policy, FrontierConfig(num_candidates=4), client)
     return sel, sel.choose(frontiers(), "bed")
 
 

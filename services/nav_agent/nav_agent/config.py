@@ -58,7 +58,10 @@ class FrontierConfig:
     min_cluster_cells: int = 10  # clusters smaller than this (0.5 m of boundary) are dropped
     area_weight: float = 0.4  # alpha of the mixed-criteria score (area, normalised by the max)
     distance_weight: float = 0.6  # beta: nearness = 1 - d / max d (nearer scores higher)
-    num_candidates: int = 4  # n best frontiers by mixed criteria sent to the reasoner
+    # n best frontiers by mixed criteria sent to the reasoner: 8, chosen with a = 0.2 on the
+    # tuning set (procthor-large + procthor-dev train, 60 episodes; README "Results"); the
+    # paper's n is 4 (--set frontiers.num_candidates=4).
+    num_candidates: int = 8
     window_w_m: float = 3.0  # object window around a frontier: width (map columns) ...
     window_h_m: float = 3.0  # ... and height (map rows), centred on the frontier point
     max_objects_per_frontier: int = 16  # most-mapped categories sent (service keeps 12)
@@ -114,7 +117,9 @@ class PolicyConfig:
     """Which frontier-selection policy runs and how often it decides."""
 
     name: PolicyName = "hro"
-    affinity_weight: float = 0.6  # a in  a * affinity/max + (1 - a) * mixed-criteria
+    # a in eq. 8, a * affinity term + (1 - a) * mixed criteria: 0.2, the best of 0.2 / 0.4 /
+    # 0.6 / 0.8 on the tuning set (README "Results"); the paper's a is 0.6.
+    affinity_weight: float = 0.2
     # How the affinity becomes eq. 8's affinity term (nav_agent.scoring): "paper" (S_aff / max,
     # the paper's rule), "prior" (no objects -> the expected affinity of the episode's frontiers
     # with objects) or "ratio" (S_aff relative to it). "prior" was chosen on the tuning set

@@ -1,8 +1,8 @@
 """Frontier-selection policies (one option, `PolicyConfig.name`).
 
 Every policy first ranks the reachable frontiers by the mixed-criteria score and keeps the
-best `num_candidates` (n = 4), except `random`, which draws uniformly among all reachable
-frontiers (seeded).
+best `num_candidates` (n = 8 by default, the paper's 4 with --set frontiers.num_candidates=4),
+except `random`, which draws uniformly among all reachable frontiers (seeded).
 
 - `nearest`: the best mixed-criteria frontier; no language model.
 - `hro`: one POST /affinity (method "room") for the candidates; final score (eq. 8)
