@@ -22,15 +22,16 @@ paper's rule sentence_mean is shown on SmolLM2.
 Timing: REQUEST_FRONTIERS-frontier requests from the held-out rooms, sent in turn to each
 configuration (interleaved, so machine load hits all alike) on the real backend (no memo),
 torch threads 1, a fresh distribution cache per request: the old default calibrated (its
-content-free scores cached, as in a running service), object_nb with its per-object table
-warm (every object seen before: the steady state) and cold (every object new), and the
-embedding backend warm and cold.
+content-free scores cached, as in a running service), object_nb and object_nb_prefix each with
+its per-object table warm (every object seen before: the steady state) and cold (every object
+new), and the embedding backend warm and cold.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import subprocess
@@ -204,20 +205,30 @@ def measure(sets: list[RoomSet], n: int, cache_dir: Path) -> dict[str, Any]:
     old = InProcessReasoner(one.with_overrides(scoring=OLD_DEFAULT), backend=lm)
     warmup = {"frontiers": [{"objects": ["bed"]}]}
     old.room_distribution(warmup)  # content-free scores cached, as in a running service
-    times: dict[str, list[float]] = {k: [] for k in ("calibrated", "nb_cold", "nb_warm")}
-    times |= {"emb_cold": [], "emb_warm": []}
+    keys = ("calibrated", "nb_cold", "nb_warm", "prefix_cold", "prefix_warm")
+    times: dict[str, list[float]] = {k: [] for k in (*keys, "emb_cold", "emb_warm")}
+    prefix = one.with_overrides(scoring=PREFIX_ONLY_SCORING_MODES[0])
     for body in requests:
         times["calibrated"].append(_timed(lambda b=body: old.room_distribution(b)))
         with InProcessReasoner(one, backend=lm) as nb:  # a new, empty score table
             times["nb_cold"].append(_timed(lambda b=body, r=nb: r.room_distribution(b)))
             times["nb_warm"].append(_timed(lambda b=body, r=nb: r.room_distribution(b)))
+        with InProcessReasoner(prefix, backend=lm) as pr:  # its own new, empty table
+            times["prefix_cold"].append(_timed(lambda b=body, r=pr: r.room_distribution(b)))
+            times["prefix_warm"].append(_timed(lambda b=body, r=pr: r.room_distribution(b)))
         emb._vectors.clear()  # every object and label text new
         with InProcessReasoner(one.with_overrides(backend="embedding"), backend=emb) as er:
             times["emb_cold"].append(_timed(lambda b=body, r=er: r.room_distribution(b)))
             times["emb_warm"].append(_timed(lambda b=body, r=er: r.room_distribution(b)))
     old.close()
     med = {k: statistics.median(v) for k, v in times.items()}
-    return {"median_ms": med, "requests": len(requests), "frontiers": REQUEST_FRONTIERS}
+    load = [round(x, 2) for x in os.getloadavg()]  # 1, 5, 15 min, at the end of the timing
+    return {
+        "median_ms": med,
+        "requests": len(requests),
+        "frontiers": REQUEST_FRONTIERS,
+        "load": load,
+    }
 
 
 def cpu_model() -> str:
@@ -239,7 +250,8 @@ def markdown(sets: list[RoomSet], acc: dict[str, Any], timing: dict[str, Any] | 
         "",
         f"Produced by `bench/eval_service_scoring.py` ({date.today()}); LM SmolLM2-135M-Instruct "
         "(packaged), embedding all-MiniLM-L6-v2. (T) = tuning set of the room-classifier study "
-        "(the default and its temperature were chosen there), (H) = held-out.",
+        "(the default and its temperature were chosen there; object_nb_prefix's scale was "
+        "fitted on the same rooms by bench/eval_prefix_only.py), (H) = held-out.",
         "",
         "| configuration | " + " | ".join(head) + " |",
         "|---|" + "---|" * len(sets),
@@ -267,7 +279,7 @@ def markdown(sets: list[RoomSet], acc: dict[str, Any], timing: dict[str, Any] | 
             "",
             f"Median ms per {timing['frontiers']}-frontier request ({timing['requests']} requests "
             f"per configuration, interleaved; torch threads 1; {timing['cpu']}, shared and "
-            "loaded machine):",
+            f"loaded machine, load average {timing.get('load', 'not recorded')} at the end):",
             "",
             "| configuration | ms | ratio to calibrated (old default) |",
             "|---|---|---|",
@@ -276,6 +288,8 @@ def markdown(sets: list[RoomSet], acc: dict[str, Any], timing: dict[str, Any] | 
             ("calibrated", "calibrated (old default)"),
             ("nb_warm", "object_nb, per-object table warm (new default, steady state)"),
             ("nb_cold", "object_nb, every object new (table cold)"),
+            ("prefix_warm", "object_nb_prefix, table warm"),
+            ("prefix_cold", "object_nb_prefix, every object new (table cold)"),
             ("emb_warm", "embedding, vectors warm"),
             ("emb_cold", "embedding, every text new"),
         ):
