@@ -93,7 +93,10 @@ class MemoBackend(ScoringBackend):
     def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
         todo = [p for p in dict.fromkeys(prompts) if self.cache.get(p) is None]
         if todo:
+            # Whole-sentence scores for every mode: the prefix-only mode, served by the same
+            # inner backend, leaves it set to first-token scoring.
             self.inner.need_totals = True
+            self.inner.first_token_only = False
             for p, s in zip(todo, self.inner.score(todo), strict=True):
                 self.cache.put(p, s)
             self.scored += len(todo)
@@ -207,13 +210,17 @@ def measure(sets: list[RoomSet], n: int, cache_dir: Path) -> dict[str, Any]:
     old.room_distribution(warmup)  # content-free scores cached, as in a running service
     keys = ("calibrated", "nb_cold", "nb_warm", "prefix_cold", "prefix_warm")
     times: dict[str, list[float]] = {k: [] for k in (*keys, "emb_cold", "emb_warm")}
+    # The prefix-only mode gets its own backend: a reasoner sets its backend's scoring path
+    # (first-token or whole continuation) once, at construction, as one service serves one mode.
+    lm_prefix = build_backend(Settings(backend="packaged", torch_threads=1, cache_dir=cache_dir))
+    lm_prefix.load()
     prefix = one.with_overrides(scoring=PREFIX_ONLY_SCORING_MODES[0])
     for body in requests:
         times["calibrated"].append(_timed(lambda b=body: old.room_distribution(b)))
         with InProcessReasoner(one, backend=lm) as nb:  # a new, empty score table
             times["nb_cold"].append(_timed(lambda b=body, r=nb: r.room_distribution(b)))
             times["nb_warm"].append(_timed(lambda b=body, r=nb: r.room_distribution(b)))
-        with InProcessReasoner(prefix, backend=lm) as pr:  # its own new, empty table
+        with InProcessReasoner(prefix, backend=lm_prefix) as pr:  # its own new, empty table
             times["prefix_cold"].append(_timed(lambda b=body, r=pr: r.room_distribution(b)))
             times["prefix_warm"].append(_timed(lambda b=body, r=pr: r.room_distribution(b)))
         emb._vectors.clear()  # every object and label text new
