@@ -22,15 +22,16 @@ paper's rule sentence_mean is shown on SmolLM2.
 Timing: REQUEST_FRONTIERS-frontier requests from the held-out rooms, sent in turn to each
 configuration (interleaved, so machine load hits all alike) on the real backend (no memo),
 torch threads 1, a fresh distribution cache per request: the old default calibrated (its
-content-free scores cached, as in a running service), object_nb with its per-object table
-warm (every object seen before: the steady state) and cold (every object new), and the
-embedding backend warm and cold.
+content-free scores cached, as in a running service), object_nb and object_nb_prefix each with
+its per-object table warm (every object seen before: the steady state) and cold (every object
+new), and the embedding backend warm and cold.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import subprocess
@@ -92,7 +93,10 @@ class MemoBackend(ScoringBackend):
     def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
         todo = [p for p in dict.fromkeys(prompts) if self.cache.get(p) is None]
         if todo:
+            # Whole-sentence scores for every mode: the prefix-only mode, served by the same
+            # inner backend, leaves it set to first-token scoring.
             self.inner.need_totals = True
+            self.inner.first_token_only = False
             for p, s in zip(todo, self.inner.score(todo), strict=True):
                 self.cache.put(p, s)
             self.scored += len(todo)
@@ -204,20 +208,34 @@ def measure(sets: list[RoomSet], n: int, cache_dir: Path) -> dict[str, Any]:
     old = InProcessReasoner(one.with_overrides(scoring=OLD_DEFAULT), backend=lm)
     warmup = {"frontiers": [{"objects": ["bed"]}]}
     old.room_distribution(warmup)  # content-free scores cached, as in a running service
-    times: dict[str, list[float]] = {k: [] for k in ("calibrated", "nb_cold", "nb_warm")}
-    times |= {"emb_cold": [], "emb_warm": []}
+    keys = ("calibrated", "nb_cold", "nb_warm", "prefix_cold", "prefix_warm")
+    times: dict[str, list[float]] = {k: [] for k in (*keys, "emb_cold", "emb_warm")}
+    # The prefix-only mode gets its own backend: a reasoner sets its backend's scoring path
+    # (first-token or whole continuation) once, at construction, as one service serves one mode.
+    lm_prefix = build_backend(Settings(backend="packaged", torch_threads=1, cache_dir=cache_dir))
+    lm_prefix.load()
+    prefix = one.with_overrides(scoring=PREFIX_ONLY_SCORING_MODES[0])
     for body in requests:
         times["calibrated"].append(_timed(lambda b=body: old.room_distribution(b)))
         with InProcessReasoner(one, backend=lm) as nb:  # a new, empty score table
             times["nb_cold"].append(_timed(lambda b=body, r=nb: r.room_distribution(b)))
             times["nb_warm"].append(_timed(lambda b=body, r=nb: r.room_distribution(b)))
+        with InProcessReasoner(prefix, backend=lm_prefix) as pr:  # its own new, empty table
+            times["prefix_cold"].append(_timed(lambda b=body, r=pr: r.room_distribution(b)))
+            times["prefix_warm"].append(_timed(lambda b=body, r=pr: r.room_distribution(b)))
         emb._vectors.clear()  # every object and label text new
         with InProcessReasoner(one.with_overrides(backend="embedding"), backend=emb) as er:
             times["emb_cold"].append(_timed(lambda b=body, r=er: r.room_distribution(b)))
             times["emb_warm"].append(_timed(lambda b=body, r=er: r.room_distribution(b)))
     old.close()
     med = {k: statistics.median(v) for k, v in times.items()}
-    return {"median_ms": med, "requests": len(requests), "frontiers": REQUEST_FRONTIERS}
+    load = [round(x, 2) for x in os.getloadavg()]  # 1, 5, 15 min, at the end of the timing
+    return {
+        "median_ms": med,
+        "requests": len(requests),
+        "frontiers": REQUEST_FRONTIERS,
+        "load": load,
+    }
 
 
 def cpu_model() -> str:
@@ -239,7 +257,8 @@ def markdown(sets: list[RoomSet], acc: dict[str, Any], timing: dict[str, Any] | 
         "",
         f"Produced by `bench/eval_service_scoring.py` ({date.today()}); LM SmolLM2-135M-Instruct "
         "(packaged), embedding all-MiniLM-L6-v2. (T) = tuning set of the room-classifier study "
-        "(the default and its temperature were chosen there), (H) = held-out.",
+        "(the default and its temperature were chosen there; object_nb_prefix's scale was "
+        "fitted on the same rooms by bench/eval_prefix_only.py), (H) = held-out.",
         "",
         "| configuration | " + " | ".join(head) + " |",
         "|---|" + "---|" * len(sets),
@@ -267,7 +286,7 @@ def markdown(sets: list[RoomSet], acc: dict[str, Any], timing: dict[str, Any] | 
             "",
             f"Median ms per {timing['frontiers']}-frontier request ({timing['requests']} requests "
             f"per configuration, interleaved; torch threads 1; {timing['cpu']}, shared and "
-            "loaded machine):",
+            f"loaded machine, load average {timing.get('load', 'not recorded')} at the end):",
             "",
             "| configuration | ms | ratio to calibrated (old default) |",
             "|---|---|---|",
@@ -276,6 +295,8 @@ def markdown(sets: list[RoomSet], acc: dict[str, Any], timing: dict[str, Any] | 
             ("calibrated", "calibrated (old default)"),
             ("nb_warm", "object_nb, per-object table warm (new default, steady state)"),
             ("nb_cold", "object_nb, every object new (table cold)"),
+            ("prefix_warm", "object_nb_prefix, table warm"),
+            ("prefix_cold", "object_nb_prefix, every object new (table cold)"),
             ("emb_warm", "embedding, vectors warm"),
             ("emb_cold", "embedding, every text new"),
         ):
