@@ -223,3 +223,16 @@ def test_oracle_room_is_asked_without_objects_and_gets_each_window():
         [1.0, 0.0],
     ]
     assert body["frontiers"][0]["window"]["size_m"] == [3.0, 3.0]
+
+
+def test_oracle_objects_is_asked_only_with_objects_and_gets_each_window():
+    client = EvidenceReasoner()
+    sel = FrontierSelector(PolicyConfig(name="oracle-objects"), FrontierConfig(), client)
+    fs = empty_far_frontiers()
+    for f in fs:
+        f.objects = []
+    assert not sel.choose(fs, "bed").reasoner_called  # like hro: no objects, no call
+    fs[1].objects = ["bed"]
+    d = sel.choose(fs, "bed")
+    assert d.reasoner_called and len(client.bodies) == 1
+    assert [f["window"]["size_m"] for f in client.bodies[0]["frontiers"]] == [[3.0, 3.0]] * 3

@@ -13,7 +13,7 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any, Literal, get_args, get_origin
 
-PolicyName = Literal["hro", "object", "rt", "nearest", "random", "oracle-room"]
+PolicyName = Literal["hro", "object", "rt", "nearest", "random", "oracle-room", "oracle-objects"]
 POLICY_NAMES: tuple[str, ...] = get_args(PolicyName)
 # Decision rules of nav_agent.scoring (the formulas are there).
 DecisionRule = Literal["paper", "prior", "ratio"]

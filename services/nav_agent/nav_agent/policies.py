@@ -16,6 +16,10 @@ except `random`, which draws uniformly among all reachable frontiers (seeded).
   candidate's object window (the harness builds it from the scene's room polygons,
   `nav_agent.eval.oracle`); the body carries each window's centre and size in start-frame
   metres, and the oracle is asked even when no candidate has objects.
+- `oracle-objects`: a diagnostic between `hro` and `oracle-room`: the oracle answers from the
+  true rooms of the window's objects only (the rooms the instances of the listed categories
+  inside the window stand in), so it knows what the objects tell, perfectly, and nothing of
+  the unseen space; asked, like `hro`, only when a candidate has objects.
 
 `object` uses rule `paper` whatever the configuration (the L3MVN-style baseline as published);
 `hro` and `oracle-room` use the configured rule.
@@ -44,9 +48,10 @@ from nav_agent.reasoner_client import (
 from nav_agent.scoring import affinity_term, expected_affinity, mix_scores, mixed_criteria
 
 ORACLE_POLICY = "oracle-room"
+ORACLE_POLICIES = (ORACLE_POLICY, "oracle-objects")  # answered from the scene, never an LM
 SERVICE_POLICIES = ("hro", "object", "rt")  # the policies that ask the room reasoner service
-LM_POLICIES = (*SERVICE_POLICIES, ORACLE_POLICY)  # the policies with a reasoner client
-RULE_POLICIES = ("hro", "oracle-room")  # the policies that use PolicyConfig.decision_rule
+LM_POLICIES = (*SERVICE_POLICIES, *ORACLE_POLICIES)  # the policies with a reasoner client
+RULE_POLICIES = ("hro", *ORACLE_POLICIES)  # the policies that use PolicyConfig.decision_rule
 
 
 @dataclass
@@ -155,11 +160,11 @@ class FrontierSelector:
         metres (centre [forward, left], size [along forward, along left])."""
         name = self.policy.name
         frontiers: list[dict[str, Any]] = [{"objects": list(f.objects)} for f in cands]
-        if name == "oracle-room":
+        if name in ORACLE_POLICIES:
             size = [self.frontier_config.window_w_m, self.frontier_config.window_h_m]
             for entry, f in zip(frontiers, cands, strict=True):
                 if f.position_m is None:
-                    raise ValueError("oracle-room needs each frontier's position_m")
+                    raise ValueError(f"{name} needs each frontier's position_m")
                 entry["window"] = {"centre_m": list(f.position_m), "size_m": size}
         return {
             "target": target,

@@ -125,12 +125,13 @@ def test_several_house_sources_are_named_apart(tmp_path):
 
 
 @pytest.mark.slow
-def test_oracle_room_runs_through_the_harness(tmp_path):
+@pytest.mark.parametrize("policy", ["oracle-room", "oracle-objects"])
+def test_oracle_room_runs_through_the_harness(tmp_path, policy):
     from nav_agent.eval.harness import run_evaluation
     from nav_agent.eval.results_file import read_records
 
     spec = RunSpec(
-        policy="oracle-room",
+        policy=policy,
         source=SourceSettings(
             houses=HOUSES / "house_100.json",
             episodes_per_house=1,

@@ -15,7 +15,7 @@ from nav_agent.eval.run_spec import (
 )
 from nav_agent.eval.targets import DEFAULT_EPISODES_PER_TARGET, TargetError, parse_targets
 
-POLICIES = ("hro", "object", "rt", "nearest", "random", "oracle-room")
+POLICIES = ("hro", "object", "rt", "nearest", "random", "oracle-room", "oracle-objects")
 DEFAULT_COMPARE_POLICIES = ("hro", "object", "rt", "nearest", "random")  # run anywhere
 DECISION_RULES = ("paper", "prior", "ratio")  # nav_agent.scoring (formulas there)
 DEFAULT_SEED = 0
@@ -241,9 +241,10 @@ def validate(args: argparse.Namespace) -> None:
     parse_overrides(args.set)
     lm_policies = {"hro", "object", "rt"}
     wanted = {getattr(args, "policy", None), *str(getattr(args, "policies", "")).split(",")}
-    if "oracle-room" in wanted and has_gibson:
+    oracles = sorted(str(p) for p in wanted & {"oracle-room", "oracle-objects"})
+    if oracles and has_gibson:
         raise UsageError(
-            "policy oracle-room needs ProcTHOR room polygons (--houses); Gibson maps have none"
+            f"policy {oracles[0]} needs ProcTHOR room polygons (--houses); Gibson maps have none"
         )
     remote_ray = args.ray is not None and args.ray != "local"
     if remote_ray and args.reasoner_url is None and wanted & lm_policies:

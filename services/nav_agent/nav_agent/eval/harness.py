@@ -37,7 +37,7 @@ from nav_agent.eval.run_spec import (
 )
 from nav_agent.eval.summary import summarise, write_summary
 from nav_agent.eval.targets import target_indices
-from nav_agent.policies import ORACLE_POLICY
+from nav_agent.policies import ORACLE_POLICIES
 from nav_agent.reasoner_client import HTTPReasonerClient, InProcessReasonerClient, ReasonerError
 from nav_agent.sim import (
     Episode,
@@ -215,8 +215,8 @@ def make_reasoner_client(spec: RunSpec) -> ReasonerClient | None:
     """The run's reasoner client: the service at the URL, else the LM in this process."""
     if not spec.uses_reasoner:
         return None
-    if spec.policy == ORACLE_POLICY:  # true room types from the scene, never the service
-        return OracleRoomReasoner()
+    if spec.policy in ORACLE_POLICIES:  # true room types from the scene, never the service
+        return OracleRoomReasoner("objects" if spec.policy == "oracle-objects" else "window")
     r = spec.reasoner
     if r.url is not None:
         return HTTPReasonerClient(ReasonerClientConfig(base_url=r.url, api_key=r.api_key))
@@ -332,7 +332,7 @@ def reasoner_info(spec: RunSpec, context: WorkerContext | None) -> dict[str, str
     (a fresh client, not one in cooldown), or the in-process reasoner of a serial run."""
     if not spec.uses_reasoner:
         return {"model": "none", "backend": "none"}
-    if spec.policy == ORACLE_POLICY:
+    if spec.policy in ORACLE_POLICIES:
         return dict(ORACLE_INFO)
     r = spec.reasoner
     if r.url is not None:

@@ -17,6 +17,14 @@ each sample that lies in a room polygon counts for that room's type, and
 sample inside any room has no evidence (uniform). M(target) is the service's knowledge base
 and the affinity is the service's eq. 7 (`room_reasoner.domain.equations.room_affinity`), so
 only the room inference differs from `hro`.
+
+Source "objects" (policy `oracle-objects`, a diagnostic): only the window's samples that lie on
+an instance of one of the frontier's listed object categories count (the window sampled every
+`ORACLE_OBJECT_STEP_M`, looked up in the scene's per-category footprint grids), so the answer is
+the true room of the objects the agent sent, and a frontier without objects has no evidence.
+Between `hro` (P(r | objects) from the LM) and source "window" (the true room of the whole
+window, including its unexplored part) it splits the classifier's error from what the objects
+cannot tell.
 """
 
 from __future__ import annotations
@@ -27,11 +35,14 @@ from typing import Any
 import numpy as np
 from matplotlib.path import Path as PolygonPath
 
+from nav_agent.categories import load_categories
 from nav_agent.eval.episode_loop import start_frame_to_world
 from nav_agent.reasoner_client import ReasonerRequestError
 from nav_agent.sim import Episode, Scene
 
 ORACLE_SAMPLE_STEP_M = 0.25  # spacing of the window's sample points
+ORACLE_OBJECT_STEP_M = 0.05  # spacing for source "objects": one sample per 5 cm cell
+ORACLE_SOURCES = ("window", "objects")
 ORACLE_SMOOTHING = 0.02  # eps: probability mass spread uniformly over the candidate rooms
 ORACLE_INFO = {"model": "oracle (true room types from the room polygons)", "backend": "oracle"}
 
@@ -50,11 +61,13 @@ def _reasoner_parts() -> tuple[Sequence[str], Any, Any, Any]:
     return DEFAULT_ROOMS, load_default_kb(), equations, normalize_label
 
 
-def window_points(centre: Sequence[float], size: Sequence[float]) -> tuple[Any, Any]:
+def window_points(
+    centre: Sequence[float], size: Sequence[float], step_m: float = ORACLE_SAMPLE_STEP_M
+) -> tuple[Any, Any]:
     """Sample points (forward, left) of a window of `size` centred on `centre` (metres)."""
     axes = []
     for c, s in zip(centre, size, strict=True):
-        n = max(1, round(s / ORACLE_SAMPLE_STEP_M) + 1)
+        n = max(1, round(s / step_m) + 1)
         axes.append(np.linspace(c - s / 2.0, c + s / 2.0, n))
     fwd, left = np.meshgrid(axes[0], axes[1], indexing="ij")
     return fwd.ravel(), left.ravel()
@@ -76,7 +89,11 @@ class OracleRoomReasoner:
     """A ReasonerClient answering method "room" from the true room polygons of the episode's
     scene (call `begin_episode` before each episode)."""
 
-    def __init__(self) -> None:
+    def __init__(self, source: str = "window") -> None:
+        """`source`: "window" (policy oracle-room) or "objects" (oracle-objects)."""
+        if source not in ORACLE_SOURCES:
+            raise ValueError(f"oracle source must be one of {ORACLE_SOURCES}, got {source!r}")
+        self.source = source
         rooms, kb, equations, normalize = _reasoner_parts()
         self.labels = tuple(rooms)
         self._kb = kb
@@ -84,6 +101,7 @@ class OracleRoomReasoner:
         self._normalize = normalize
         self._paths: list[tuple[str, PolygonPath]] = []
         self._episode: Episode | None = None
+        self._scene: Scene | None = None
         self.calls = 0
 
     def begin_episode(self, scene: Scene, episode: Episode) -> None:
@@ -94,18 +112,23 @@ class OracleRoomReasoner:
             )
         self._paths = [(self._normalize(t), PolygonPath(np.asarray(p))) for t, p in scene.rooms]
         self._episode = episode
+        self._scene = scene
 
     def info(self) -> dict[str, Any]:
         return dict(ORACLE_INFO)
 
-    def window_rooms(self, centre: Sequence[float], size: Sequence[float]) -> dict[str, int]:
-        """Sample counts per room type of the window (start-frame metres)."""
+    def window_rooms(
+        self, centre: Sequence[float], size: Sequence[float], objects: Sequence[str] | None = None
+    ) -> dict[str, int]:
+        """Sample counts per room type of the window (start-frame metres); with `objects`, of
+        the samples on an instance of those categories only (source "objects")."""
         if self._episode is None:
             raise ReasonerRequestError(409, "oracle: begin_episode was not called")
-        fwd, left = window_points(centre, size)
+        step = ORACLE_SAMPLE_STEP_M if objects is None else ORACLE_OBJECT_STEP_M
+        fwd, left = window_points(centre, size, step)
         xs, zs = start_frame_to_world(self._episode, fwd, left)
         pts = np.stack([xs, zs], axis=1)
-        free = np.ones(len(pts), dtype=bool)
+        free = np.ones(len(pts), dtype=bool) if objects is None else self._on_objects(pts, objects)
         counts: dict[str, int] = {}
         for label, path in self._paths:
             inside = path.contains_points(pts) & free
@@ -113,6 +136,25 @@ class OracleRoomReasoner:
                 counts[label] = counts.get(label, 0) + int(inside.sum())
                 free &= ~inside
         return counts
+
+    def _on_objects(self, pts: np.ndarray, objects: Sequence[str]) -> np.ndarray:
+        """Which world (x, z) points lie on an instance of one of the named categories."""
+        assert self._scene is not None
+        geo = self._scene.geometry
+        cells = geo.frame.cells_of(pts)
+        h, w = geo.frame.shape
+        ok = (cells[:, 0] >= 0) & (cells[:, 0] < h) & (cells[:, 1] >= 0) & (cells[:, 1] < w)
+        on = np.zeros(len(pts), dtype=bool)
+        table = load_categories()
+        for name in dict.fromkeys(objects):
+            try:
+                index = table.target_index(name)
+            except KeyError:
+                continue  # a label the simulator has no instances of
+            grid = geo.goal_cells.get(index)
+            if grid is not None:
+                on[ok] |= grid[cells[ok, 0], cells[ok, 1]]
+        return on
 
     def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
         if body.get("method", "room") != "room":
@@ -127,7 +169,8 @@ class OracleRoomReasoner:
             window = frontier.get("window")
             if not isinstance(window, dict):
                 raise ReasonerRequestError(422, f"oracle: frontiers[{k}] has no window")
-            counts = self.window_rooms(window["centre_m"], window["size_m"])
+            objects = list(frontier.get("objects") or []) if self.source == "objects" else None
+            counts = self.window_rooms(window["centre_m"], window["size_m"], objects)
             dists.append(room_distribution(counts, self.labels))
             evidence.append(bool(counts))
         self.calls += 1

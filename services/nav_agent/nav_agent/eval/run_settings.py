@@ -66,7 +66,7 @@ def result_settings(spec: RunSpec) -> dict[str, Any]:
         "resolution": f"{sensor.width}x{sensor.height}",
         "agent_overrides": dict(sorted(spec.agent_overrides.items())),
     }
-    if spec.uses_reasoner and spec.policy != "oracle-room":  # the oracle asks no reasoner
+    if spec.uses_reasoner and not spec.policy.startswith("oracle-"):  # no reasoner asked
         if spec.reasoner.url is not None and not spec.reasoner.local_service:
             out["reasoner_url"] = spec.reasoner.url
         else:
