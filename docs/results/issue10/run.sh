@@ -38,21 +38,14 @@ held)
   for set in dev apache; do
     held $set oracle-room oracle-room $TUNED
     held $set oracle-room_a0.6_n4 oracle-room --decision-rule prior
+    held $set oracle-objects oracle-objects $TUNED
   done
   held dev hro_noisy hro $TUNED --semantic noisy
   held dev nearest_noisy nearest --semantic noisy
   held gibson nearest_stop_before_issue11 nearest --set planner.stop_sight_over_low_obstacles=false ;;
 collect)
   cmp() { local dir=$1; shift; $BIN/python -m nav_agent.eval.compare $dir "$@"; }
-  cmp $OUT/held/dev hro object nearest oracle-room oracle-room_a0.6_n4
-  cmp $OUT/held/apache hro object nearest oracle-room oracle-room_a0.6_n4
-  cmp $OUT/held/gibson hro object nearest
-  mkdir -p $OUT/views/dev_noisy $OUT/views/gibson_stop_rule   # pairs from two folders
-  ln -sfn $(realpath $OUT/held/dev/hro_noisy) $OUT/views/dev_noisy/hro_noisy
-  ln -sfn $(realpath $OUT/held/dev/nearest_noisy) $OUT/views/dev_noisy/nearest_noisy
-  ln -sfn $(realpath $OUT/held/gibson/nearest) $OUT/views/gibson_stop_rule/nearest
-  ln -sfn $(realpath $OUT/held/gibson/nearest_stop_before_issue11) \
-    $OUT/views/gibson_stop_rule/nearest_stop_before_issue11
-  cmp $OUT/views/dev_noisy hro_noisy nearest_noisy
-  cmp $OUT/views/gibson_stop_rule nearest nearest_stop_before_issue11 ;;
+  cmp $OUT/held/dev hro object nearest oracle-room oracle-room_a0.6_n4 oracle-objects
+  cmp $OUT/held/apache hro object nearest oracle-room oracle-room_a0.6_n4 oracle-objects
+  cmp $OUT/held/gibson hro object nearest ;;
 esac
