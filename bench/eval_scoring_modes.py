@@ -137,7 +137,12 @@ class MemoBackend(ScoringBackend):
 
     def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
         todo = [p for p in prompts if p not in self.memo]
-        self.memo.update(zip(todo, self.inner.score(todo), strict=True))
+        if todo:
+            # Whole-sentence scores for every mode: the prefix-only mode, run on the inner
+            # backend itself, leaves it set to first-token scoring without totals.
+            self.inner.need_totals = True
+            self.inner.first_token_only = False
+            self.memo.update(zip(todo, self.inner.score(todo), strict=True))
         return [self.memo[p] for p in prompts]
 
 
