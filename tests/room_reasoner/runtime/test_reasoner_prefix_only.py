@@ -311,3 +311,20 @@ def test_first_token_scores_equal_the_full_logits_on_smollm2(packaged_backend: H
         want, k = by_hand(model, tok, prompt)
         tol = model_tolerance(model, want, seq_len=k)
         assert score.cont_logprob == pytest.approx(want, abs=tol)
+
+
+class UnsplittableLabelBackend(CountingBackend):
+    """A tokenizer stand-in under which the label "odd" does not split from the prefix."""
+
+    def first_token_ids(self, prompts: Any) -> list[int]:
+        if any(p.continuation.strip(" .") == "odd" for p in prompts):
+            raise PrefixSplitError("prefix-only scoring: the tokens of 'odd' do not split")
+        return super().first_token_ids(prompts)
+
+
+def test_rooms_override_that_does_not_split_at_the_prefix_is_a_422(tiny_gpt2: Any) -> None:
+    settings = Settings(backend="hf", scoring="object_nb_prefix", score_tables=False)
+    with InProcessReasoner(settings, backend=UnsplittableLabelBackend(*tiny_gpt2)) as r:
+        with pytest.raises(ReasonerError) as err:
+            r.room_distribution({"frontiers": [{"objects": ["sofa"]}], "rooms": ["odd", "garage"]})
+        assert err.value.status == 422 and "do not split" in err.value.message

@@ -35,6 +35,7 @@ from typing import Any
 import torch
 
 from room_reasoner.domain.prompts import Prompt, PromptScore
+from room_reasoner.runtime.backends.base import FirstTokenError
 from room_reasoner.runtime.lm_scoring import (
     _pack,
     _packed_batches,
@@ -160,7 +161,7 @@ def _score_chunk(
     }
 
 
-class PrefixSplitError(ValueError):
+class PrefixSplitError(FirstTokenError):
     """A prompt whose tokens do not split at its prefix: it has no first continuation token
     that the prefix alone predicts."""
 

@@ -33,7 +33,7 @@ from room_reasoner.domain import equations
 from room_reasoner.domain.classifier import Query, ServedBy, Subject
 from room_reasoner.domain.prompts import PROMPT_FAMILIES, PromptFamily
 from room_reasoner.errors import BackendConfigError, RequestValidationFailed
-from room_reasoner.runtime.backends.base import ScoringBackend
+from room_reasoner.runtime.backends.base import FirstTokenError, ScoringBackend
 from room_reasoner.runtime.batcher import MicroBatcher
 from room_reasoner.runtime.cache import LRUCache
 from room_reasoner.runtime.score_table import ScoreTable
@@ -65,7 +65,7 @@ def table_identity(
     return identity, revision is not None
 
 
-class SharedFirstTokenError(ValueError):
+class SharedFirstTokenError(FirstTokenError):
     """Labels whose first tokens are one token: prefix-only scoring cannot tell them apart."""
 
 
@@ -124,7 +124,7 @@ class ObjectNBClassifier:
             for query, labels in defaults:
                 try:
                     self._check_labels(query, labels)
-                except SharedFirstTokenError as exc:
+                except FirstTokenError as exc:
                     raise BackendConfigError(
                         f"model {backend.model_id!r}: default {query} {exc}"
                     ) from exc
@@ -134,8 +134,9 @@ class ObjectNBClassifier:
         return ServedBy(self.backend.name, self.backend.model_id, self.mode)
 
     def _check_labels(self, query: Query, labels: Sequence[str]) -> None:
-        """SharedFirstTokenError when two of `labels` share a first token (prefix-only mode;
-        each label set is checked once)."""
+        """SharedFirstTokenError when two of `labels` share a first token, the backend's
+        FirstTokenError when one does not split at the prefix (prefix-only mode; each label
+        set is checked once)."""
         key = (query, tuple(labels))
         if self._checked.get(key):
             return
@@ -159,7 +160,7 @@ class ObjectNBClassifier:
         if self.prefix_only:
             try:
                 self._check_labels(query, labels)
-            except SharedFirstTokenError as exc:
+            except FirstTokenError as exc:
                 raise RequestValidationFailed(str(exc)) from exc
         todo = table.missing(objects, labels)
         if todo:

@@ -9,6 +9,11 @@ from typing import Any
 from room_reasoner.domain.prompts import Prompt, PromptScore
 
 
+class FirstTokenError(ValueError):
+    """Labels that prefix-only scoring cannot read by their first continuation token (a
+    tokenisation that does not split at the prefix, or two labels with one first token)."""
+
+
 class ScoringBackend(ABC):
     """Turns prompts into next-token log-likelihood sums (see domain.prompts.PromptScore).
 
@@ -29,7 +34,8 @@ class ScoringBackend(ABC):
     first_token_only: bool = False
 
     def first_token_ids(self, prompts: Sequence[Prompt]) -> list[int]:
-        """Token id of each prompt's first continuation token (backends that support it)."""
+        """Token id of each prompt's first continuation token (backends that support it;
+        FirstTokenError for a prompt whose tokens do not split at its prefix)."""
         raise NotImplementedError(f"backend {self.name} has no first-token scoring")
 
     @property
