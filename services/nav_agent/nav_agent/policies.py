@@ -22,7 +22,7 @@ except `random`, which draws uniformly among all reachable frontiers (seeded).
   the unseen space; asked, like `hro`, only when a candidate has objects.
 
 `object` uses rule `paper` whatever the configuration (the L3MVN-style baseline as published);
-`hro` and `oracle-room` use the configured rule.
+`hro`, `oracle-room` and `oracle-objects` use the configured rule.
 
 When every candidate has an empty object list, the reasoner is not called: all frontiers
 would get the same distribution and the same affinity, so the ranking is the mixed-criteria

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from nav_agent.config import DECISION_RULES, POLICY_NAMES
 from nav_agent.eval.run_spec import (
     DEFAULT_EPISODES_PER_HOUSE,
     DEFAULT_MAX_STEPS,
@@ -14,10 +15,10 @@ from nav_agent.eval.run_spec import (
     DEFAULT_RESOLUTION,
 )
 from nav_agent.eval.targets import DEFAULT_EPISODES_PER_TARGET, TargetError, parse_targets
+from nav_agent.policies import ORACLE_POLICIES, RULE_POLICIES
 
-POLICIES = ("hro", "object", "rt", "nearest", "random", "oracle-room", "oracle-objects")
+POLICIES = POLICY_NAMES  # config.PolicyName
 DEFAULT_COMPARE_POLICIES = ("hro", "object", "rt", "nearest", "random")  # run anywhere
-DECISION_RULES = ("paper", "prior", "ratio")  # nav_agent.scoring (formulas there)
 DEFAULT_SEED = 0
 MAX_MIN_GEODESIC_M = 25.0  # leaves a 5 m band below the generator's 30 m upper bound
 
@@ -102,7 +103,8 @@ def _add_agent(parser: argparse.ArgumentParser) -> None:
         "--decision-rule",
         choices=DECISION_RULES,
         default=None,
-        help="how hro/oracle-room score a frontier without objects (config policy.decision_rule)",
+        help=f"how {'/'.join(RULE_POLICIES)} score a frontier without objects "
+        "(config policy.decision_rule; formulas in nav_agent.scoring)",
     )
     parser.add_argument(
         "--set",
@@ -153,7 +155,8 @@ def compare_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--policies",
         default=",".join(DEFAULT_COMPARE_POLICIES),
-        help=f"comma-separated list of {', '.join(POLICIES)} (oracle-room: ProcTHOR only)",
+        help=f"comma-separated list of {', '.join(POLICIES)} "
+        f"({'/'.join(ORACLE_POLICIES)}: ProcTHOR only)",
     )
     return parser
 
@@ -241,7 +244,7 @@ def validate(args: argparse.Namespace) -> None:
     parse_overrides(args.set)
     lm_policies = {"hro", "object", "rt"}
     wanted = {getattr(args, "policy", None), *str(getattr(args, "policies", "")).split(",")}
-    oracles = sorted(str(p) for p in wanted & {"oracle-room", "oracle-objects"})
+    oracles = sorted(str(p) for p in wanted & set(ORACLE_POLICIES))
     if oracles and has_gibson:
         raise UsageError(
             f"policy {oracles[0]} needs ProcTHOR room polygons (--houses); Gibson maps have none"
