@@ -249,6 +249,7 @@ def validate(cfg: AgentConfig) -> None:
     need(m.obstacle_min_points >= 1, "map.obstacle_min_points", "must be >= 1")
     need(m.category_min_points >= 1, "map.category_min_points", "must be >= 1")
     need(m.ray_bin_deg > 0, "map.ray_bin_deg", "must be > 0")
+    need(m.top_height_step_m > 0, "map.top_height_step_m", "must be > 0")
     need(f.min_cluster_cells >= 1, "frontiers.min_cluster_cells", "must be >= 1")
     need(f.num_candidates >= 1, "frontiers.num_candidates", "must be >= 1")
     need(f.area_weight >= 0 and f.distance_weight >= 0, "frontiers.area_weight", "weights >= 0")

@@ -157,6 +157,8 @@ def test_config_from_dict_names_the_bad_field():
         AgentConfig.from_dict({"planner": {"downsample": 1.5}})
     with pytest.raises(ConfigError, match=r"config.policy.affinity_weight: must be in \[0, 1\]"):
         AgentConfig.from_dict({"policy": {"affinity_weight": 2.0}})
+    with pytest.raises(ConfigError, match=r"config.map.top_height_step_m: must be > 0"):
+        AgentConfig.from_dict({"map": {"top_height_step_m": 0.0}})
 
 
 def _agent_with_target_ahead(cols_ahead: int, **planner) -> tuple[HROAgent, np.ndarray]:
