@@ -161,11 +161,11 @@ def test_low_obstacles_do_not_hide_a_target_above_them_but_walls_do():
 
 
 def test_sight_block_height_is_the_lower_of_camera_and_target_top():
-    from nav_agent.planning.stop_rule import low_obstacles_hidden, sight_block_height_m
+    from nav_agent.planning.stop_rule import sight_block_height_m, sight_blocking_obstacles
 
     assert sight_block_height_m(0.88, np.array([0.3, 1.1])) == pytest.approx(0.88)
     assert sight_block_height_m(0.88, np.array([0.3, 0.5])) == pytest.approx(0.5)
     assert sight_block_height_m(0.88, np.array([])) == 0.0
     obstacles = np.array([True, True, False])
     tops = np.array([0.4, 0.9, 0.0], dtype=np.float32)
-    assert low_obstacles_hidden(obstacles, tops, 0.5).tolist() == [False, True, False]
+    assert sight_blocking_obstacles(obstacles, tops, 0.5).tolist() == [False, True, False]

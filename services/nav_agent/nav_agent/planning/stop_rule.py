@@ -8,7 +8,7 @@ within `stop_distance_m` (0.7 m by default, well inside the benchmark's 1 m succ
 `stop_sight_through_objects` only unlabelled obstacle cells (walls) block the line of sight,
 not cells labelled with an object (the table the target stands on) nor collision marks;
 with `stop_sight_over_low_obstacles` only obstacle cells at least as tall as
-`sight_block_height_m` block it (`low_obstacles_hidden`): an obstacle lower than both the
+`sight_block_height_m` block it (`sight_blocking_obstacles`): an obstacle lower than both the
 camera and the target's highest mapped point lies under the sight line from the camera to
 that point (the line never drops below the lower of its two ends), so the unlabelled stand
 under a tv or the low shelf before a plant does not hide it, while a wall does.
@@ -63,7 +63,9 @@ def sight_block_height_m(camera_height_m: float, target_tops_m: np.ndarray) -> f
     return min(camera_height_m, float(target_tops_m.max()))
 
 
-def low_obstacles_hidden(obstacles: np.ndarray, tops_m: np.ndarray, block_m: float) -> np.ndarray:
+def sight_blocking_obstacles(
+    obstacles: np.ndarray, tops_m: np.ndarray, block_m: float
+) -> np.ndarray:
     """The obstacle cells that block the sight line: those whose highest mapped point is at
     least `block_m` (see `sight_block_height_m`)."""
     blocking: np.ndarray = obstacles & (tops_m >= np.float32(block_m))
@@ -96,7 +98,7 @@ class StopRule:
         if p.stop_sight_over_low_obstacles:
             tops = m.top_heights_m(window, of="target")[mask]
             block_m = sight_block_height_m(m.camera.camera_height_m, tops)
-            obstacles = low_obstacles_hidden(obstacles, m.top_heights_m(window), block_m)
+            obstacles = sight_blocking_obstacles(obstacles, m.top_heights_m(window), block_m)
         if p.stop_sight_through_objects:
             obstacles &= ~m.labelled_mask(window)
         else:
