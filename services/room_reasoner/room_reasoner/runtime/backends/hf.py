@@ -151,17 +151,12 @@ class HFBackend(ScoringBackend):
     def score(self, prompts: Sequence[Prompt]) -> list[PromptScore]:
         if self.model is None:
             raise RuntimeError("HFBackend.score called before load()")
-        if self.first_token_only:
-            return score_prompts_first_token(
-                self.model,
-                self.tokenizer,
-                prompts,
-                self.max_batch,
-                self.device,
-                gather_head=self.gather_head,
+        if self.first_token_only or (self.prefix_cache and not self.need_totals):
+            # the first-token pass (object_nb_prefix), else the prefix pass + KV-cache step
+            path = (
+                score_prompts_first_token if self.first_token_only else score_prompts_prefix_cache
             )
-        if self.prefix_cache and not self.need_totals:
-            return score_prompts_prefix_cache(
+            return path(
                 self.model,
                 self.tokenizer,
                 prompts,
