@@ -62,12 +62,13 @@ def args(*argv: str) -> argparse.Namespace:
     return compare_parser().parse_args([*argv, "--out", "/tmp/unused-r10-compare"])
 
 
-def test_oracle_room_on_gibson_is_a_usage_error(tmp_path):
+@pytest.mark.parametrize("policy", ["oracle-room", "oracle-objects"])
+def test_oracle_room_on_gibson_is_a_usage_error(tmp_path, policy):
     maps = tmp_path / "m.pbz2"
     maps.write_bytes(b"")
     ns = args("--gibson-maps", str(maps), "--gibson-episodes", str(tmp_path))
-    ns.policies = "hro,oracle-room"
-    with pytest.raises(UsageError, match="oracle-room needs ProcTHOR"):
+    ns.policies = f"hro,{policy}"
+    with pytest.raises(UsageError, match=f"{policy} needs ProcTHOR"):
         validate(ns)
 
 
