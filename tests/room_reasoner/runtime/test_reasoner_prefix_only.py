@@ -328,3 +328,23 @@ def test_rooms_override_that_does_not_split_at_the_prefix_is_a_422(tiny_gpt2: An
         with pytest.raises(ReasonerError) as err:
             r.room_distribution({"frontiers": [{"objects": ["sofa"]}], "rooms": ["odd", "garage"]})
         assert err.value.status == 422 and "do not split" in err.value.message
+
+
+def test_a_backend_switched_by_another_classifier_is_refused(tiny_gpt2: Any) -> None:
+    """The scoring path is the backend's (one flag): a second classifier built on the same
+    backend switches it, and the first must then refuse to fill its table with the other
+    path's numbers (they would be kept, and persisted, under its identity)."""
+    backend = CountingBackend(*tiny_gpt2)
+    backend.load()
+    prefix = ObjectNBClassifier(
+        backend, batcher=_batcher(backend), table_dir=None, prefix_only=True
+    )
+    full = ObjectNBClassifier(backend, batcher=_batcher(backend), table_dir=None)
+    try:
+        with pytest.raises(RuntimeError, match="switched"):
+            prefix.object_rows("target", ["lamp"], list(DEFAULT_ROOMS))
+        assert prefix.tables["target"].missing(["lamp"], list(DEFAULT_ROOMS))  # nothing kept
+        full.object_rows("target", ["lamp"], list(DEFAULT_ROOMS))  # the last built serves
+    finally:
+        prefix.close()
+        full.close()

@@ -164,6 +164,13 @@ class ObjectNBClassifier:
                 raise RequestValidationFailed(str(exc)) from exc
         todo = table.missing(objects, labels)
         if todo:
+            if self.backend.first_token_only != self.prefix_only:
+                # the path is the backend's flag, set by the classifier built last on it
+                raise RuntimeError(
+                    f"backend {self.backend.name!r} was switched to another scoring path by a "
+                    f"classifier built on it after this {self.mode} one; one backend serves "
+                    "one object_nb mode (build a backend per mode)"
+                )
             prompts = [family.make((obj,), label) for obj, label in todo]
             scores = self.batcher.submit(prompts)
             table.add({pair: s.cont_logprob for pair, s in zip(todo, scores, strict=True)})
