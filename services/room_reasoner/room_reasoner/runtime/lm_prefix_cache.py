@@ -39,6 +39,7 @@ from room_reasoner.runtime.backends.base import FirstTokenError
 from room_reasoner.runtime.lm_scoring import (
     _pack,
     _packed_batches,
+    _pad_id,
     _Row,
     continuation_mask,
     forward_states,
@@ -206,7 +207,7 @@ def score_prompts_first_token(
         raise PrefixSplitError(
             f"prefix-only scoring: the tokens of {bad.text!r} do not split after {bad.prefix!r}"
         )
-    pad_id = tokenizer.pad_token_id if tokenizer.pad_token_id is not None else 0
+    pad_id = _pad_id(tokenizer)
     parts = split_lm(model) if gather_head else None
     results: list[PromptScore | None] = [None] * len(prompts)
     with torch.inference_mode():
@@ -239,7 +240,7 @@ def score_prompts_prefix_cache(
     rows, results = pack_or_score(
         model, tokenizer, prompts, max_batch, device, totals=False, gather_head=gather_head
     )
-    pad_id = tokenizer.pad_token_id if tokenizer.pad_token_id is not None else 0
+    pad_id = _pad_id(tokenizer)
     parts = split_lm(model) if gather_head else None
     with torch.inference_mode():
         for chunk in _packed_batches(rows, max_batch):
