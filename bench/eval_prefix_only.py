@@ -40,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import room_classifiers as rc
 from eval_room_classifiers import prepare
 from eval_service_scoring import evaluate
-from room_sets import MissingData, RoomSet, load_room_sets
+from room_sets import RoomSet, load_room_sets_or_report
 
 from nav_agent.eval.paired import paired_difference
 from room_reasoner.config import DEFAULT_ROOMS, Settings, default_cache_dir
@@ -164,10 +164,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     args = parser.parse_args(argv)
-    try:
-        sets = load_room_sets(args.data)
-    except MissingData as exc:
-        print(f"{exc}; nothing to evaluate (set --data or HRO_SHARED_DATA)", file=sys.stderr)
+    sets = load_room_sets_or_report(args.data)
+    if sets is None:
         return 1
     subjects, data = prepare(sets)
     objects = sorted({o for s in subjects for o in s})

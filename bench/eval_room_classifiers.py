@@ -45,7 +45,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import lm_room_scores as lms
 import room_classifiers as rc
 from embedding_scorer import EmbeddingScorer, packaged_model_dir
-from room_sets import LabelledRoom, MissingData, RoomSet, load_room_sets
+from room_sets import LabelledRoom, RoomSet, load_room_sets_or_report
 
 from room_reasoner.config import DEFAULT_ROOMS, Settings, default_cache_dir
 from room_reasoner.domain.labels import canonical_objects, join_objects
@@ -703,10 +703,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="compare embeddings with sentence-transformers (if importable)",
     )
     args = parser.parse_args(argv)
-    try:
-        sets = load_room_sets(args.data)
-    except MissingData as exc:
-        print(f"{exc}; nothing to evaluate (set --data or HRO_SHARED_DATA)", file=sys.stderr)
+    sets = load_room_sets_or_report(args.data)
+    if sets is None:
         return 1
     subjects, data = prepare(sets)
     print("rooms per set: " + ", ".join(f"{d.room_set.name}={len(d.index)}" for d in data))

@@ -45,7 +45,7 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import lm_room_scores as lms
-from room_sets import MissingData, RoomSet, load_room_sets
+from room_sets import RoomSet, load_room_sets_or_report
 
 from nav_agent.eval.paired import paired_difference
 from room_reasoner.config import (
@@ -312,10 +312,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--no-timing", action="store_true")
     parser.add_argument("--no-accuracy", action="store_true")
     args = parser.parse_args(argv)
-    try:
-        sets = load_room_sets(args.data)
-    except MissingData as exc:
-        print(f"{exc}; nothing to evaluate (set --data or HRO_SHARED_DATA)", file=sys.stderr)
+    sets = load_room_sets_or_report(args.data)
+    if sets is None:
         return 1
     cache_dir = default_cache_dir()
     acc: dict[str, Any] = {}

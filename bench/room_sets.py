@@ -22,6 +22,7 @@ import gzip
 import json
 import os
 import re
+import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -253,3 +254,13 @@ def load_room_sets(shared: Path | None = None) -> list[RoomSet]:
             ),
         ]
     return sets
+
+
+def load_room_sets_or_report(shared: Path | None = None) -> list[RoomSet] | None:
+    """`load_room_sets` for a benchmark's main: None, with the reason on stderr, when the
+    shared data is absent (the script then exits 1)."""
+    try:
+        return load_room_sets(shared)
+    except MissingData as exc:
+        print(f"{exc}; nothing to evaluate (set --data or HRO_SHARED_DATA)", file=sys.stderr)
+        return None
