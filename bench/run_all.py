@@ -399,12 +399,18 @@ def main() -> int:
     return 0
 
 
+def p50_p95(times: dict[str, list[float]]) -> tuple[dict[str, float], dict[str, float]]:
+    """Median and 95th percentile of each path's request times."""
+    p50 = {k: statistics.median(v) for k, v in times.items()}
+    p95 = {k: bench_lm_paths.percentile(v, 0.95) for k, v in times.items()}
+    return p50, p95
+
+
 def decision_rows(
     t: Table, dec: dict[str, Any], params: int, gflops: float, emb: dict[str, float] | None
 ) -> None:
     new = dec["times"]["new"]
-    p50 = {k: statistics.median(v) for k, v in dec["times"].items()}
-    p95 = {k: bench_lm_paths.percentile(v, 0.95) for k, v in dec["times"].items()}
+    p50, p95 = p50_p95(dec["times"])
     tok = dec["tokens"]
     t.add(
         f"decision, 4 frontiers, new path (p50, {len(new)} cold requests)",
@@ -460,8 +466,7 @@ def decision_rows(
 
 def object_nb_rows(t: Table, nb: dict[str, Any], params: int, gflops: float) -> None:
     """The default mode's cold decision: full path vs prefix-only, and each vs its bound."""
-    p50 = {k: statistics.median(v) for k, v in nb["times"].items()}
-    p95 = {k: bench_lm_paths.percentile(v, 0.95) for k, v in nb["times"].items()}
+    p50, p95 = p50_p95(nb["times"])
     tok = nb["tokens"]
     n = len(nb["times"]["nb_prefix"])
     t.add(
