@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from nav_agent.eval.run_spec import RunSpec
+from nav_agent.policies import ORACLE_POLICIES
 
 RUN_SETTINGS = "run.json"
 # The key of run.json holding `result_settings` (the rest is `RunSpec.settings_json()`).
@@ -66,7 +67,7 @@ def result_settings(spec: RunSpec) -> dict[str, Any]:
         "resolution": f"{sensor.width}x{sensor.height}",
         "agent_overrides": dict(sorted(spec.agent_overrides.items())),
     }
-    if spec.uses_reasoner and not spec.policy.startswith("oracle-"):  # no reasoner asked
+    if spec.uses_reasoner and spec.policy not in ORACLE_POLICIES:  # no reasoner asked
         if spec.reasoner.url is not None and not spec.reasoner.local_service:
             out["reasoner_url"] = spec.reasoner.url
         else:
