@@ -37,7 +37,7 @@ def test_success_posts_the_body_once():
     clock = Clock()
     c = mock_client(handler, clock)
     assert c.affinity(BODY) == OK
-    assert seen == [("/affinity", BODY)] and clock.sleeps == []
+    assert seen == [("/v1/affinity", BODY)] and clock.sleeps == []
 
 
 def test_retries_503_and_429_with_backoff_and_retry_after():
@@ -129,7 +129,7 @@ def test_info_is_a_get_with_the_same_retries_and_key():
 
     c = mock_client(handler, Clock(), api_key="k")
     assert c.info() == {"model": "m", "backend": "b"}
-    assert seen == [("GET", "/info", "k")] * 2
+    assert seen == [("GET", "/v1/info", "k")] * 2
 
 
 def test_in_process_client_wraps_a_reasoner_object():

@@ -1,8 +1,8 @@
 """Clients of the room reasoner (contract 3), over HTTP or in-process.
 
 Both satisfy `nav_agent.contracts.ReasonerClient`: `affinity(body: dict) -> dict` takes and
-returns the JSON bodies of POST /affinity, so the agent's decisions do not depend on the
-transport, and `info() -> dict` returns GET /info (model, backend) for the run's summary.
+returns the JSON bodies of POST /v1/affinity, so the agent's decisions do not depend on the
+transport, and `info() -> dict` returns GET /v1/info (model, backend) for the run's summary.
 
 - `HTTPReasonerClient`: one pooled `httpx.Client` with explicit connect/read timeouts. A call
   is tried up to `max_attempts` times on connection errors, timeouts, 429 and 503, waiting
@@ -142,10 +142,10 @@ class HTTPReasonerClient:
         self.close()
 
     def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
-        return self._request("/affinity", body)
+        return self._request("/v1/affinity", body)
 
     def info(self) -> dict[str, Any]:
-        return self._request("/info", None)
+        return self._request("/v1/info", None)
 
     def _request(self, path: str, body: dict[str, Any] | None) -> dict[str, Any]:
         """POST `body` to `path` (GET when `body` is None) with the bounded retries."""

@@ -113,6 +113,9 @@ class Settings:
     api_key: str | None = field(default=None, repr=False)
     rate_limit_rps: float = DEFAULT_RATE_LIMIT_RPS
     rate_limit_burst: int = DEFAULT_RATE_LIMIT_BURST
+    # Browser origins allowed by CORS (HRO_CORS_ORIGINS, comma-separated, `*` for any); unset:
+    # no CORS headers at all.
+    cors_origins: str | None = None
     # M(target) from the knowledge base where it has the target (the default); off
     # (HRO_KNOWLEDGE_BASE=off, `serve --no-knowledge-base`) derives M(target) with the LM for
     # every target (target_rooms_source "language_model"), to measure the LM alone.

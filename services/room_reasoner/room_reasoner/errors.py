@@ -1,13 +1,21 @@
 """Typed errors and the one JSON error envelope used for every 4xx/5xx response.
 
 Envelope: {"error": {"status": 422, "code": "validation_error", "message": "...",
-"details": [...]}}; 429/503 responses also carry a Retry-After header.
+"details": [...]}}, the same four fields for every status (`details` is a list of
+{"field", "message", "type"}, empty where there is nothing per field), serialised the same way
+by the handlers and by the pure ASGI middleware (`envelope_bytes`); 429/503 responses also
+carry a Retry-After header.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping, Sequence
 from typing import Any
+
+# Statuses whose responses always carry Retry-After (seconds).
+RETRY_STATUSES = (429, 503)
+DEFAULT_RETRY_AFTER_S = 1
 
 
 class ReasonerError(Exception):
@@ -40,13 +48,22 @@ class ReasonerError(Exception):
         return self.status
 
     def envelope(self) -> dict[str, Any]:
-        body: dict[str, Any] = {"status": self.status, "code": self.code, "message": self.message}
-        if self.details:
-            body["details"] = self.details
-        return {"error": body}
+        return {
+            "error": {
+                "status": self.status,
+                "code": self.code,
+                "message": self.message,
+                "details": self.details,
+            }
+        }
 
     def headers(self) -> dict[str, str]:
-        return {"Retry-After": str(self.retry_after_s)} if self.retry_after_s is not None else {}
+        """Retry-After on every 429/503 (DEFAULT_RETRY_AFTER_S when none was given)."""
+        if self.retry_after_s is not None:
+            return {"Retry-After": str(self.retry_after_s)}
+        if self.status in RETRY_STATUSES:
+            return {"Retry-After": str(DEFAULT_RETRY_AFTER_S)}
+        return {}
 
 
 class RequestValidationFailed(ReasonerError):
@@ -97,6 +114,14 @@ def envelope(
     return ReasonerError(message, status=status, code=code, details=details).envelope()
 
 
+def envelope_bytes(envelope_: Mapping[str, Any]) -> bytes:
+    """The JSON bytes of an envelope, as Starlette's JSONResponse renders them (compact,
+    UTF-8), so a pure ASGI middleware answers byte-for-byte like the exception handlers."""
+    return json.dumps(
+        envelope_, ensure_ascii=False, allow_nan=False, indent=None, separators=(",", ":")
+    ).encode("utf-8")
+
+
 def format_validation_errors(
     errors: Sequence[Mapping[str, Any]],
 ) -> tuple[str, list[dict[str, Any]]]:
@@ -109,7 +134,7 @@ def format_validation_errors(
         msg = err.get("msg", "invalid value")
         if err.get("type") == "extra_forbidden":
             msg = "unknown field (not allowed)"
-        details.append({"field": where, "message": msg, "type": err.get("type")})
+        details.append({"field": where, "message": msg, "type": str(err.get("type", "invalid"))})
         parts.append(f"{where}: {msg}")
     shown = "; ".join(parts[:5]) + (f"; and {len(parts) - 5} more" if len(parts) > 5 else "")
     return f"invalid request: {shown}", details

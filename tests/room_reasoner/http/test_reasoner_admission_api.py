@@ -93,10 +93,12 @@ def test_a_good_deadline_header_is_accepted_and_capped(gated) -> None:
 def test_the_header_is_in_the_spec(gated) -> None:
     client, _, _ = gated
     spec = client.get("/openapi.json").json()
-    for path in ("/room-distribution", "/affinity"):
+    for path in ("/v1/room-distribution", "/v1/affinity"):
         params = spec["paths"][path]["post"]["parameters"]
         (header,) = [p for p in params if p["name"] == DEADLINE_HEADER]
         assert header["in"] == "header" and not header.get("required", False)
+        # A plain integer with the server's range (not `integer | null`).
+        assert header["schema"] == {"type": "integer", "minimum": 100, "maximum": 600_000}
         assert "429" in header["description"] and "503" in header["description"]
 
 

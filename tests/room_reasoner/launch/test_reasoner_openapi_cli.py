@@ -21,10 +21,10 @@ def test_openapi_file_matches_the_app() -> None:
 
 def test_openapi_has_the_endpoints_and_error_envelope() -> None:
     spec = openapi_spec()
-    for path in ["/room-distribution", "/affinity", "/healthz", "/readyz", "/metrics", "/info"]:
-        assert path in spec["paths"]
-    responses = spec["paths"]["/affinity"]["post"]["responses"]
-    for code in ("413", "422", "429", "503"):
+    paths = ["/v1/room-distribution", "/v1/affinity", "/v1/info", "/healthz", "/readyz", "/metrics"]
+    assert sorted(spec["paths"]) == sorted(paths)
+    responses = spec["paths"]["/v1/affinity"]["post"]["responses"]
+    for code in ("401", "413", "415", "422", "429", "503"):
         assert responses[code]["content"]["application/json"]["schema"]["$ref"].endswith(
             "ErrorResponse"
         )

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import unicodedata
+import re
 from typing import Annotated, Any, Literal
 
 from pydantic import (
@@ -11,8 +11,10 @@ from pydantic import (
     ConfigDict,
     Field,
     StringConstraints,
+    WithJsonSchema,
     model_validator,
 )
+from pydantic.json_schema import JsonDict
 
 from room_reasoner.domain.labels import MAX_PROMPT_OBJECTS, normalize_label
 
@@ -40,11 +42,43 @@ MIN_REQUEST_DEADLINE_MS = 100
 MAX_REQUEST_DEADLINE_MS = 600_000
 
 
+# Characters a label may not contain: C0/C1 controls (Unicode category Cc), the Basic
+# Multilingual Plane's format characters (Cf: soft hyphen, zero-width and bidi marks, BOM, ...)
+# and its private-use area (Co), as of Unicode 14 (Python 3.11). Written as code-point ranges
+# so that one pattern means the same to the server (Python `re`), to JSON Schema validators
+# (ECMA-262, Rust `regex`) and to client generators; test_api_contract checks it against
+# `unicodedata`. Lone surrogates (not Unicode text; a JSON body can still escape one) are
+# refused as well, outside the pattern: Rust's regex cannot name them.
+REFUSED_LABEL_CHARS = (
+    r"\x00-\x1f\x7f-\x9f\xad\u0600-\u0605\u061c\u06dd\u070f\u0890\u0891\u08e2\u180e"
+    r"\u200b-\u200f\u202a-\u202e\u2060-\u2064\u2066-\u206f\ue000-\uf8ff\ufeff\ufff9-\ufffb"
+)
+# What normalize_label turns into nothing: `_` and white space (Python's `str.isspace`, less
+# the controls refused above). A label needs at least one other character.
+BLANK_LABEL_CHARS = r" _\xa0\u1680\u2000-\u200a\u2028\u2029\u202f\u205f\u3000"
+LABEL_PATTERN = (
+    f"^[^{REFUSED_LABEL_CHARS}]*[^{REFUSED_LABEL_CHARS}{BLANK_LABEL_CHARS}]"
+    f"[^{REFUSED_LABEL_CHARS}]*$"
+)
+_REFUSED = re.compile(f"[{REFUSED_LABEL_CHARS}\\ud800-\\udfff]")
+_LABEL = re.compile(LABEL_PATTERN)
+LABEL_RULE = (
+    f"{MIN_LABEL_CHARS}-{MAX_LABEL_CHARS} characters, at least one of them neither white space "
+    "nor `_`; no control, format (zero-width, bidi) or private-use character (the pattern "
+    "lists them) and no lone surrogate."
+)
+NORMALISATION_RULE = (
+    "Labels are compared after normalisation: CamelCase split into words, `_` and runs of "
+    "white space to one space, trimmed, lower case (`Living_Room`, `living  room` and "
+    "`LivingRoom` are all `living room`)."
+)
+
+
 def _check_label(value: str) -> str:
-    if any(unicodedata.category(ch).startswith("C") for ch in value):
-        raise ValueError("label contains control characters")
-    if not normalize_label(value):
-        raise ValueError("label is empty after normalisation (only spaces/underscores)")
+    if _REFUSED.search(value):
+        raise ValueError("label contains a control, format, surrogate or private-use character")
+    if _LABEL.fullmatch(value) is None:
+        raise ValueError("label is empty after normalisation (only white space and `_`)")
     return value
 
 
@@ -52,15 +86,33 @@ Label = Annotated[
     str,
     StringConstraints(strict=True, min_length=MIN_LABEL_CHARS, max_length=MAX_LABEL_CHARS),
     AfterValidator(_check_label),
+    WithJsonSchema(
+        {
+            "type": "string",
+            "minLength": MIN_LABEL_CHARS,
+            "maxLength": MAX_LABEL_CHARS,
+            "pattern": LABEL_PATTERN,
+            "description": LABEL_RULE,
+        }
+    ),
 ]
 
 
 def _unique_labels(values: list[str] | None) -> list[str] | None:
+    """422 naming the entries that normalise to the same label."""
     if values is None:
         return None
-    normalized = [normalize_label(v) for v in values]
-    if len(set(normalized)) != len(normalized):
-        raise ValueError("labels must be distinct after normalisation")
+    first: dict[str, int] = {}
+    clashes = []
+    for i, value in enumerate(values):
+        norm = normalize_label(value)
+        if norm in first:
+            j = first[norm]
+            clashes.append(f"[{j}] {values[j]!r} and [{i}] {value!r} are both {norm!r}")
+        else:
+            first[norm] = i
+    if clashes:
+        raise ValueError("labels must be distinct after normalisation: " + "; ".join(clashes))
     return values
 
 
@@ -82,9 +134,29 @@ class Frontier(_Strict):
 
 
 Frontiers = Annotated[list[Frontier], Field(min_length=1, max_length=MAX_FRONTIERS)]
+DISTINCT_RULE = (
+    "Entries must be distinct after normalisation (else 422 naming the colliding entries). "
+    + NORMALISATION_RULE
+)
+
+
+def _unique_items(schema: dict[str, Any]) -> None:
+    """`uniqueItems` on the array branch of `list | null` (exact duplicates; the description
+    states the stronger rule after normalisation)."""
+    for branch in schema.get("anyOf", []):
+        if branch.get("type") == "array":
+            branch["uniqueItems"] = True
+
+
 RoomList = Annotated[
     list[Label] | None,
-    Field(min_length=2, max_length=MAX_ROOMS, description="Override of the candidate rooms."),
+    Field(
+        min_length=2,
+        max_length=MAX_ROOMS,
+        description="Override of the candidate rooms (null: the defaults, /v1/info rooms). "
+        + DISTINCT_RULE,
+        json_schema_extra=_unique_items,
+    ),
     AfterValidator(_unique_labels),
 ]
 GoalList = Annotated[
@@ -92,7 +164,9 @@ GoalList = Annotated[
     Field(
         min_length=2,
         max_length=MAX_GOALS,
-        description="Override of the goal categories of the object baseline.",
+        description="Override of the goal categories of the object baseline (null: the "
+        "defaults, /v1/info goals). " + DISTINCT_RULE,
+        json_schema_extra=_unique_items,
     ),
     AfterValidator(_unique_labels),
 ]
@@ -103,7 +177,19 @@ class RoomDistributionRequest(_Strict):
     rooms: RoomList = None
 
 
+# The override that does not fit the method is refused (422): said in the schema too.
+OVERRIDE_FITS_METHOD: JsonDict = {
+    "if": {"properties": {"method": {"const": "object"}}, "required": ["method"]},
+    "then": {"properties": {"rooms": {"type": "null"}}},
+    "else": {"properties": {"goals": {"type": "null"}}},
+    "description": "`rooms` applies to method room only, `goals` to method object only "
+    "(the other must be absent or null; else 422).",
+}
+
+
 class AffinityRequest(_Strict):
+    model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra=OVERRIDE_FITS_METHOD)
+
     target: Label
     frontiers: Frontiers
     method: Literal["room", "object"] = "room"
@@ -158,15 +244,37 @@ class AffinityResponse(_Served):
     dropped: list[list[str]] = Field(description=OBJECTS_DROPPED_DOC)
 
 
-class ErrorBody(BaseModel):
-    status: int
-    code: str
+class ErrorDetail(BaseModel):
+    field: str = Field(description="Where: a dotted path into the request, e.g. frontiers.0.")
     message: str
-    details: list[Any] = Field(default_factory=list)
+    type: str = Field(description="Machine-readable kind, e.g. string_too_long.")
+
+
+class ErrorBody(BaseModel):
+    status: int = Field(description="The HTTP status again.")
+    code: str = Field(
+        description="Machine-readable error: unauthorized, not_found, method_not_allowed, "
+        "body_too_large, unsupported_media_type, validation_error, overloaded, queue_full, "
+        "rate_limited, not_ready, backend_unavailable, deadline_exceeded, internal_error."
+    )
+    message: str = Field(description="What went wrong and what to do, for a person.")
+    details: list[ErrorDetail] = Field(
+        description="One entry per invalid field (422); empty for the other errors."
+    )
 
 
 class ErrorResponse(BaseModel):
+    """The one error envelope of every 4xx/5xx response."""
+
     error: ErrorBody
+
+
+class HealthResponse(BaseModel):
+    status: Literal["alive"] = "alive"
+
+
+class ReadyResponse(BaseModel):
+    status: Literal["ready"] = "ready"
 
 
 class InfoResponse(BaseModel):

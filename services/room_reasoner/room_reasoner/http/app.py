@@ -8,8 +8,8 @@ from contextlib import AbstractAsyncContextManager, asynccontextmanager
 
 from fastapi import FastAPI
 
-from room_reasoner.config import Settings
-from room_reasoner.domain.schemas import API_VERSION
+from room_reasoner.config import DEFAULT_RATE_LIMIT_BURST, DEFAULT_RATE_LIMIT_RPS, Settings
+from room_reasoner.domain.schemas import API_VERSION, MAX_BODY_BYTES
 from room_reasoner.http.error_handlers import install_error_handlers
 from room_reasoner.http.middleware import install_middleware
 from room_reasoner.http.openapi_docs import install_openapi
@@ -20,8 +20,19 @@ from room_reasoner.runtime.service import ReasonerService
 TITLE = "HRO room reasoner"
 DESCRIPTION = (
     "LM-scored room-type distributions of frontiers and target affinities for "
-    "zero-shot object-goal navigation (HRO). All errors use one envelope: "
-    '{"error": {"status", "code", "message", "details"}}.'
+    "zero-shot object-goal navigation (HRO).\n\n"
+    "Paths: the API is versioned under /v1; the unversioned paths /room-distribution, "
+    "/affinity and /info are kept as aliases of /v1/room-distribution, /v1/affinity and "
+    "/v1/info (same behaviour, not listed here). The probes (/healthz, /readyz) and /metrics "
+    "are operational endpoints outside the API version.\n\n"
+    "Errors: every 4xx/5xx uses one envelope, "
+    '{"error": {"status", "code", "message", "details"}}; 429 and 503 carry Retry-After. '
+    f"Request bodies are application/json (else 415) of at most {MAX_BODY_BYTES} bytes "
+    "(else 413).\n\n"
+    "Optional: an API key (HRO_API_KEY; X-API-Key or Authorization: Bearer) on every path "
+    f"but the probes, a per-client rate limit (default {DEFAULT_RATE_LIMIT_RPS:g} requests/s, "
+    f"bursts of {DEFAULT_RATE_LIMIT_BURST}), CORS "
+    "(HRO_CORS_ORIGINS, off by default)."
 )
 
 

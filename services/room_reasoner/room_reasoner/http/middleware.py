@@ -3,15 +3,14 @@
 
 from __future__ import annotations
 
-import json
-
 from fastapi import FastAPI
+from fastapi.middleware.cors import CORSMiddleware
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from room_reasoner.config import Settings
-from room_reasoner.domain.schemas import MAX_BODY_BYTES
-from room_reasoner.errors import envelope
-from room_reasoner.http.security import ApiKeyAuth, RateLimit
+from room_reasoner.domain.schemas import DEADLINE_HEADER, MAX_BODY_BYTES
+from room_reasoner.http.routes import JSON_PATHS
+from room_reasoner.http.security import ApiKeyAuth, RateLimit, send_error
 
 
 class BodySizeLimit:
@@ -60,27 +59,65 @@ class BodySizeLimit:
         await self.app(scope, replay, send)
 
     async def _reject(self, send: Send) -> None:
-        body = json.dumps(
-            envelope(
-                413,
-                "body_too_large",
-                f"request body exceeds {self.limit} bytes; send fewer frontiers or objects",
-            )
-        ).encode()
-        await send(
-            {
-                "type": "http.response.start",
-                "status": 413,
-                "headers": [(b"content-type", b"application/json")],
-            }
+        await send_error(
+            send,
+            413,
+            "body_too_large",
+            f"request body exceeds {self.limit} bytes; send fewer frontiers or objects",
         )
-        await send({"type": "http.response.body", "body": body})
+
+
+class JsonOnly:
+    """Pure ASGI middleware: 415 for a POST to one of `paths` whose Content-Type is not
+    application/json (parameters such as charset allowed; a missing one is refused too)."""
+
+    def __init__(self, app: ASGIApp, paths: frozenset[str]) -> None:
+        self.app = app
+        self.paths = paths
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if (
+            scope["type"] != "http"
+            or scope.get("method") != "POST"
+            or scope.get("path") not in self.paths
+        ):
+            await self.app(scope, receive, send)
+            return
+        raw = dict(scope.get("headers") or []).get(b"content-type", b"")
+        media = raw.decode("latin-1").split(";", 1)[0].strip().lower()
+        if media != "application/json":
+            shown = media or "none"
+            await send_error(
+                send,
+                415,
+                "unsupported_media_type",
+                f"Content-Type {shown!r} not supported: send the body as application/json",
+            )
+            return
+        await self.app(scope, receive, send)
+
+
+def cors_origins(settings: Settings) -> list[str]:
+    """The origins of HRO_CORS_ORIGINS (comma-separated; `*` for any), none by default."""
+    return [o.strip() for o in (settings.cors_origins or "").split(",") if o.strip()]
 
 
 def install_middleware(app: FastAPI, settings: Settings) -> None:
-    """Outermost last: the rate limit, then the API key, then the body size (read last)."""
+    """Outermost last: CORS (only with HRO_CORS_ORIGINS, so that a browser's pre-flight is
+    answered before the key and the rate limit), the rate limit, the API key, the body size
+    and the JSON content type (read last)."""
+    app.add_middleware(JsonOnly, paths=JSON_PATHS)
     app.add_middleware(BodySizeLimit, limit=MAX_BODY_BYTES)
     if settings.api_key:
         app.add_middleware(ApiKeyAuth, api_key=settings.api_key)
     if settings.rate_limit_rps > 0:
         app.add_middleware(RateLimit, rate=settings.rate_limit_rps, burst=settings.rate_limit_burst)
+    origins = cors_origins(settings)
+    if origins:
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=origins,
+            allow_methods=["GET", "POST"],
+            allow_headers=["Content-Type", "Authorization", "X-API-Key", DEADLINE_HEADER],
+            expose_headers=["Retry-After"],
+        )

@@ -1,4 +1,5 @@
-"""The endpoints: /room-distribution, /affinity, /healthz, /readyz, /info, /metrics.
+"""The endpoints: /v1/room-distribution, /v1/affinity, /v1/info (each also at its unversioned
+alias), /healthz, /readyz, /metrics.
 
 The scoring endpoints receive the request FastAPI validated (the one validation) and hand it,
 typed, to the app's ReasonerService. (The endpoint functions have no docstrings: FastAPI would
@@ -20,12 +21,14 @@ from room_reasoner.domain.schemas import (
     MIN_REQUEST_DEADLINE_MS,
     AffinityRequest,
     AffinityResponse,
+    HealthResponse,
     InfoResponse,
+    ReadyResponse,
     RoomDistributionRequest,
     RoomDistributionResponse,
 )
 from room_reasoner.errors import ReasonerError
-from room_reasoner.http.openapi_docs import ERRORS, GET_ERRORS, PROBE_ERRORS
+from room_reasoner.http.openapi_docs import GET_ERRORS, PROBE_ERRORS, SCORING_ERRORS
 from room_reasoner.runtime.service import ReasonerService
 
 R = TypeVar("R")
@@ -85,13 +88,13 @@ def affinity(
     return observed(svc, "affinity", lambda: svc.affinity(body, deadline_ms))
 
 
-def healthz() -> dict[str, str]:
-    return {"status": "alive"}
+def healthz() -> HealthResponse:
+    return HealthResponse()
 
 
-def readyz(svc: Service) -> Any:
+def readyz(svc: Service) -> ReadyResponse:
     svc.require_reasoner()
-    return {"status": "ready"}
+    return ReadyResponse()
 
 
 def info(svc: Service) -> dict[str, Any]:
@@ -102,53 +105,115 @@ def metrics(svc: Service) -> Response:
     return Response(svc.metrics.render(), media_type=CONTENT_TYPE_LATEST)
 
 
+# The versioned API (scoring and /info) and the unversioned operational endpoints: the
+# probes and /metrics stay where orchestrators (docker-compose, Ray Serve, Kubernetes) and
+# Prometheus look for them, outside the API version. Each versioned path is also served at
+# its unversioned alias (the paths before versioning), left out of the spec.
+API_PREFIX = "/v1"
+VERSIONED = ("/room-distribution", "/affinity", "/info")
+ALIASES = {path: API_PREFIX + path for path in VERSIONED}
+# The POST paths (JSON bodies only: anything else is 415).
+JSON_PATHS = frozenset(p for path in VERSIONED[:2] for p in (path, API_PREFIX + path))
+
+
 def install_routes(app: FastAPI) -> None:
-    """Add the endpoints to the app (directly, so `app.routes` lists each of them)."""
-    app.add_api_route(
-        "/room-distribution",
-        room_distribution,
-        methods=["POST"],
-        response_model=RoomDistributionResponse,
-        responses=ERRORS,
-        summary="P(room | objects) for each frontier",
-    )
-    app.add_api_route(
-        "/affinity",
-        affinity,
-        methods=["POST"],
-        response_model=AffinityResponse,
-        responses=ERRORS,
-        summary="Target affinity of each frontier (HRO room method or L3MVN object baseline)",
-    )
-    app.add_api_route(
-        "/healthz", healthz, methods=["GET"], summary="Liveness", responses=PROBE_ERRORS
-    )
-    app.add_api_route(
-        "/readyz",
-        readyz,
-        methods=["GET"],
-        summary="Readiness: 503 with Retry-After until the model is warmed",
-        responses={503: ERRORS[503], **PROBE_ERRORS},
-    )
-    app.add_api_route(
-        "/info",
-        info,
-        methods=["GET"],
-        response_model=InfoResponse,
-        responses=GET_ERRORS,
-        summary="Backend, model, scoring mode",
-    )
-    app.add_api_route(
-        "/metrics",
-        metrics,
-        methods=["GET"],
-        summary="Prometheus metrics",
-        response_class=Response,
-        responses={
-            200: {
-                "description": "Prometheus text exposition format",
-                "content": {"text/plain": {"schema": {"type": "string"}}},
+    """Add the endpoints to the app (directly, so `app.routes` lists each of them), each
+    versioned one twice: at /v1/... (in the spec) and at its alias (not in the spec)."""
+    for alias in (False, True):
+        for path, endpoint, kwargs in _api_routes():
+            app.add_api_route(
+                path if alias else API_PREFIX + path,
+                endpoint,
+                include_in_schema=not alias,
+                **{**kwargs, "operation_id": kwargs["operation_id"] + ("_alias" if alias else "")},
+            )
+    for path, endpoint, kwargs in _operational_routes():
+        app.add_api_route(path, endpoint, **kwargs)
+
+
+def _api_routes() -> list[tuple[str, Callable[..., Any], dict[str, Any]]]:
+    return [
+        (
+            "/room-distribution",
+            room_distribution,
+            {
+                "methods": ["POST"],
+                "operation_id": "room_distribution",
+                "tags": ["scoring"],
+                "response_model": RoomDistributionResponse,
+                "responses": SCORING_ERRORS,
+                "summary": "P(room | objects) for each frontier",
             },
-            **GET_ERRORS,
-        },
-    )
+        ),
+        (
+            "/affinity",
+            affinity,
+            {
+                "methods": ["POST"],
+                "operation_id": "affinity",
+                "tags": ["scoring"],
+                "response_model": AffinityResponse,
+                "responses": SCORING_ERRORS,
+                "summary": "Target affinity of each frontier (HRO room method or L3MVN object "
+                "baseline)",
+            },
+        ),
+        (
+            "/info",
+            info,
+            {
+                "methods": ["GET"],
+                "operation_id": "info",
+                "tags": ["service"],
+                "response_model": InfoResponse,
+                "responses": GET_ERRORS,
+                "summary": "Backend, model, scoring mode, defaults and limits",
+            },
+        ),
+    ]
+
+
+def _operational_routes() -> list[tuple[str, Callable[..., Any], dict[str, Any]]]:
+    probe = {"methods": ["GET"], "tags": ["operations"]}
+    return [
+        (
+            "/healthz",
+            healthz,
+            {
+                **probe,
+                "operation_id": "healthz",
+                "response_model": HealthResponse,
+                "responses": PROBE_ERRORS,
+                "summary": "Liveness (no API key, no rate limit)",
+            },
+        ),
+        (
+            "/readyz",
+            readyz,
+            {
+                **probe,
+                "operation_id": "readyz",
+                "response_model": ReadyResponse,
+                "responses": {503: SCORING_ERRORS[503], **PROBE_ERRORS},
+                "summary": "Readiness: 503 with Retry-After until the model is warmed (no API "
+                "key, no rate limit)",
+            },
+        ),
+        (
+            "/metrics",
+            metrics,
+            {
+                **probe,
+                "operation_id": "metrics",
+                "summary": "Prometheus metrics",
+                "response_class": Response,
+                "responses": {
+                    200: {
+                        "description": "Prometheus text exposition format",
+                        "content": {"text/plain": {"schema": {"type": "string"}}},
+                    },
+                    **GET_ERRORS,
+                },
+            },
+        ),
+    ]

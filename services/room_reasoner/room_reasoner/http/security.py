@@ -13,7 +13,6 @@ with the service's error envelope.
 from __future__ import annotations
 
 import hmac
-import json
 import math
 import threading
 import time
@@ -22,7 +21,7 @@ from collections.abc import Callable
 
 from starlette.types import ASGIApp, Receive, Scope, Send
 
-from room_reasoner.errors import envelope
+from room_reasoner.errors import envelope, envelope_bytes
 
 # Paths served without an API key and without rate limiting: liveness/readiness probes
 # (docker-compose and Ray Serve call them without credentials).
@@ -43,7 +42,7 @@ async def send_error(
     headers: dict[str, str] | None = None,
 ) -> None:
     """Answer with the JSON error envelope from a pure ASGI middleware."""
-    body = json.dumps(envelope(status, code, message)).encode()
+    body = envelope_bytes(envelope(status, code, message))
     raw = [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]
     raw += [(k.lower().encode(), v.encode()) for k, v in (headers or {}).items()]
     await send({"type": "http.response.start", "status": status, "headers": raw})
