@@ -1,33 +1,30 @@
 """Schema fuzzing of the reasoner API from its own OpenAPI spec with schemathesis, in-process
-(ASGI transport) against the app with a fake deterministic backend: no 5xx, and every
-response's status code, content type, headers and body conform to the spec."""
+(ASGI transport) against the real app (create_app: the real routes, validation, middleware
+and error handlers) over a fake deterministic scoring backend (the packaged LM would take
+minutes for the ~2,500 requests): every default schemathesis check, including
+positive_data_acceptance (every request the spec allows is answered 2xx) and
+negative_data_rejection (every request it forbids is answered 4xx), at a fixed seed."""
 
 from __future__ import annotations
 
+import pytest
 import schemathesis
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck, seed, settings
 from reliability_support import FakeBackend
 from starlette.types import ASGIApp, Receive, Scope, Send
 
 from room_reasoner.config import Settings
+from room_reasoner.domain.labels import normalize_label
 from room_reasoner.http import create_app
 from room_reasoner.http.security import OPEN_PATHS
 from room_reasoner.runtime.service import ReasonerService
 
-# Generated requests per operation (bounded so the whole file runs in well under a minute).
-MAX_EXAMPLES = 100
-# Checks of every response: no 5xx; status, content type, headers and body as in the spec;
-# and bodies the spec forbids are refused with a 4xx. (positive_data_acceptance is not
-# used: the service also refuses what JSON Schema cannot say, e.g. a label that is only
-# underscores, or two room names that normalise to the same one.)
-CHECKS = [
-    schemathesis.checks.not_a_server_error,
-    schemathesis.checks.status_code_conformance,
-    schemathesis.checks.content_type_conformance,
-    schemathesis.checks.response_headers_conformance,
-    schemathesis.checks.response_schema_conformance,
-    schemathesis.checks.negative_data_rejection,
-]
+# Generated requests per operation and generation mode (positive, negative), besides the
+# examples and the coverage phase's boundary cases.
+MAX_EXAMPLES = 200
+SEED = 20261222
+# Requests sent per operation label (for the count check below).
+CASES: dict[str, int] = {}
 # Rate limit off: fuzzing sends far more than a client would.
 SETTINGS = Settings(backend="hf", rate_limit_rps=0)
 
@@ -54,44 +51,74 @@ def build_app(service_settings: Settings = SETTINGS) -> ASGIApp:
     return without_lifespan
 
 
-schema = schemathesis.openapi.from_asgi("/openapi.json", build_app())
-# Valid bodies (scored by the fake backend) and bodies the spec forbids (must get a 4xx).
-schema.config.generation.update(
-    modes=[schemathesis.GenerationMode.POSITIVE, schemathesis.GenerationMode.NEGATIVE]
-)
+def distinct_after_normalisation(_ctx: object, body: object) -> bool:
+    """The one rule the spec states in words only (JSON Schema cannot say it): the `rooms` /
+    `goals` entries are distinct after normalisation (`uniqueItems` covers exact copies).
+    Bodies breaking it are not generated; test_api_contract checks the 422 for them."""
+    if not isinstance(body, dict):
+        return True
+    for key in ("rooms", "goals"):
+        values = body.get(key)
+        if isinstance(values, list) and all(isinstance(v, str) for v in values):
+            names = [normalize_label(v) for v in values]
+            if len(set(names)) != len(names):
+                return False
+    return True
+
+
+def fuzzed(app: ASGIApp, **kwargs: object) -> schemathesis.BaseSchema:
+    """The app's served spec, generating valid requests (scored by the fake backend) and
+    requests the spec forbids (each must get a 4xx)."""
+    loaded = schemathesis.openapi.from_asgi("/openapi.json", app, **kwargs)
+    loaded.config.generation.update(
+        modes=[schemathesis.GenerationMode.POSITIVE, schemathesis.GenerationMode.NEGATIVE]
+    )
+    loaded.hook("filter_body")(distinct_after_normalisation)
+    return loaded
+
+
+schema = fuzzed(build_app())
 
 
 @schema.parametrize()
+@seed(SEED)
 @settings(
     max_examples=MAX_EXAMPLES,
     deadline=None,
     suppress_health_check=list(HealthCheck),
-    derandomize=True,
+    database=None,
 )
 def test_api_conforms_to_its_spec(case) -> None:
-    case.call_and_validate(checks=CHECKS)
+    CASES[case.operation.label] = CASES.get(case.operation.label, 0) + 1
+    case.call_and_validate()  # every check schemathesis enables by default
+
+
+def test_each_scoring_operation_was_fuzzed_with_at_least_max_examples() -> None:
+    """The POST operations (the only ones with inputs beyond the key) got their examples."""
+    if not CASES:
+        pytest.skip("run with test_api_conforms_to_its_spec (the counts come from it)")
+    print("schemathesis requests per operation:", CASES)
+    posts = {label: n for label, n in CASES.items() if label.startswith("POST")}
+    assert len(posts) == 2 and min(posts.values()) >= MAX_EXAMPLES, CASES
 
 
 # The same app with an API key: authorised requests behave as above, and the same request
 # without the key gets 401 (the probes stay open).
 API_KEY = "fuzz-key"
 KEYED_EXAMPLES = 20
-keyed_schema = schemathesis.openapi.from_asgi(
-    "/openapi.json",
+keyed_schema = fuzzed(
     build_app(Settings(backend="hf", rate_limit_rps=0, api_key=API_KEY)),
     headers={"X-API-Key": API_KEY},  # for fetching the spec, which is protected too
-)
-keyed_schema.config.generation.update(
-    modes=[schemathesis.GenerationMode.POSITIVE, schemathesis.GenerationMode.NEGATIVE]
 )
 
 
 @keyed_schema.parametrize()
+@seed(SEED)
 @settings(
     max_examples=KEYED_EXAMPLES,
     deadline=None,
     suppress_health_check=list(HealthCheck),
-    derandomize=True,
+    database=None,
 )
 def test_api_with_a_key_conforms_and_refuses_missing_keys(case) -> None:
     bare = case.call()
@@ -100,4 +127,4 @@ def test_api_with_a_key_conforms_and_refuses_missing_keys(case) -> None:
     else:
         assert bare.status_code == 401, (case.path, bare.status_code, bare.text)
         assert bare.json()["error"]["code"] == "unauthorized"
-    case.call_and_validate(headers={"X-API-Key": API_KEY}, checks=CHECKS)
+    case.call_and_validate(headers={"X-API-Key": API_KEY})
