@@ -64,6 +64,8 @@ def main(argv: list[str] | None = None) -> int:
             "policy": group.policy,
             "semantic": group.semantic,
             "max_steps": group.max_steps,
+            "reasoner": group.reasoner,
+            "picks": [list(pick) for pick in group.picks],
             "episodes": traces,
         }
         steps = sum(len(t["actions"]) for t in traces)

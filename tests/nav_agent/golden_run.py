@@ -14,7 +14,16 @@ harness worker does, so that state left over from a previous episode would show.
 - `dev/nearest`, `dev/hro`: a few houses of ``../shared/data/houses/procthor-dev``
   (``$HRO_SHARED_DATA/houses/procthor-dev`` when set);
 - `noisy/hro`: one shipped-house episode with the harness's ``--semantic noisy`` rates;
-- `gibson/nearest`: one episode in a Gibson scene of ``../shared/data/gibson/train_info.pbz2``.
+- `gibson/nearest`: one episode in a Gibson scene of ``../shared/data/gibson/train_info.pbz2``;
+- `decide/nearest`, `decide/hro`, `decide-noisy/hro`: the shipped-house episodes in
+  `DECIDE_PICKS`, where `hro` and `nearest` take different actions (so the room reasoner's
+  affinities decide), with ground-truth and with the harness's noisy semantics;
+- `timeout/hro` (a `decide` episode cut at `TIMEOUT_MAX_STEPS`) and `blind/hro` (every
+  detection dropped: the agent explores every frontier and stops with `no_frontiers`, a
+  wrong stop), so the failure paths are pinned;
+- `lm/hro`: the `decide` episodes with the real packaged SmolLM2 in-process (settings pinned
+  in `LM_SETTINGS`, not the service defaults), its affinities recorded and compared within
+  `LM_AFFINITY_TOLERANCE`.
 
 Each episode stores its actions as a string of action ids, the agent's summary and the
 simulator's metrics, the reasoner requests' digest, and checksums that tell a renderer (or
@@ -145,13 +154,53 @@ class FakeRoomReasoner:
         }
 
 
+# Shipped-house episodes (scene, goal of its seed-0 episode) in which `hro` with the fake
+# reasoner acts differently from `nearest`; found by running both over every shipped episode
+# (each of these also changes under ratio instead of prior, affinity_weight 0, constant or
+# inverted affinities, and under each of the noisy rates changed; the mutation record in
+# docs/results/2026-12-22-claims-check lists which test fails for which).
+DECIDE_PICKS = (("procthor_houses_20_house_18", "sofa"), ("procthor_houses_20_house_14", "tv"))
+TIMEOUT_MAX_STEPS = 60  # house_14/tv takes 141 steps: cut at 60 it times out
+BLIND_PICKS = (("house_100", "bed"),)
+# Noise of the `blind` semantics: every detection dropped.
+BLIND_RATES = {"drop_rate": 1.0, "confuse_rate": 0.0, "invent_rate": 0.0}
+# The real LM's service settings, pinned (a change of the service defaults must not change
+# this recording): the packaged SmolLM2, object_nb scoring, no on-disk score table.
+LM_SETTINGS = {"backend": "packaged", "scoring": "object_nb", "score_tables": False}
+# The LM's affinities are fp32 sums (~1e-6 apart between CPUs); they are compared within this,
+# which is below the smallest difference between two frontiers' affinities in one recorded
+# response (test_golden_replay checks that), so a swap of two frontiers' values fails.
+LM_AFFINITY_TOLERANCE = 1e-4
+
+
+class LMRoomReasoner:
+    """The real reasoner in-process (packaged SmolLM2, `LM_SETTINGS`); records every request
+    body and the affinities of every response."""
+
+    def __init__(self) -> None:
+        from room_reasoner.config import Settings
+        from room_reasoner.inprocess import InProcessReasoner
+
+        self.reasoner = InProcessReasoner(Settings(**LM_SETTINGS, torch_threads=1))
+        self.bodies: list[dict[str, Any]] = []
+        self.affinities: list[list[float]] = []
+
+    def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
+        self.bodies.append(json.loads(json.dumps(body)))
+        response = self.reasoner.affinity(body)
+        self.affinities.append([round(float(a), 7) for a in response["affinities"]])
+        return response
+
+
 @dataclass(frozen=True)
 class Group:
     name: str
     source: str  # "shipped", "dev" or "gibson"
     policy: str
-    semantic: str  # "gt" or "noisy"
+    semantic: str  # "gt", "noisy" or "blind"
     max_steps: int
+    picks: tuple[tuple[str, str], ...] = ()  # (scene, goal) of shipped episodes; () = default
+    reasoner: str = "fake"  # "fake" (FakeRoomReasoner) or "lm" (the packaged LM, in-process)
 
     @property
     def needs_shared(self) -> bool:
@@ -165,6 +214,12 @@ GROUPS = (
     Group("dev/hro", "dev", "hro", "gt", SHARED_MAX_STEPS),
     Group("noisy/hro", "shipped", "hro", "noisy", 500),
     Group("gibson/nearest", "gibson", "nearest", "gt", SHARED_MAX_STEPS),
+    Group("decide/nearest", "shipped", "nearest", "gt", 500, DECIDE_PICKS),
+    Group("decide/hro", "shipped", "hro", "gt", 500, DECIDE_PICKS),
+    Group("decide-noisy/hro", "shipped", "hro", "noisy", 500, DECIDE_PICKS),
+    Group("timeout/hro", "shipped", "hro", "gt", TIMEOUT_MAX_STEPS, DECIDE_PICKS[1:]),
+    Group("blind/hro", "shipped", "hro", "blind", 500, BLIND_PICKS),
+    Group("lm/hro", "shipped", "hro", "gt", 500, DECIDE_PICKS, reasoner="lm"),
 )
 
 
@@ -184,7 +239,10 @@ def load_scenes(source: str) -> list[Scene]:
 
 def select_episodes(group: Group, scenes: list[Scene]) -> list[Episode]:
     """The recorded episode list (used by the recording only; the replay reads the file)."""
-    if group.source == "shipped":
+    if group.picks:
+        found = {(e.scene, e.goal_name): e for e in generate_episodes(scenes, 1, GOLDEN_SEED)}
+        eps = [found[pick] for pick in group.picks]
+    elif group.source == "shipped":
         eps = [
             e
             for e in generate_episodes(scenes, 1, GOLDEN_SEED)
@@ -204,6 +262,8 @@ def agent_config(group: Group) -> AgentConfig:
     raw = AgentConfig().to_dict()
     if group.semantic == "noisy":
         raw["noise"].update(NOISY_SEMANTIC_RATES)
+    elif group.semantic == "blind":
+        raw["noise"].update(BLIND_RATES)
     raw["policy"]["name"] = group.policy
     return AgentConfig.from_dict(raw)
 
@@ -261,7 +321,9 @@ def run_group(
     group: Group, scenes: dict[tuple[str, int], Scene], episodes: list[Episode]
 ) -> Iterator[dict[str, Any]]:
     """Run the group's episodes with one agent (as a harness worker does); yield traces."""
-    reasoner = FakeRoomReasoner() if group.policy == "hro" else None
+    reasoner: FakeRoomReasoner | LMRoomReasoner | None = None
+    if group.policy == "hro":
+        reasoner = LMRoomReasoner() if group.reasoner == "lm" else FakeRoomReasoner()
     agent: HROAgent | None = None
     config = SimConfig(width=RESOLUTION[0], height=RESOLUTION[1], max_steps=group.max_steps)
     for episode in episodes:
@@ -272,9 +334,12 @@ def run_group(
         rec = RecordingEnv(env, agent)
         record = run_episode(rec, agent, episode, policy=group.policy)
         bodies = reasoner.bodies[first_request:] if reasoner is not None else []
+        lm_affinities = (
+            reasoner.affinities[first_request:] if isinstance(reasoner, LMRoomReasoner) else None
+        )
         result = {k: _rounded(v) for k, v in record.to_json().items() if k != "wall_s"}
         summary = {k: _rounded(v) for k, v in agent.summary().items()}
-        yield {
+        trace = {
             "episode_id": episode.episode_id,
             "scene": episode.scene,
             "floor_id": episode.floor_id,
@@ -292,6 +357,9 @@ def run_group(
             "first_map": rec.first_map,
             "checks": rec.checks,
         }
+        if lm_affinities is not None:
+            trace["lm_affinities"] = lm_affinities
+        yield trace
 
 
 def platform_info() -> dict[str, Any]:
@@ -367,6 +435,8 @@ def explain(expected: dict[str, Any], got: dict[str, Any]) -> list[str]:
             f"got ...{got['actions'][max(k - 10, 0) : k + 10]}... "
             f"({len(expected['actions'])} vs {len(got['actions'])} steps)"
         )
+    if "lm_affinities" in expected:
+        problems += lm_affinity_problems(name, expected["lm_affinities"], got.get("lm_affinities"))
     for field in ("record", "summary", "requests"):
         if got[field] != expected[field]:
             diff = {
@@ -376,6 +446,36 @@ def explain(expected: dict[str, Any], got: dict[str, Any]) -> list[str]:
             }
             problems.append(f"{name}: {field} differs (recorded, got): {diff}")
     return problems
+
+
+def lm_affinity_problems(
+    name: str, recorded: list[list[float]], got: list[list[float]] | None
+) -> list[str]:
+    """The LM's affinities, response by response, within LM_AFFINITY_TOLERANCE."""
+    if got is None or [len(a) for a in got] != [len(a) for a in recorded]:
+        return [f"{name}: the LM's responses differ in number or size from the recording"]
+    for i, (want, have) in enumerate(zip(recorded, got, strict=True)):
+        worst = max((abs(a - b) for a, b in zip(want, have, strict=True)), default=0.0)
+        if worst > LM_AFFINITY_TOLERANCE:
+            return [
+                f"{name}: LM response {i}: affinities {have} vs recorded {want} "
+                f"(differ by {worst:.2e} > {LM_AFFINITY_TOLERANCE})"
+            ]
+    return []
+
+
+def smallest_affinity_gap(episodes: list[dict[str, Any]]) -> float:
+    """The smallest difference between two frontiers' affinities in one recorded response
+    (equal values, from frontiers with the same objects, are no difference)."""
+    gaps = [
+        abs(a - b)
+        for e in episodes
+        for response in e.get("lm_affinities", [])
+        for i, a in enumerate(response)
+        for b in response[i + 1 :]
+        if a != b
+    ]
+    return min(gaps, default=float("inf"))
 
 
 def replay_group(name: str) -> list[str]:

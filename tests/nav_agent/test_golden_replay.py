@@ -51,9 +51,14 @@ def test_golden_replay(name: str) -> None:
     entry = GOLDEN["groups"].get(name)
     assert entry is not None, f"group {name} is not recorded: run scripts/record_golden.py"
     recorded = (entry["policy"], entry["semantic"], entry["max_steps"])
-    assert recorded == (group.policy, group.semantic, group.max_steps), (
-        f"group {name} changed since the recording: {recorded}"
-    )
+    recorded += (entry.get("reasoner", "fake"), [tuple(p) for p in entry.get("picks", [])])
+    assert recorded == (
+        group.policy,
+        group.semantic,
+        group.max_steps,
+        group.reasoner,
+        list(group.picks),
+    ), f"group {name} changed since the recording: {recorded}"
     assert tuple(GOLDEN["resolution"]) == g.RESOLUTION and GOLDEN["check_every"] == g.CHECK_EVERY
     if group.needs_shared:
         path = g.shared_file(g.DEV_FILE if group.source == "dev" else g.GIBSON_FILE)
@@ -73,6 +78,41 @@ def test_golden_replay(name: str) -> None:
     if done.returncode != 0:
         found = (done.stdout + done.stderr).strip()
         pytest.fail("\n".join([found, _platform_note()]), pytrace=False)
+
+
+def test_the_recording_pins_decisions_and_failure_paths() -> None:
+    """hro and nearest act differently in every `decide` episode; the timeout and
+    no_frontiers paths are recorded; the LM's tolerance is below its smallest recorded gap."""
+    groups = GOLDEN["groups"]
+    for hro, nearest in zip(
+        groups["decide/hro"]["episodes"], groups["decide/nearest"]["episodes"], strict=True
+    ):
+        assert hro["actions"] != nearest["actions"], hro["episode_id"]
+        assert hro["record"]["reasoner_calls"] > 0
+    ends = {
+        (e["record"]["failure"], e["record"]["stop_reason"])
+        for entry in groups.values()
+        for e in entry["episodes"]
+    }
+    assert {("timeout", ""), ("wrong_stop", "no_frontiers"), ("success", "target")} <= ends
+    lm = groups["lm/hro"]["episodes"]
+    assert sum(len(e["lm_affinities"]) for e in lm) >= 10
+    gap = g.smallest_affinity_gap(lm)
+    assert gap > g.LM_AFFINITY_TOLERANCE, (g.LM_AFFINITY_TOLERANCE, gap)
+
+
+def test_lm_affinities_are_compared_within_the_tolerance() -> None:
+    recorded = GOLDEN["groups"]["lm/hro"]["episodes"][0]["lm_affinities"]
+    assert g.lm_affinity_problems("e", recorded, copy.deepcopy(recorded)) == []
+    nudged = copy.deepcopy(recorded)
+    nudged[0][0] += g.LM_AFFINITY_TOLERANCE / 2
+    assert g.lm_affinity_problems("e", recorded, nudged) == []
+    swapped = copy.deepcopy(recorded)
+    i, j = next(
+        (i, j) for i, a in enumerate(swapped[0]) for j, b in enumerate(swapped[0]) if a != b
+    )
+    swapped[0][i], swapped[0][j] = swapped[0][j], swapped[0][i]
+    assert "LM response 0" in g.lm_affinity_problems("e", recorded, swapped)[0]
 
 
 def test_explain_tells_renderer_map_and_decision_differences_apart() -> None:

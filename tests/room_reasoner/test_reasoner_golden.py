@@ -3,21 +3,24 @@ response, over HTTP and in-process, including the error envelopes of invalid req
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
+from collections.abc import Iterator
 from typing import Any
 
 import pytest
 from golden_cases import GOLDEN, answers, cases
 
 # Every float of a response is a probability, a maximum of probabilities or a ratio of two of
-# them. The tiny GPT-2's label scores are fp32 sums over at most ~20 tokens; on another x86
-# CPU (other BLAS kernels, other summation order) each token's log-probability moves by at
-# most ~1e-6, so a score by <= 2e-5 (call it d). A softmax entry then moves by
-# <= p * 2d <= 4e-5 and a ratio a / max(a) by <= 4d = 8e-5. 5e-4 leaves a margin of 6 over
-# that bound and is still far below what a wrong formula, label order or mode changes here
-# (the recorded distributions differ between labels and modes by >= 1e-3).
-FLOAT_TOLERANCE = 5e-4
+# them, computed in fp32. Measured: the same cases computed in fp64 differ from the fp32
+# recording by at most 8.6e-7 (docs/results/2026-12-22-claims-check), so two fp32 runs on
+# different CPUs differ by at most ~1.7e-6. 1e-5 leaves a margin of 6 over that. A swap of
+# two labels' values is caught wherever they differ by more than twice this, which
+# test_swapping_two_labels_fails checks over every recorded distribution; the few recorded
+# pairs closer than that (tiny random GPT-2, near-uniform distributions in room_loglik and
+# object_nb) are ties no decision can tell apart.
+FLOAT_TOLERANCE = 1e-5
 
 
 def assert_same(got: Any, want: Any, where: str) -> None:
@@ -53,3 +56,37 @@ def test_every_case_is_recorded(recorded) -> None:
 @pytest.mark.parametrize("case_id", [case_id for case_id, *_ in cases()])
 def test_answers_match_the_recording(recorded, current, case_id) -> None:
     assert_same(current[case_id], recorded[case_id], case_id)
+
+
+def distributions(answer: Any) -> Iterator[list[float]]:
+    """Every `distributions` row of a recorded answer."""
+    if isinstance(answer, dict):
+        for key, value in answer.items():
+            if key == "distributions" and isinstance(value, list):
+                yield from (row for row in value if isinstance(row, list))
+            else:
+                yield from distributions(value)
+    elif isinstance(answer, list):
+        for item in answer:
+            yield from distributions(item)
+
+
+def test_swapping_two_labels_fails(recorded) -> None:
+    """For every recorded distribution and every pair of labels more than 2 * tolerance
+    apart, the answer with the two values swapped fails the comparison."""
+    checked = ties = 0
+    for case_id, answer in recorded.items():
+        for row in distributions(answer):
+            for i, j in itertools.combinations(range(len(row)), 2):
+                if row[i] == row[j]:  # equal by construction (a frontier without objects)
+                    continue
+                if abs(row[i] - row[j]) <= 2 * FLOAT_TOLERANCE:
+                    ties += 1
+                    continue
+                swapped = list(row)
+                swapped[i], swapped[j] = swapped[j], swapped[i]
+                with pytest.raises(AssertionError):
+                    assert_same(swapped, row, case_id)
+                checked += 1
+    print(f"swaps caught: {checked}; pairs within 2 * tolerance: {ties}")
+    assert checked > 1000 and ties < checked / 20, (checked, ties)
