@@ -1,4 +1,4 @@
-"""`hro-demo` (the main job of `make demo`) end to end on the smallest shipped house: it
+"""`hro-demo` (the main job of `make demo`) end to end on one shipped house: it
 starts the room reasoner service with the packaged LM on loopback, runs HRO over HTTP and
 writes the summary, the chart and one GIF."""
 
@@ -13,29 +13,36 @@ from PIL import Image
 from nav_agent.eval.demo import main
 
 HOUSE = (
-    Path(__file__).resolve().parents[3] / "services/nav_agent/nav_agent/data/houses/house_100.json"
+    Path(__file__).resolve().parents[3]
+    / "services/nav_agent/nav_agent/data/houses/procthor_houses_20_house_14.json"
 )
-STEPS = 40  # the 12-turn look around and some walking
+STEPS = 80  # the 12-turn look around and some walking
+# Two episodes of the house, so that one needs the LM's decisions (in house_100 both demo
+# episodes see their target after the look around: 0 reasoner calls).
+EPISODES = 2
 
 
 @pytest.mark.slow
 def test_demo_runs_end_to_end_on_one_house(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "demo"
     (out / "stale").mkdir(parents=True)  # the demo starts afresh
-    assert main(["--out", str(out), "--houses", str(HOUSE), "--max-steps", str(STEPS)]) == 0
+    args = ["--out", str(out), "--houses", str(HOUSE), "--max-steps", str(STEPS)]
+    assert main([*args, "--episodes-per-house", str(EPISODES)]) == 0
     printed = capsys.readouterr().out
     assert "backend packaged" in printed and "demo finished" in printed
     assert not (out / "stale").exists()
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["policy"] == "hro" and summary["episodes"] == 1 and summary["complete"]
+    assert summary["policy"] == "hro" and summary["episodes"] == EPISODES and summary["complete"]
     assert summary["backend"] == "packaged" and summary["model"] == "SmolLM2-135M-Instruct"
     assert summary["skipped_episodes"] == []
-    (row,) = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
-    assert "house_100" in row["scene"]
-    # (this house's one demo episode sees its target after the look around: no LM decision
-    # is needed, so `reasoner_calls` may be 0; the service's /info above shows the LM)
-    assert 1 <= row["steps"] <= STEPS and not row["degraded"]
-    assert row["failure"] in {"success", "timeout", "wrong_stop", "collision_stuck"}
+    rows = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert len(rows) == EPISODES and all("house_14" in row["scene"] for row in rows)
+    assert all(1 <= row["steps"] <= STEPS and not row["degraded"] for row in rows)
+    # At least one episode succeeds after the LM decided where to go (over HTTP).
+    decided = [row for row in rows if row["success"] and row["reasoner_calls"] >= 1]
+    assert decided and decided[0]["failure"] == "success", [
+        (r["episode_id"], r["failure"], r["steps"], r["reasoner_calls"]) for r in rows
+    ]
     assert (out / "summary.md").read_text() in printed
     assert (out / "per_category.png").stat().st_size > 0
     (gif,) = sorted((out / "videos").glob("*.gif"))
