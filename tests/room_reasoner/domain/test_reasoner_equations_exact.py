@@ -69,7 +69,9 @@ def test_log_softmax_and_softmax_values() -> None:
 
 def test_object_nb_is_the_scaled_sum_of_per_object_log_softmaxes() -> None:
     rows = [[-1.0, -2.0, -4.0], [-3.0, -1.0, -1.5]]
-    expected = [2.5 * (a + b) for a, b in zip(log_softmax(rows[0]), log_softmax(rows[1]))]
+    expected = [
+        2.5 * (a + b) for a, b in zip(log_softmax(rows[0]), log_softmax(rows[1]), strict=True)
+    ]
     assert object_nb_score(rows, 2.5) == pytest.approx(expected, abs=1e-12)
     assert object_nb_prefix_score(rows, 2.5) == pytest.approx(expected, abs=1e-12)
     with pytest.raises(ValueError, match="at least one object"):
