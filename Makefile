@@ -69,6 +69,12 @@ openapi: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/run_all.py
 
+# Mutation testing of the decision core (cosmic-ray; requirements/mutation.txt, installed on
+# demand): CPU heavy, ~30-60 min on 2 cores, not part of `make test`. Results: runs/mutation.
+mutation: $(STAMP)
+	$(BIN)/python -m pip install -q -c requirements/constraints.txt -r requirements/mutation.txt
+	nice -n 10 bash bench/mutation/run.sh runs/mutation
+
 vllm-env: $(VLLM_STAMP)
 
 $(VLLM_STAMP): $(VLLM_INPUTS)

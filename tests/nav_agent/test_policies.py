@@ -236,3 +236,93 @@ def test_oracle_objects_is_asked_only_with_objects_and_gets_each_window():
     d = sel.choose(fs, "bed")
     assert d.reasoner_called and len(client.bodies) == 1
     assert [f["window"]["size_m"] for f in client.bodies[0]["frontiers"]] == [[3.0, 3.0]] * 3
+
+
+# -- state, and the response fields a decision keeps (written to kill mutants that lived) ----
+class ZeroReasoner(EvidenceReasoner):
+    """Every frontier's affinity 0 (nothing points at the target); optional extra evidence."""
+
+    def __init__(self, evidence_extra: int = 0) -> None:
+        super().__init__()
+        self.extra = evidence_extra
+
+    def affinity(self, body):
+        out = super().affinity(body)
+        out["affinities"] = [0.0] * len(body["frontiers"])
+        out["evidence"] = out["evidence"] + [True] * self.extra
+        return out
+
+
+def test_reset_restores_the_seed_and_the_counters() -> None:
+    sel = FrontierSelector(PolicyConfig(name="random", seed=3), FrontierConfig(), None)
+    first = [sel.choose(frontiers(), "bed").chosen for _ in range(12)]
+    sel.calls, sel.failures, sel.seen_affinities = 5, 2, [0.5]
+    sel.reset()
+    assert (sel.calls, sel.failures, sel.seen_affinities) == (0, 0, [])
+    assert [sel.choose(frontiers(), "bed").chosen for _ in range(12)] == first
+    sel.reset(seed=11)
+    other = FrontierSelector(PolicyConfig(name="random", seed=11), FrontierConfig(), None)
+    assert [sel.choose(frontiers(), "bed").chosen for _ in range(12)] == [
+        other.choose(frontiers(), "bed").chosen for _ in range(12)
+    ]
+
+
+def test_a_decision_keeps_the_target_rooms_of_the_response() -> None:
+    _, d = select("hro", FakeReasoner())
+    assert d.target_rooms == ["bedroom"]
+
+
+@pytest.mark.parametrize("rule", ["prior", "ratio"])
+def test_rules_fall_back_to_paper_when_nothing_seen_has_any_affinity(rule: str) -> None:
+    """E[S_aff] = 0: the ratio is undefined, so every rule scores as `paper` does."""
+    got = FrontierSelector(
+        PolicyConfig(decision_rule=rule), FrontierConfig(), ZeroReasoner()
+    ).choose(empty_far_frontiers(), "bed")
+    paper = FrontierSelector(
+        PolicyConfig(decision_rule="paper"), FrontierConfig(), ZeroReasoner()
+    ).choose(empty_far_frontiers(), "bed")
+    assert not got.degraded and [f.score for f in got.candidates] == pytest.approx(
+        [f.score for f in paper.candidates]
+    )
+
+
+def test_evidence_of_the_wrong_length_is_replaced_by_the_frontiers_objects() -> None:
+    sel = FrontierSelector(PolicyConfig(decision_rule="prior"), FrontierConfig(), ZeroReasoner(2))
+    d = sel.choose(empty_far_frontiers(), "bed")
+    assert not d.degraded and sel.seen_affinities == [0.0, 0.0]  # the two with objects
+
+
+def test_only_the_oracle_room_policy_asks_without_objects() -> None:
+    empty = frontiers()
+    for f in empty:
+        f.objects = []
+        f.position_m = (0.0, 0.0)
+    for name in ("rt", "object", "hro", "oracle-objects"):
+        client = FakeReasoner()
+        FrontierSelector(PolicyConfig(name=name), FrontierConfig(), client).choose(empty, "bed")
+        assert client.bodies == [], name
+
+
+def test_without_a_client_an_lm_decision_is_degraded_to_mixed_criteria() -> None:
+    d = FrontierSelector(PolicyConfig(name="hro"), FrontierConfig(), None).choose(
+        frontiers(), "bed"
+    )
+    assert d.degraded is True and d.error == "no reasoner client configured"
+    assert d.frontier.point == (0, 0)
+
+
+class NoEvidenceReasoner(EvidenceReasoner):
+    """The service found no usable object on the sink frontier (evidence False there)."""
+
+    def affinity(self, body):
+        out = super().affinity(body)
+        out["evidence"] = [f["objects"] == ["sofa"] for f in body["frontiers"]]
+        return out
+
+
+def test_the_responses_evidence_decides_which_affinities_are_seen() -> None:
+    sel = FrontierSelector(
+        PolicyConfig(decision_rule="prior"), FrontierConfig(), NoEvidenceReasoner()
+    )
+    sel.choose(empty_far_frontiers(), "bed")
+    assert sel.seen_affinities == pytest.approx([0.05])  # the sofa frontier only

@@ -83,3 +83,48 @@ def test_mix_scores_is_eq8_with_any_term() -> None:
     assert mix_scores([0.5, 1.0], [1.0, 0.0], 0.6) == pytest.approx([0.7, 0.6])
     with pytest.raises(ValueError, match="frontiers"):
         mix_scores([0.5], [1.0, 0.0], 0.6)
+
+
+def test_no_frontiers_give_no_scores() -> None:
+    """An empty decision (every frontier dropped) scores nothing instead of failing on the
+    maximum of an empty array."""
+    assert mixed_criteria([], [], FrontierConfig()).size == 0
+    assert normalised_affinity([]).size == 0
+
+
+@pytest.mark.parametrize("rule", ["prior", "ratio"])
+@pytest.mark.parametrize(("n_aff", "n_flags"), [(1, 3), (3, 1), (2, 3), (3, 2)])
+def test_evidence_flags_must_match_the_affinities(rule: str, n_aff: int, n_flags: int) -> None:
+    """One flag per affinity, either way round (a length-1 list would otherwise broadcast)."""
+    from nav_agent.scoring import affinity_term
+
+    with pytest.raises(ValueError, match="evidence flags"):
+        affinity_term(rule, [0.5] * n_aff, [True] * n_flags, 0.3)
+
+
+def test_mixed_criteria_normalises_values_below_one_and_all_zero_areas() -> None:
+    cfg = FrontierConfig()
+    a, b = cfg.area_weight, cfg.distance_weight
+    got = mixed_criteria([0.5, 0.25], [0.5, 0.25], cfg)
+    assert got == pytest.approx([a * 1.0 + b * 0.0, a * 0.5 + b * 0.5])
+    # every area 0: the area term is 0, not 0 / 0; every distance 0: nearness 1
+    assert mixed_criteria([0.0, 0.0], [0.0, 0.0], cfg) == pytest.approx([b, b])
+
+
+def test_ratio_rule_needs_a_positive_expected_affinity_and_rules_are_named() -> None:
+    from nav_agent.scoring import affinity_term
+
+    for prior in (0.0, -0.1):
+        with pytest.raises(ValueError, match="must be > 0"):
+            affinity_term("ratio", [0.5], [True], prior)
+    for rule in ("unknown", "zzz", "a"):
+        with pytest.raises(ValueError, match="unknown decision rule"):
+            affinity_term(rule, [0.5], [True], 0.3)
+
+
+@pytest.mark.parametrize(("n_term", "n_mc"), [(1, 3), (3, 1), (2, 3), (3, 2)])
+def test_mix_scores_needs_one_term_per_frontier(n_term: int, n_mc: int) -> None:
+    from nav_agent.scoring import mix_scores
+
+    with pytest.raises(ValueError):
+        mix_scores([0.5] * n_term, [0.5] * n_mc, 0.2)
