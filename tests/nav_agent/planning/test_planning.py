@@ -169,3 +169,35 @@ def test_sight_block_height_is_the_lower_of_camera_and_target_top():
     obstacles = np.array([True, True, False])
     tops = np.array([0.4, 0.9, 0.0], dtype=np.float32)
     assert sight_blocking_obstacles(obstacles, tops, 0.5).tolist() == [False, True, False]
+
+
+@pytest.mark.parametrize("offset", [(4, 0), (-4, 0), (0, 4), (0, -4)])
+def test_stop_rule_reaches_exactly_the_stop_distance(offset) -> None:
+    """A target cell exactly stop_distance away (1 m = 4 cells of 25 cm, exact in binary,
+    straight along a row or column: the edge of the searched window) is within reach; one
+    cell further is not."""
+    res, agent = 0.25, (10, 10)
+    for cells, expected in ((4, True), (5, False)):
+        target = np.zeros((21, 21), dtype=bool)
+        dr, dc = (np.sign(offset[0]) * cells, np.sign(offset[1]) * cells)
+        target[agent[0] + dr, agent[1] + dc] = True
+        ok, dist = stop_check(target, np.zeros_like(target), agent, res, 1.0)
+        assert ok is expected, (offset, cells)
+        assert dist == (cells * res if expected else math.inf), (offset, cells)
+
+
+def test_stop_rule_at_the_map_edge_and_the_distance_reported_behind_a_wall() -> None:
+    res = 0.05
+    target = np.zeros((40, 40), dtype=bool)
+    target[0, 0] = True  # the map's corner cell, 2 cells diagonally from the agent
+    assert stop_check(target, np.zeros_like(target), (2, 2), res, 0.7) == (
+        True,
+        pytest.approx(math.hypot(2, 2) * res),
+    )
+    # two target cells behind a wall: no stop, the distance is the nearer one's
+    target = np.zeros((40, 40), dtype=bool)
+    target[20, 26] = target[20, 28] = True
+    wall = np.zeros_like(target)
+    wall[:, 23] = True
+    ok, dist = stop_check(target, wall, (20, 20), res, 0.7)
+    assert ok is False and dist == pytest.approx(6 * res)
