@@ -3,7 +3,8 @@
 # sessions.txt is mutated in a scratch copy of the working tree (never in the tree itself)
 # and every mutant runs the fast tests listed for it; bit and shift operator swaps are left
 # out (on float operands they only raise TypeError: killed by any test, they would inflate
-# the score). Writes OUT/<name>.sqlite, OUT/<name>.txt (cr-report) and OUT/summary.txt.
+# the score). Writes OUT/<name>.sqlite, OUT/<name>.txt (cr-report), OUT/<name>-survivors.txt
+# (bench/mutation/survivors.py) and OUT/summary.txt (killed / survived / score per module).
 #   bash bench/mutation/run.sh [OUT] [NAME...]      (default OUT: runs/mutation)
 # MUTATION_SAMPLE=N runs a seeded random sample of N mutants per module (bench/mutation/
 # sample.py) instead of all of them.
@@ -47,5 +48,6 @@ TOML
      && { [ -z "${MUTATION_SAMPLE:-}" ] || "$BIN/python" "$REPO/bench/mutation/sample.py" "$db" "$MUTATION_SAMPLE"; } \
      && "$BIN/cosmic-ray" baseline "$cfg" && "$BIN/cosmic-ray" exec "$cfg" "$db")
   "$BIN/cr-report" --show-pending "$db" > "$OUT/$name.txt"
-  echo "$name ($module): $(tail -3 "$OUT/$name.txt" | tr '\n' ' ')" | tee -a "$OUT/summary.txt"
+  "$BIN/python" "$REPO/bench/mutation/survivors.py" "$db" "$WORK/$module" > "$OUT/$name-survivors.txt"
+  echo "$name ($module): $(head -1 "$OUT/$name-survivors.txt")" | tee -a "$OUT/summary.txt"
 done

@@ -249,7 +249,10 @@ class ZeroReasoner(EvidenceReasoner):
     def affinity(self, body):
         out = super().affinity(body)
         out["affinities"] = [0.0] * len(body["frontiers"])
-        out["evidence"] = out["evidence"] + [True] * self.extra
+        if self.extra >= 0:
+            out["evidence"] = out["evidence"] + [True] * self.extra
+        else:
+            out["evidence"] = out["evidence"][: self.extra]
         return out
 
 
@@ -286,8 +289,11 @@ def test_rules_fall_back_to_paper_when_nothing_seen_has_any_affinity(rule: str) 
     )
 
 
-def test_evidence_of_the_wrong_length_is_replaced_by_the_frontiers_objects() -> None:
-    sel = FrontierSelector(PolicyConfig(decision_rule="prior"), FrontierConfig(), ZeroReasoner(2))
+@pytest.mark.parametrize("extra", [2, -2])
+def test_evidence_of_the_wrong_length_is_replaced_by_the_frontiers_objects(extra: int) -> None:
+    sel = FrontierSelector(
+        PolicyConfig(decision_rule="prior"), FrontierConfig(), ZeroReasoner(extra)
+    )
     d = sel.choose(empty_far_frontiers(), "bed")
     assert not d.degraded and sel.seen_affinities == [0.0, 0.0]  # the two with objects
 
