@@ -91,7 +91,7 @@ class FakeReasoner:
     def url(self) -> str:
         return f"http://127.0.0.1:{self.port}"
 
-    def requests(self, path: str = "/affinity") -> int:
+    def requests(self, path: str = "/v1/affinity") -> int:
         return sum(line.endswith(f" {path}") for line in lines_of(self.log))
 
     def kill(self) -> None:
@@ -116,7 +116,7 @@ def test_reasoner_killed_mid_evaluation_then_back(tmp_path: Path) -> None:
     )
     run = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        wait_for(lambda: first.requests() >= 1, RUN_TIMEOUT_S, "a first /affinity request")
+        wait_for(lambda: first.requests() >= 1, RUN_TIMEOUT_S, "a first /v1/affinity request")
         first.kill()
         # The client's retries (about 0.75 s) plus part of its 5 s cooldown pass degraded.
         time.sleep(3.0)
