@@ -2,7 +2,7 @@
 tuning rooms, then top-1 and mean P(true room) on the same held-out rooms with paired
 differences.
 
-    python bench/eval_prefix_only.py [--data ../shared/data] [--out docs/results/prefix_only]
+    python bench/eval_prefix_only.py [--data ../shared/data] [--out docs/results/2026-12-22-prefix-only-scoring]
 
 1. Rows: for every object o of every room set (the service's canonical objects) and room r,
    the full path's log P(" {r}." | "A {o} is usually found in the") and the prefix-only
@@ -51,7 +51,7 @@ from room_reasoner.runtime.backends.hf import HFBackend
 from room_reasoner.runtime.backends.packaged import PackagedBackend
 
 REPO = Path(__file__).resolve().parents[1]
-DEFAULT_OUT = REPO / "docs" / "results" / "prefix_only"
+DEFAULT_OUT = REPO / "docs" / "results" / "2026-12-22-prefix-only-scoring"
 ROOMS = tuple(DEFAULT_ROOMS)
 # Objects scored per backend call in step 1 (and per save of the row cache).
 CHUNK_OBJECTS = 64

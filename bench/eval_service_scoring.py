@@ -1,7 +1,7 @@
 """Every scoring mode of the service on every labelled room set, through the service's own
 path, and the time of a 4-frontier request of the new default vs the old one, side by side.
 
-    python bench/eval_service_scoring.py [--data ../shared/data] [--out docs/results/scoring_modes]
+    python bench/eval_service_scoring.py [--data ../shared/data] [--out docs/results/2026-12-22-room-scoring-modes]
         [--timing-requests 10] [--no-timing]
 
 Each room set (bench/room_sets.py: tuning sets procthor-large train and procthor-dev train,
@@ -63,7 +63,7 @@ from room_reasoner.runtime.backends.embedding import EmbeddingBackend
 from room_reasoner.runtime.backends.factory import build_backend
 
 REPO = Path(__file__).resolve().parents[1]
-DEFAULT_OUT = REPO / "docs" / "results" / "scoring_modes"
+DEFAULT_OUT = REPO / "docs" / "results" / "2026-12-22-room-scoring-modes"
 # Frontiers per request in the accuracy runs (more per request: fewer calls, same answers).
 EVAL_FRONTIERS = 16
 # Frontiers per timed request (the agent's request size) and timed requests per configuration.

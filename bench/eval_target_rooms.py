@@ -1,6 +1,6 @@
 """How well the LM-derived M(target) matches the knowledge base, and the fallback ratio.
 
-    python bench/eval_target_rooms.py [--out docs/results/target_rooms]
+    python bench/eval_target_rooms.py [--out docs/results/2026-12-17-lm-target-rooms]
 
 For every target of the knowledge base (room_reasoner/data/knowledge_base.json), the service
 derives M(target) as it does for a target outside the knowledge base: P(r | target) from the
@@ -10,7 +10,7 @@ max_r' P(r' | target). Against the knowledge base's rooms K (within the 7 candid
 precision |M & K| / |M| and recall |M & K| / |K|, pooled over targets (micro) and averaged
 per target (macro), and the share of targets with M = K, for a sweep of the ratio.
 
-Choice of KB_FALLBACK_RATIO (issue 14, item 3: on this check, not on navigation): the ratio
+Choice of KB_FALLBACK_RATIO (on this check, not on navigation): the ratio
 with the best micro F1 for the default mode on the even-numbered targets (alphabetical
 order, split "choose"); the odd-numbered ones (split "report") were not used for it. Ties go
 to the larger ratio (fewer rooms, less search).
@@ -43,7 +43,7 @@ from room_reasoner.runtime.backends.embedding import EmbeddingBackend
 from room_reasoner.runtime.backends.factory import build_backend
 
 REPO = Path(__file__).resolve().parents[1]
-DEFAULT_OUT = REPO / "docs" / "results" / "target_rooms"
+DEFAULT_OUT = REPO / "docs" / "results" / "2026-12-17-lm-target-rooms"
 RATIOS = (0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 # Configurations compared: (name, settings overrides); the first is the default.
 CONFIGS: tuple[tuple[str, dict[str, str]], ...] = (

@@ -4,7 +4,7 @@ Every room is (acceptable true rooms among the 7 labels, the objects in it as th
 name them). The data is read-only input outside the repository (`../shared/data`, or the
 folder in $HRO_SHARED_DATA); `load_room_sets` raises `MissingData` naming the missing path.
 
-Sets (issue 10, items 1 and 5: choose on the tuning sets, report once on the held-out ones):
+Sets (choose on the tuning sets, report once on the held-out ones):
 - tuning: the rooms of procthor-large/train.jsonl.gz (58 houses) and procthor-dev/train.
 - held-out: dev_rooms.json (real rooms, labels mapped onto the 7), procthor-dev val+test,
   procthor-apache (every *.json; hallway_houses.json is a list of houses).

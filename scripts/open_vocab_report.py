@@ -1,7 +1,7 @@
 """Tables and plot of an open-vocabulary evaluation (README "Open-vocabulary targets").
 
     python scripts/open_vocab_report.py --run hro_kb=DIR --run hro_lm=DIR --run nearest=DIR \\
-        --baseline nearest --houses HOUSES --out docs/results/open_vocab
+        --baseline nearest --houses HOUSES --out docs/results/2026-12-17-open-vocabulary-navigation
 
 Each DIR is an ``hro-eval --out`` folder of the same episode list. Writes ``results.json``,
 ``results.md`` and ``per_category_sr.png``: SR/SPL per category and run over the episodes every

@@ -1,4 +1,4 @@
-"""Size limits of the navigation agent's code (issue 13), so that they stay true: in
+"""Size limits of the navigation agent's code, so that they stay true: in
 services/nav_agent/nav_agent no class over 250 lines, no function over 60, no module over 450.
 
 A definition's lines run from its first decorator to its last line, docstring, comments and

@@ -1,5 +1,5 @@
 """Golden responses of the reasoner: requests whose answers (HTTP and in-process) with the
-tiny seeded GPT-2 were recorded before the service was restructured (issue 13), so a
+tiny seeded GPT-2 were recorded before the service was restructured into layers, so a
 refactoring that changes any answer fails tests/room_reasoner/test_reasoner_golden.py.
 
 Re-record only for an intended change of behaviour, and say so in the commit:
@@ -88,7 +88,7 @@ def cases() -> list[tuple[str, str, str, Any]]:
         for name, path, body in EVERY_MODE
     ]
     # The requests of DEFAULT_MODE in the old default (calibrated, recorded first) and in the
-    # default since issue 10 (object_nb).
+    # default since the room-classifier study (object_nb).
     for mode in ("calibrated", DEFAULT_SCORING):
         out += [(f"{name}[{mode}]", mode, path, body) for name, path, body in DEFAULT_MODE]
     return out

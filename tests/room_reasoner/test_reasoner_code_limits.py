@@ -1,4 +1,4 @@
-"""Size limits of the service's code (issue 13), so no module, class or function grows into
+"""Size limits of the service's code, so no module, class or function grows into
 one a newcomer cannot read at once."""
 
 from __future__ import annotations

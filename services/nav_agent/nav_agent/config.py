@@ -90,8 +90,8 @@ class PlannerConfig:
     # ... and only by obstacle cells tall enough to hide the target: a cell whose highest
     # mapped point is below min(camera height, the target's highest mapped point) lies under
     # every sight line from the camera to the target's top (a tv over its stand, a plant
-    # beyond a low shelf) and does not block it. False: every obstacle cell blocks (before
-    # issue 11).
+    # beyond a low shelf) and does not block it. False: every obstacle cell blocks (the
+    # earlier rule).
     stop_sight_over_low_obstacles: bool = True
     # A target on furniture (plant on a table, tv on a stand): when the cells within the
     # inflation of it cannot be reached even with min_inflation_m, the approach goal becomes

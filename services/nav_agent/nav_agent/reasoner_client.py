@@ -144,6 +144,10 @@ class HTTPReasonerClient:
     def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
         return self._request("/affinity", body)
 
+    def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
+        """POST /room-distribution (the agent itself only needs `affinity`)."""
+        return self._request("/room-distribution", body)
+
     def info(self) -> dict[str, Any]:
         return self._request("/info", None)
 

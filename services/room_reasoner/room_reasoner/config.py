@@ -18,7 +18,8 @@ SCORING_MODES: tuple[str, ...] = get_args(ScoringMode)
 
 # Default scoring mode: object_nb, per-object LM scores combined by naive Bayes with one fitted
 # temperature (equations.object_nb_score). Chosen by the room-classifier study
-# (bench/eval_room_classifiers.py, docs/results/room_classifiers) on its tuning rooms only
+# (bench/eval_room_classifiers.py, docs/results/2026-12-16-room-classifier-study) on its
+# tuning rooms only
 # (procthor-large train + procthor-dev train, mean top-1 over 4 set views) among candidates
 # with <= 8 fitted numbers and a request time <= 1.25x the old default's; the old default
 # `calibrated` (chosen on navigation results) stays selectable. The paper's setting is

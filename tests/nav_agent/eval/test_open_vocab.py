@@ -1,4 +1,4 @@
-"""Open-vocabulary targets (issue 14): --targets, the target index, the KB switch flags."""
+"""Open-vocabulary targets: --targets, the target index, the KB switch flags."""
 
 from __future__ import annotations
 

@@ -151,7 +151,7 @@ def test_low_obstacles_do_not_hide_a_target_above_them_but_walls_do():
     on, off = PlannerConfig(), PlannerConfig(stop_sight_over_low_obstacles=False)
     stand, agent, target = _map_with_target_beyond(obstacle_top_m=0.4, target_top_m=1.1)
     assert StopRule(stand, on).holds(agent, target)  # a tv over its 0.4 m stand
-    assert not StopRule(stand, off).holds(agent, target)  # the rule before issue 11
+    assert not StopRule(stand, off).holds(agent, target)  # the earlier rule
     wall, agent, target = _map_with_target_beyond(obstacle_top_m=1.38, target_top_m=1.1)
     assert not StopRule(wall, on).holds(agent, target)  # taller than the camera: a wall
     shelf, agent, target = _map_with_target_beyond(obstacle_top_m=0.6, target_top_m=0.4)

@@ -1,5 +1,5 @@
 """Goals the camera can see and reach: Gibson support furniture, the geodesic success region
-(never through a wall) and the episode generator's rejections (issue 11)."""
+(never through a wall) and the episode generator's rejections."""
 
 from __future__ import annotations
 

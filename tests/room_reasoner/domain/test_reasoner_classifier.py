@@ -1,4 +1,4 @@
-"""The reasoner over a room classifier that is not an LM (the seam of issue 10: an embedding
+"""The reasoner over a room classifier that is not an LM (the classifier seam: an embedding
 or ensemble classifier plugs in the same way): posteriors are eq. 4 of its scores, frontiers
 without objects are uniform, results are cached, and M(target) / the object baseline use the
 classifier's "target" / "object" queries."""

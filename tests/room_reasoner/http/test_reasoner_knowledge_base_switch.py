@@ -1,4 +1,4 @@
-"""The knowledge-base switch (issue 14): off, every M(target) comes from the LM; on (the
+"""The knowledge-base switch: off, every M(target) comes from the LM; on (the
 default), the KB's targets keep their rooms. Any target is answered, also one the agent's
 category table lacks."""
 

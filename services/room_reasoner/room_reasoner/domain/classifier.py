@@ -9,7 +9,7 @@ the domain or the HTTP layer knows how the scores are made.
 Implementations:
 - `runtime.lm_classifier.LMPromptClassifier`: prompt log-likelihoods of a causal LM (eq. 3
   and the project's other scoring modes, `equations.lm_score`).
-- a sentence-embedding classifier (issue 10: cosine between "A room containing {objects}"
+- a sentence-embedding classifier (cosine between "A room containing {objects}"
   and each room, as a score) or an ensemble (for example a weighted sum of the members'
   log-posteriors) plugs in the same way, chosen by `runtime.assemble.build_classifier`.
 """

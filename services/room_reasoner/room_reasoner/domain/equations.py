@@ -28,7 +28,7 @@ from room_reasoner.domain.prompts import PromptScore
 
 # LM fallback of M(target): keep every room whose probability is at least this fraction of
 # the best room's (i.e. within ln 5 = 1.61 nats of the best score). Chosen by
-# bench/eval_target_rooms.py (issue 14, item 3; docs/results/target_rooms): the best micro F1
+# bench/eval_target_rooms.py (docs/results/2026-12-17-lm-target-rooms): the best micro F1
 # of the LM's rooms vs the knowledge base's, default mode, on half of the knowledge-base
 # targets (0.52 there; the sweep is flat, F1 0.47-0.48 over all targets for 0.2-0.5).
 KB_FALLBACK_RATIO = 0.2
@@ -86,13 +86,13 @@ def needs_content_free(mode: ScoringMode) -> bool:
 # -- the default mode, object_nb: per-object scores combined by naive Bayes -----------------
 # Inverse temperature a of `object_nb_score`, fitted (one number, by the NLL of the true room)
 # on the room-classifier study's tuning rooms only (procthor-large train + procthor-dev train,
-# SmolLM2-135M; docs/results/room_classifiers/results.json, candidate "LM per-object NB
-# (uncalibrated) + T", weights[0] = 0.06859791). It sets how peaked P(r | O) is, not its top-1.
+# SmolLM2-135M; docs/results/2026-12-16-room-classifier-study/results.json, candidate "LM
+# per-object NB (uncalibrated) + T", weights[0] = 0.06859791). It sets how peaked P(r | O) is, not its top-1.
 OBJECT_NB_SCALE = 0.0686
 # Inverse temperature a' of `object_nb_prefix_score` (scoring mode object_nb_prefix), fitted
 # the same way (one number, NLL of the true room) on the same tuning rooms (procthor-large
 # train + procthor-dev train, both views pooled) by bench/eval_prefix_only.py
-# (docs/results/prefix_only/results.json, "fitted_scales"."prefix").
+# (docs/results/2026-12-22-prefix-only-scoring/results.json, "fitted_scales"."prefix").
 OBJECT_NB_PREFIX_SCALE = 0.08863
 # Inverse temperature of `embedding_object_score`, fitted the same way for all-MiniLM-L6-v2
 # (same results.json, candidate "embedding per-object (emb.obj.list) + T", 37.1792).

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+from typing import Any
 
 from room_reasoner.config import BACKENDS, SCORING_MODES, Settings, SettingsError
 from room_reasoner.errors import BackendConfigError, BackendUnavailable
@@ -79,8 +80,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hro-reasoner: {exc}", file=sys.stderr)
         return 2
 
-    import uvicorn
-
     from room_reasoner.http.app import create_app
     from room_reasoner.runtime.service import ReasonerService
 
@@ -112,5 +111,20 @@ def main(argv: list[str] | None = None) -> int:
         args.port,
     )
     app = create_app(settings, service=service)
-    uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level)
+    _serve(app, args.host, args.port, args.log_level)
     return 0
+
+
+def _serve(app: Any, host: str, port: int, log_level: str) -> None:
+    """Run uvicorn and log the URL of the interactive API page once the server listens."""
+    import uvicorn
+
+    url = f"http://{host}:{port}"
+
+    class AnnouncingServer(uvicorn.Server):
+        async def startup(self, sockets: list[Any] | None = None) -> None:
+            await super().startup(sockets=sockets)
+            if self.started:
+                log.info("ready on %s; API docs: %s/docs", url, url)
+
+    AnnouncingServer(uvicorn.Config(app, host=host, port=port, log_level=log_level)).run()

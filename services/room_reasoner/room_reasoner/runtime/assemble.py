@@ -1,5 +1,5 @@
 """Assembly of the reasoner for the Settings: which room classifier scores the labels, and
-the caches around it. The one place a new classifier (issue 10: sentence embeddings, an
+the caches around it. The one place a new classifier (sentence embeddings, an
 ensemble) is chosen; the domain and the HTTP layer do not change for it."""
 
 from __future__ import annotations

@@ -20,7 +20,8 @@ from room_reasoner.domain.classifier import Query, ServedBy, Subject
 from room_reasoner.runtime.backends.embedding import EmbeddingBackend
 
 MODE = "object_nb"
-# Label texts whose cosines are averaged (docs/results/room_classifiers: "room-text ensemble").
+# Label texts whose cosines are averaged (docs/results/2026-12-16-room-classifier-study:
+# "room-text ensemble").
 LABEL_TEXTS: tuple[str, ...] = (
     "{label}",
     "a {label}",
