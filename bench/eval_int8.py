@@ -64,7 +64,10 @@ def main() -> int:
     houses = SHARED / "houses" / "procthor-dev"
     assets = SHARED / "procthor" / "asset-database.json"
     if not (dev.is_file() and houses.is_dir() and assets.is_file()):
-        print(f"data not found under {SHARED.resolve()}", file=sys.stderr)
+        print(
+            f"data not found under {SHARED.resolve()}; set HRO_SHARED_DATA to the shared data",
+            file=sys.stderr,
+        )
         return 1
     rooms = dev_rooms(dev) + procthor_rooms(houses, assets, agent_view=True)[: args.max_procthor]
     backend = PackagedBackend(default_cache_dir(), torch_threads=1)

@@ -2,7 +2,8 @@
 tuning rooms, then top-1 and mean P(true room) on the same held-out rooms with paired
 differences.
 
-    python bench/eval_prefix_only.py [--data ../shared/data] [--out docs/results/2026-12-22-prefix-only-scoring]
+    python bench/eval_prefix_only.py [--data ../shared/data]
+        [--out docs/results/2026-12-22-prefix-only-scoring]
 
 1. Rows: for every object o of every room set (the service's canonical objects) and room r,
    the full path's log P(" {r}." | "A {o} is usually found in the") and the prefix-only

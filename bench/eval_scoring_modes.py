@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import gzip
 import json
+import os
 import sys
 import time
 from collections.abc import Iterator, Sequence
@@ -31,7 +32,7 @@ from room_reasoner.runtime.backends.base import ScoringBackend
 from room_reasoner.runtime.backends.factory import build_backend
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO / ".." / "shared" / "data"
+SHARED = Path(os.environ.get("HRO_SHARED_DATA") or REPO / ".." / "shared" / "data")
 CATEGORIES = REPO / "services" / "nav_agent" / "nav_agent" / "data" / "categories.json"
 # Dev-room labels outside the 7 rooms that have an unambiguous equivalent; others are skipped.
 DEV_ROOM_MAP = {
@@ -171,7 +172,10 @@ def main() -> int:
     houses = SHARED / "houses" / "procthor-dev"
     assets = SHARED / "procthor" / "asset-database.json"
     if not (dev.is_file() and houses.is_dir() and assets.is_file()):
-        print(f"data not found under {SHARED.resolve()}; nothing to evaluate", file=sys.stderr)
+        print(
+            f"data not found under {SHARED.resolve()}; nothing to evaluate (set HRO_SHARED_DATA)",
+            file=sys.stderr,
+        )
         return 1
     sets = {
         "dev_rooms": dev_rooms(dev),

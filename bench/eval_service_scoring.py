@@ -1,7 +1,8 @@
 """Every scoring mode of the service on every labelled room set, through the service's own
 path, and the time of a 4-frontier request of the new default vs the old one, side by side.
 
-    python bench/eval_service_scoring.py [--data ../shared/data] [--out docs/results/2026-12-22-room-scoring-modes]
+    python bench/eval_service_scoring.py [--data ../shared/data]
+        [--out docs/results/2026-12-22-room-scoring-modes]
         [--timing-requests 10] [--no-timing]
 
 Each room set (bench/room_sets.py: tuning sets procthor-large train and procthor-dev train,

@@ -20,7 +20,8 @@ Rows (each measured in this run, on this machine):
   the service's packed request vs the same sentences batched unpacked and one at a time,
   cache hit vs cold, 8 concurrent clients (micro-batched) vs 1;
 - scoring before/after the speed-ups: LM head on every position and whole-sentence scores
-  (the code before the LM-head speed-up) vs head on the scored positions and continuation-only scores;
+  (the code before the LM-head speed-up) vs head on the scored positions and
+  continuation-only scores;
 - the LM scoring time vs its arithmetic lower bound 2 x parameters x tokens FLOPs at the
   matrix-multiply rate measured here with torch.matmul (same thread count as the service);
 - agent time per step by component (bench_agent.run, policy nearest, no LM), and split by

@@ -8,6 +8,7 @@ scene fails to load (the error names the file and the problem).
 
 from __future__ import annotations
 
+import os
 import sys
 from collections import Counter
 from pathlib import Path
@@ -15,7 +16,10 @@ from pathlib import Path
 from nav_agent.categories import load_categories
 from nav_agent.sim import SceneError, load_gibson_maps, load_houses
 
-SHARED_DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+SHARED_DATA = Path(
+    os.environ.get("HRO_SHARED_DATA")
+    or Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+)
 DEFAULT_PATHS = (SHARED_DATA / "houses", SHARED_DATA / "gibson" / "train_info.pbz2")
 
 
@@ -61,7 +65,11 @@ def check(path: Path) -> tuple[int, int]:
 def main(argv: list[str]) -> int:
     paths = [Path(p) for p in argv] or [p for p in DEFAULT_PATHS if p.exists()]
     if not paths:
-        print(f"error: no paths given and {SHARED_DATA} is absent", file=sys.stderr)
+        print(
+            f"error: no paths given and {SHARED_DATA} is absent: give scene files or folders as "
+            "arguments, or set HRO_SHARED_DATA to the shared data folder",
+            file=sys.stderr,
+        )
         return 2
     total = failed = 0
     for path in paths:

@@ -49,6 +49,10 @@ def main(argv: list[str] | None = None) -> int:
     maps = args.gibson_maps
     if maps is None and args.houses is None:
         maps = SHARED / "gibson" / "train_info.pbz2"
+        if not maps.exists():
+            parser.error(
+                f"{maps} does not exist: pass --gibson-maps or --houses, or set HRO_SHARED_DATA"
+            )
     try:
         scenes = (load_gibson_maps(maps) if maps else []) + (
             load_houses(args.houses) if args.houses else []

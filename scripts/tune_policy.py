@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from nav_agent.eval.cli import shared_reasoner
+from nav_agent.eval.cli_args import missing_path_message
 from nav_agent.eval.compare import metric_by_episode
 from nav_agent.eval.harness import EPISODES_SPEC, load_source, run_evaluation
 from nav_agent.eval.paired import paired_difference
@@ -108,7 +109,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         p.error("--out is required (except with --room-prior)")
     for path in args.houses:
         if not path.exists():
-            p.error(f"--houses: {path} does not exist")
+            p.error(missing_path_message("--houses", path))
     args.rule_list = [r.strip() for r in args.rules.split(",") if r.strip()]
     bad = [r for r in args.rule_list if r not in RULES]
     if bad or not args.rule_list:

@@ -21,7 +21,11 @@ from room_reasoner.runtime.object_nb import ObjectNBClassifier
 from room_reasoner.runtime.score_table import ScoreTable, table_key
 
 STUDY = (
-    Path(__file__).resolve().parents[3] / "docs" / "results" / "2026-12-16-room-classifier-study" / "results.json"
+    Path(__file__).resolve().parents[3]
+    / "docs"
+    / "results"
+    / "2026-12-16-room-classifier-study"
+    / "results.json"
 )
 
 

@@ -138,9 +138,23 @@ def _add_open_vocabulary(parser: argparse.ArgumentParser, src: argparse._Argumen
     )
 
 
+# The worked examples that end `--help` (the docs tests parse their command lines).
+SHIPPED_HOUSES = "services/nav_agent/nav_agent/data/houses"
+EVAL_EXAMPLE = f"""example: HRO on one seeded episode per shipped house, the LM loaded in-process:
+  hro-eval --houses {SHIPPED_HOUSES} --episodes-per-house 1 --policy hro --out runs/hro-shipped
+  (results: runs/hro-shipped/summary.md, episodes.jsonl; run it again to resume)"""
+COMPARE_EXAMPLE = f"""example: HRO against nearest-frontier exploration on the same episodes:
+  hro-compare --houses {SHIPPED_HOUSES} \\
+    --episodes-per-house 1 --policies hro,nearest --out runs/first-compare
+  (runs/first-compare/comparison.md: SR/SPL per policy and the paired differences)"""
+
+
 def eval_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="hro-eval", description="Run one navigation policy over ObjectNav episodes."
+        prog="hro-eval",
+        description="Run one navigation policy over ObjectNav episodes.",
+        epilog=EVAL_EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_common(parser)
     parser.add_argument("--policy", choices=POLICIES, default="hro")
@@ -149,7 +163,10 @@ def eval_parser() -> argparse.ArgumentParser:
 
 def compare_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="hro-compare", description="Run several policies on the same episodes."
+        prog="hro-compare",
+        description="Run several policies on the same episodes.",
+        epilog=COMPARE_EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_common(parser)
     parser.add_argument(
@@ -159,6 +176,15 @@ def compare_parser() -> argparse.ArgumentParser:
         f"({'/'.join(ORACLE_POLICIES)}: ProcTHOR only)",
     )
     return parser
+
+
+def missing_path_message(flag: str, path: Path) -> str:
+    """The error for an input path that does not exist: which flag to set, and for a path
+    into the shared data set (outside the repository) where that data is expected."""
+    message = f"{flag}: {path} does not exist; set {flag} to an existing file or folder"
+    if "shared" in path.parts:
+        message += " (the shared data set is not part of the repository: ../shared/data by default)"
+    return message
 
 
 def parse_resolution(text: str) -> tuple[int, int]:
@@ -210,7 +236,7 @@ def validate(args: argparse.Namespace) -> None:
         ("--gibson-episodes", args.gibson_episodes),
     ):
         if path is not None and not path.exists():
-            raise UsageError(f"{flag}: {path} does not exist")
+            raise UsageError(missing_path_message(flag, path))
     for flag, value, low in (
         ("--workers", args.workers, 1),
         ("--episodes-per-house", args.episodes_per_house, 1),

@@ -32,8 +32,19 @@ DEMO_VIDEOS = 1  # GIF of the first episode only (GIF writing costs ~1 s per 100
 DEMO_RESOLUTION = (320, 240)  # sensor size: large enough to watch, cheap to render
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="hro-demo", description=__doc__.splitlines()[0])
+# The worked example that ends `--help` (the docs tests parse its command line).
+EXAMPLE = """example: two episodes in each shipped house, written to runs/demo2:
+  hro-demo --episodes-per-house 2 --out runs/demo2
+  (prints the SR/SPL table; runs/demo2/videos/ holds the first episode's GIF)"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="hro-demo",
+        description=__doc__.splitlines()[0],
+        epilog=EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--out", type=Path, default=Path("runs/demo"))
     parser.add_argument("--episodes-per-house", type=int, default=DEMO_EPISODES_PER_HOUSE)
     parser.add_argument("--policy", default="hro")
@@ -41,6 +52,11 @@ def main(argv: list[str] | None = None) -> int:
         "--houses", type=Path, default=None, help="house file or folder (default: the shipped)"
     )
     parser.add_argument("--max-steps", type=int, default=DEFAULT_MAX_STEPS, help="per episode")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     houses = args.houses or Path(str(resources.files("nav_agent").joinpath("data/houses")))
     if not houses.exists():

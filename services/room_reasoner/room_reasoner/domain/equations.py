@@ -87,7 +87,8 @@ def needs_content_free(mode: ScoringMode) -> bool:
 # Inverse temperature a of `object_nb_score`, fitted (one number, by the NLL of the true room)
 # on the room-classifier study's tuning rooms only (procthor-large train + procthor-dev train,
 # SmolLM2-135M; docs/results/2026-12-16-room-classifier-study/results.json, candidate "LM
-# per-object NB (uncalibrated) + T", weights[0] = 0.06859791). It sets how peaked P(r | O) is, not its top-1.
+# per-object NB (uncalibrated) + T", weights[0] = 0.06859791). It sets how peaked P(r | O) is,
+# not its top-1.
 OBJECT_NB_SCALE = 0.0686
 # Inverse temperature a' of `object_nb_prefix_score` (scoring mode object_nb_prefix), fitted
 # the same way (one number, NLL of the true room) on the same tuning rooms (procthor-large

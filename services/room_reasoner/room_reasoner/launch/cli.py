@@ -13,6 +13,12 @@ from room_reasoner.errors import BackendConfigError, BackendUnavailable
 # Defaults of `serve`: loopback only unless the user asks for another interface.
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8000
+# The worked example that ends `--help` (the docs tests parse its command line).
+EXAMPLE = """example: serve the packaged offline LM here, then ask it about two frontiers:
+  hro-reasoner serve --backend packaged --port 8000
+  curl -s http://127.0.0.1:8000/room-distribution -H 'Content-Type: application/json' \\
+    -d '{"frontiers": [{"objects": ["bed", "lamp"]}, {"objects": []}]}'
+  (the interactive API page is http://127.0.0.1:8000/docs)"""
 # Bind addresses only this machine can reach (no warning about a missing API key).
 LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "::1"})
 
@@ -20,9 +26,14 @@ log = logging.getLogger("room_reasoner")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="hro-reasoner", description="HRO room reasoner")
+    raw = argparse.RawDescriptionHelpFormatter
+    parser = argparse.ArgumentParser(
+        prog="hro-reasoner", description="HRO room reasoner", epilog=EXAMPLE, formatter_class=raw
+    )
     sub = parser.add_subparsers(dest="command")
-    serve = sub.add_parser("serve", help="run the HTTP service")
+    serve = sub.add_parser(
+        "serve", help="run the HTTP service", epilog=EXAMPLE, formatter_class=raw
+    )
     serve.add_argument("--host", default=DEFAULT_HOST, help=f"bind address ({DEFAULT_HOST})")
     serve.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port ({DEFAULT_PORT})")
     serve.add_argument("--backend", choices=BACKENDS, help="auto (default), hf, packaged, openai")
