@@ -26,6 +26,17 @@ PARSERS: dict[str, Callable[[], argparse.ArgumentParser]] = {
 }
 
 
+def exact_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The parser (and its subparsers) without prefix matching: an example must spell its flags
+    in full, as a reader copies them."""
+    parser.allow_abbrev = False
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                exact_parser(sub)
+    return parser
+
+
 def example_command(help_text: str, command: str) -> list[str]:
     """The example's command line: the last paragraph must start with "example:" and hold one
     line that runs `command` (backslash continuations joined)."""
@@ -43,7 +54,7 @@ def test_help_ends_with_a_worked_example(command: str) -> None:
         [str(BIN / command), "--help"], capture_output=True, text=True, timeout=120, check=True
     )
     argv = example_command(done.stdout, command)
-    args = PARSERS[command]().parse_args(argv[1:])  # exits (SystemExit) on a bad flag
+    args = exact_parser(PARSERS[command]()).parse_args(argv[1:])  # exits (SystemExit) on a bad flag
     for name, value in vars(args).items():
         for path in value if isinstance(value, list) else [value]:
             if isinstance(path, Path) and name != "out":  # inputs only; --out is created
@@ -51,9 +62,10 @@ def test_help_ends_with_a_worked_example(command: str) -> None:
 
 
 def test_an_example_with_a_wrong_flag_fails() -> None:
-    text = "usage: x\n\nexample: run it\n  hro-eval --houses h --no-such-flag --out o\n"
-    argv = example_command(text, "hro-eval")
-    with pytest.raises(SystemExit):
-        eval_parser().parse_args(argv[1:])
+    for flag in ("--no-such-flag", "--episodes-per-hous"):  # unknown; a prefix of a real one
+        text = f"usage: x\n\nexample: run it\n  hro-eval --houses h {flag} 1 --out o\n"
+        argv = example_command(text, "hro-eval")
+        with pytest.raises(SystemExit):
+            exact_parser(eval_parser()).parse_args(argv[1:])
     with pytest.raises(AssertionError):
         example_command("usage: x\n\n  options only\n", "hro-eval")
