@@ -72,7 +72,7 @@ RATE_SAMPLE_REPS = 3
 MORPHOLOGY_STEPS = 100
 # Queue-wait deadline of the benchmark's service (ms): the throughput rows time 8 concurrent
 # clients, whose jobs admission would shed (429) on a loaded machine where a batch takes
-# seconds; the benchmark measures throughput, not shedding (README "Limits" for that).
+# seconds; the benchmark measures throughput, not shedding (docs/SERVICE.md, "Limits").
 BENCH_QUEUE_WAIT_MS = 600_000.0
 # Simulator frames timed (160 x 120).
 SIM_FRAMES = 200

@@ -476,7 +476,7 @@ def reference_answers(modes: list[str]) -> tuple[dict[str, list[dict]], Path, di
 
 
 def converted_copy(cache_dir: PurePath, model: str) -> PurePath:
-    """Where the packaged backend keeps its safetensors copy of `model` (README, "Backends")."""
+    """Where the packaged backend keeps its safetensors copy of `model` (docs/SERVICE.md)."""
     return cache_dir / "models" / model
 
 

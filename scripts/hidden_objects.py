@@ -4,7 +4,7 @@
 
 The simulator draws every object as its bounding box, so an object inside another box (a book
 inside a shelf's box, a remote inside a sofa's) can never be seen by the camera: no policy can
-find that instance. A diagnostic for the open-vocabulary evaluation (README).
+find that instance. A diagnostic for the open-vocabulary evaluation (docs/EVALUATION.md).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Tables and plot of an open-vocabulary evaluation (README "Open-vocabulary targets").
+"""Tables and plot of an open-vocabulary evaluation (docs/EVALUATION.md).
 
     python scripts/open_vocab_report.py --run hro_kb=DIR --run hro_lm=DIR --run nearest=DIR \\
         --baseline nearest --houses HOUSES --out docs/results/2026-12-17-open-vocabulary-navigation

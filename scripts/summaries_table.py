@@ -3,7 +3,7 @@
     python scripts/summaries_table.py LABEL=DIR [LABEL=DIR ...]
 
 Each DIR is an ``hro-eval --out`` folder (its ``summary.json`` is read); LABEL names the row.
-Used for the scoring-mode ablation table in README.md.
+Used for the scoring-mode ablation table of docs/results/HISTORY.md.
 """
 
 from __future__ import annotations

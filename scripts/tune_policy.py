@@ -3,7 +3,7 @@
     python scripts/tune_policy.py --houses ../shared/data/houses/procthor-large \
         ../shared/data/houses/procthor-dev/train.jsonl.gz --episodes-per-house 1 \
         --min-geodesic 4 --max-episodes 40 --out runs/tune
-    python scripts/tune_policy.py --room-prior --houses ...   # room prior of houses (README)
+    python scripts/tune_policy.py --room-prior --houses ...   # room prior (docs/EVALUATION.md)
 
 One episode list is generated for the whole search (``OUT/episodes_spec.json``; with
 ``--max-episodes N``, N episodes evenly spaced over the generated list, so that every source

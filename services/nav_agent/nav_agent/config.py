@@ -1,6 +1,6 @@
 """Typed configuration of the navigation agent: every weight, window and threshold it uses.
 
-All defaults are named here and documented in README.md (section "Navigation agent").
+All defaults are named here and documented in docs/AGENT.md.
 `AgentConfig.from_dict` builds a configuration from plain JSON-like data and rejects unknown
 fields or wrong types with a `ConfigError` naming the field.
 """
@@ -59,7 +59,7 @@ class FrontierConfig:
     area_weight: float = 0.4  # alpha of the mixed-criteria score (area, normalised by the max)
     distance_weight: float = 0.6  # beta: nearness = 1 - d / max d (nearer scores higher)
     # n best frontiers by mixed criteria sent to the reasoner: 8, chosen with a = 0.2 on the
-    # tuning set (procthor-large + procthor-dev train, 60 episodes; README "Results"); the
+    # tuning set (procthor-large + procthor-dev train, 60 episodes; docs/EVALUATION.md); the
     # paper's n is 4 (--set frontiers.num_candidates=4).
     num_candidates: int = 8
     window_w_m: float = 3.0  # object window around a frontier: width (map columns) ...
@@ -118,12 +118,12 @@ class PolicyConfig:
 
     name: PolicyName = "hro"
     # a in eq. 8, a * affinity term + (1 - a) * mixed criteria: 0.2, the best of 0.2 / 0.4 /
-    # 0.6 / 0.8 on the tuning set (README "Results"); the paper's a is 0.6.
+    # 0.6 / 0.8 on the tuning set (docs/EVALUATION.md); the paper's a is 0.6.
     affinity_weight: float = 0.2
     # How the affinity becomes eq. 8's affinity term (nav_agent.scoring): "paper" (S_aff / max,
     # the paper's rule), "prior" (no objects -> the expected affinity of the episode's frontiers
     # with objects) or "ratio" (S_aff relative to it). "prior" was chosen on the tuning set
-    # (procthor-large + procthor-dev train; README "Results: decision rules").
+    # (procthor-large + procthor-dev train; docs/EVALUATION.md, "Held-out results").
     decision_rule: DecisionRule = "prior"
     decision_interval_steps: int = 10  # k: decide again every k steps (or on reaching the goal)
     initial_spin_turns: int = 12  # turn_left x 12 = a full look around before the first decision

@@ -3,7 +3,7 @@
 Each function gives exactly the result of the scipy.ndimage call named in its docstring (cell
 for cell, labels in the same order; tests/nav_agent/test_morphology.py), and runs many times
 faster on the agent's grid sizes (measured side by side by bench/bench_agent.py --morphology;
-README "Speed budget"). The structuring elements must be odd-sized; OpenCV's anchor is then the
+docs/PERFORMANCE.md). The structuring elements must be odd-sized; OpenCV's anchor is then the
 centre, as scipy's origin 0. Out-of-grid cells count as False for dilation and erosion alike
 (scipy's border_value=0; OpenCV's own default border would never erode at the edge).
 `IMPLEMENTATION = "scipy"` runs the scipy calls themselves (the reference: tests and

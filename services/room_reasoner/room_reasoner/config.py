@@ -29,7 +29,7 @@ DEFAULT_SCORING: ScoringMode = "object_nb"
 EMBEDDING_SCORING_MODES: tuple[str, ...] = ("object_nb",)
 # Modes that read each room's first token from the next-token distribution after one pass
 # over the prefix (object_nb_prefix: object_nb's table from "A {o} is usually found in the"
-# alone, README "Scoring"); only the local torch backends can (a remote completions API
+# alone, docs/SERVICE.md); only the local torch backends can (a remote completions API
 # returns prompt log-probabilities of the tokens sent, not a next-token distribution).
 PREFIX_ONLY_SCORING_MODES: tuple[str, ...] = ("object_nb_prefix",)
 PREFIX_ONLY_BACKENDS: tuple[str, ...] = ("auto", "hf", "packaged")
@@ -58,7 +58,7 @@ DEFAULT_BATCH_WINDOW_MS = 2.0
 DEFAULT_MAX_QUEUE = 64
 # Queue-wait deadline (milliseconds): a scoring job not expected to start within it is refused
 # with 429 + Retry-After, one still waiting at it is answered 503 unscored. Chosen from the
-# load test (README "Limits, caching, batching"): a cold 4-frontier request takes ~0.5-1 s
+# load test (docs/SERVICE.md, "Limits"): a cold 4-frontier request takes ~0.5-1 s
 # of forward pass on the shared 2-core CPU, so 2 s admits a queue of about 2-4 such requests
 # and keeps an admitted request's answer within ~2 s plus its own batch.
 DEFAULT_MAX_QUEUE_WAIT_MS = 2000.0

@@ -182,7 +182,7 @@ def _scene_rng(seed: int, scene: Scene) -> np.random.Generator:
 
 @dataclass
 class GenerationReport:
-    """Starts the generator rejected, by rule (the README gives the counts on ../shared).
+    """Starts the generator rejected, by rule (docs/SIMULATOR.md gives the counts on ../shared).
 
     - ``through_wall_cells``: start cells that a straight-line 1 m disk around the goal
       instances would have made valid (that disk reaches the start's area) but whose geodesic

@@ -100,7 +100,7 @@ class HFBackend(ScoringBackend):
         self.packed = packed
         # prefix_cache: continuation-only scores (need_totals False) from one prefix pass and
         # one step on its KV cache (lm_prefix_cache): the same numbers and tokens as packed, but
-        # two thinner passes; measured no faster on the CPU (README "Speed"), so off.
+        # two thinner passes; measured no faster on the CPU (docs/PERFORMANCE.md), so off.
         self.prefix_cache = prefix_cache
         # feed_last: the packed path also feeds each continuation's last token (the path
         # before; benchmarks only).
