@@ -1,5 +1,5 @@
 #!/bin/bash
-# Extension (README rule): the same runs resumed with --max-episodes 120.
+# Extension (the rule in docs/EVALUATION.md): the same runs resumed with --max-episodes 120.
 cd /work/wt/r14-openvocab && source /work/wt/env.sh
 T="refrigerator,counter,sink,dining table,dresser,pillow,painting,remote control,laptop,book,toilet paper,garbage can"
 H=/work/shared/data/houses/procthor-dev/test.jsonl.gz

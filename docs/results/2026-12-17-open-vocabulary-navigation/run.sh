@@ -1,5 +1,5 @@
 #!/bin/bash
-# Open-vocabulary evaluation: three runs on one episode list (README "Open-vocabulary targets").
+# Open-vocabulary evaluation: three runs on one episode list (docs/EVALUATION.md).
 cd /work/wt/r14-openvocab && source /work/wt/env.sh
 T="refrigerator,counter,sink,dining table,dresser,pillow,painting,remote control,laptop,book,toilet paper,garbage can"
 H=/work/shared/data/houses/procthor-dev/test.jsonl.gz
