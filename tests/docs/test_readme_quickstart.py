@@ -166,19 +166,20 @@ def test_quickstart_runs_as_written(service: tuple[str, Path]) -> None:
     port = url.rsplit(":", 1)[1]
     assert f"API docs: http://127.0.0.1:{port}/docs" in log_path.read_text(), "serve logs /docs"
     answers = run_curls(url)
-    assert {"/room-distribution", "/affinity", "/healthz", "/readyz", "/info"} <= set(answers)
+    by_endpoint = {path.rsplit("/", 1)[-1]: answer for path, answer in answers.items()}
+    assert {"room-distribution", "affinity", "healthz", "readyz", "info"} <= set(by_endpoint)
     snippets = [b for b in quickstart_blocks() if b.language == "python"]
     assert len(snippets) == 1, "the quick start has one Python snippet"
     namespace: dict[str, Any] = {}
     with contextlib.redirect_stdout(io.StringIO()) as printed:
         exec(snippets[0].text.replace(DOCUMENTED_URL, url), namespace)
     assert printed.getvalue().strip(), "the snippet prints its answers"
-    for name, path in (
-        ("distribution", "/room-distribution"),
-        ("affinity", "/affinity"),
-        ("info", "/info"),
+    for name, endpoint in (
+        ("distribution", "room-distribution"),
+        ("affinity", "affinity"),
+        ("info", "info"),
     ):
-        problems = shape_problems(answers[path][0], namespace[name])
+        problems = shape_problems(by_endpoint[endpoint][0], namespace[name])
         assert not problems, f"the snippet's {name} differs from the README's answer: {problems}"
 
 
