@@ -33,6 +33,9 @@ EMBEDDING_SCORING_MODES: tuple[str, ...] = ("object_nb",)
 # returns prompt log-probabilities of the tokens sent, not a next-token distribution).
 PREFIX_ONLY_SCORING_MODES: tuple[str, ...] = ("object_nb_prefix",)
 PREFIX_ONLY_BACKENDS: tuple[str, ...] = ("auto", "hf", "packaged")
+# The packaged sentence-embedding model of backend embedding when --model names none
+# (runtime.backends.packaged_embeddings.MODEL_NAMES).
+DEFAULT_EMBEDDING_MODEL = "all-MiniLM-L6-v2"
 # The reference model of the paper; used by backend "auto" when it is in the local HF cache.
 REFERENCE_MODEL = "gpt2"
 # Seven room types of the paper (candidate set R).

@@ -14,6 +14,7 @@ from reasoner_fakes import CountingBackend
 
 from room_reasoner.config import DEFAULT_ROOMS, DEFAULT_SCORING, Settings
 from room_reasoner.domain import equations
+from room_reasoner.domain.calibration import LM_OBJECT_NB
 from room_reasoner.domain.prompts import target_room_prompt
 from room_reasoner.inprocess import InProcessReasoner
 from room_reasoner.runtime.batcher import MicroBatcher
@@ -57,13 +58,13 @@ def test_fitted_scales_are_the_study_s() -> None:
     fitted = {c["name"]: c["weights"] for c in study["candidates"]}
     assert study["chosen"] == "LM per-object NB (uncalibrated) + T"
     assert abs(fitted[study["chosen"]][0] - equations.OBJECT_NB_SCALE) < 1e-4
-    emb = fitted["embedding per-object (emb.obj.list) + T"][0]
-    assert abs(emb - equations.EMBEDDING_OBJECT_SCALE) < 1e-2
 
 
-def test_embedding_object_score_is_scaled_mean_cosine() -> None:
+def test_embedding_object_score_is_scaled_sum_of_cosines() -> None:
     got = equations.embedding_object_score([[0.1, 0.5], [0.3, 0.1]], scale=10.0)
-    assert np.allclose(got, [2.0, 3.0])
+    assert np.allclose(got, [4.0, 6.0])
+    with pytest.raises(ValueError):
+        equations.embedding_object_score([], scale=1.0)
 
 
 def test_score_table_persists_and_rejects_other_files(tmp_path: Path) -> None:
@@ -110,12 +111,19 @@ def test_classifier_scores_each_object_once_and_reuses_the_disk_table(
     scores = clf.label_scores("room", [("bed", "lamp"), ("lamp",)], rooms)
     assert first.prompts_scored == 2 * len(rooms)  # bed and lamp, once each
     # the formula: the scaled sum of each object's log-softmax over its own prompts' scores
-    rows = {
-        o: [s.cont_logprob for s in first.score([target_room_prompt(o, r) for r in rooms])]
-        for o in ("bed", "lamp")
-    }
-    assert np.allclose(scores[0], equations.object_nb_score([rows["bed"], rows["lamp"]]), atol=1e-5)
-    assert np.allclose(scores[1], equations.object_nb_score([rows["lamp"]]), atol=1e-5)
+    # over per-token rows, plus the fitted room offsets
+    raw = {o: first.score([target_room_prompt(o, r) for r in rooms]) for o in ("bed", "lamp")}
+    rows = {o: [s.cont_logprob for s in raw[o]] for o in raw}
+    tokens = [s.cont_tokens for s in raw["bed"]]
+    assert tokens != [1] * len(rooms)  # "living room." is more than one token
+
+    def want(objs: list[str]) -> list[float]:
+        per_token = [equations.per_token_row(rows[o], tokens) for o in objs]
+        score = equations.object_nb_score(per_token, LM_OBJECT_NB.scale)
+        return equations.with_room_offsets(score, LM_OBJECT_NB.offsets_for(rooms))
+
+    assert np.allclose(scores[0], want(["bed", "lamp"]), atol=1e-5)
+    assert np.allclose(scores[1], want(["lamp"]), atol=1e-5)
     # the target query reads the same table, unscaled
     (target,) = clf.label_scores("target", [("bed",)], rooms)
     assert np.allclose(target, equations.log_softmax(rows["bed"]), atol=1e-5)
@@ -127,6 +135,12 @@ def test_classifier_scores_each_object_once_and_reuses_the_disk_table(
     assert second.prompts_scored == len(rooms)
     assert np.allclose(again[0], scores[0], atol=1e-9)
     clf2.close()
+    # a table read whole from disk learns the token counts from the content-free prompts
+    third = RevisionedBackend(*tiny_gpt2)
+    clf3 = _classifier(third, tmp_path)
+    assert np.allclose(clf3.label_scores("room", [("bed", "lamp")], rooms)[0], scores[0])
+    assert third.prompts_scored == len(rooms)  # the 7 content-free prompts, once
+    clf3.close()
 
 
 def test_in_memory_model_keeps_its_table_in_memory(tiny_gpt2: Any, tmp_path: Path) -> None:

@@ -7,8 +7,12 @@ its continuation " {r}." (the room name and the full stop).
 
 - eq. 3, per scoring mode: `sentence_mean_score` (the paper's), `room_loglik_score`,
   `room_mean_score`, `calibrated_score`; `lm_score` picks the mode's formula. The default
-  mode replaces eq. 3 by per-object scores combined by naive Bayes: `object_nb_score` (LM
-  backends) and `embedding_object_score` (the embedding backend).
+  mode replaces eq. 3 by per-object scores combined by naive Bayes: `object_nb_score` over
+  `per_token_row`s (LM backends) and `embedding_object_score` (the embedding backend), each
+  plus fitted per-room offsets (`with_room_offsets`, `domain.calibration`).
+- the room-name prior of the per-object rows and its candidate corrections (the real-room
+  study): `debiased_row`, `per_token_row`, `phrasing_ensemble_row`, `template_ensemble_row`,
+  `with_room_offsets`; the log-linear mix of classifiers `product_of_experts`.
 - eq. 4: `label_posterior` (softmax of the scores); `no_evidence_posterior` when O is empty.
 - eq. 6: M(target), `target_rooms_from_kb` or, without a knowledge-base entry,
   `target_rooms_from_lm`.
@@ -95,9 +99,6 @@ OBJECT_NB_SCALE = 0.0686
 # train + procthor-dev train, both views pooled) by bench/eval_prefix_only.py
 # (docs/results/2026-12-22-prefix-only-scoring/results.json, "fitted_scales"."prefix").
 OBJECT_NB_PREFIX_SCALE = 0.08863
-# Inverse temperature of `embedding_object_score`, fitted the same way for all-MiniLM-L6-v2
-# (same results.json, candidate "embedding per-object (emb.obj.list) + T", 37.1792).
-EMBEDDING_OBJECT_SCALE = 37.18
 
 
 def log_softmax(values: Sequence[float]) -> list[float]:
@@ -135,19 +136,78 @@ def object_nb_prefix_score(
     return object_nb_score(per_object, scale)
 
 
-def embedding_object_score(
-    cosines: Sequence[Sequence[float]], scale: float = EMBEDDING_OBJECT_SCALE
-) -> list[float]:
-    """The embedding backend's score(r | O) = b * (1 / |O|) * sum_{o in O} cos(o, r), with
-    cos(o, r) the cosine between the embeddings of the object's name and of the label's
-    texts, averaged over the texts (`runtime.embedding_classifier.LABEL_TEXTS`), and b =
-    EMBEDDING_OBJECT_SCALE. `cosines` holds one row per distinct object of O. (A naive Bayes
-    over per-object softmaxes of cosines is the same up to the scale: each object's
-    normaliser does not depend on r.)"""
+def embedding_object_score(cosines: Sequence[Sequence[float]], scale: float) -> list[float]:
+    """The embedding backend's score(r | O) = b * sum_{o in O} cos(o, r), with cos(o, r) the
+    cosine between the embeddings of "a {o}" and of the label's texts, averaged over the texts
+    (`runtime.embedding_classifier.LABEL_TEXTS`), and b the model's fitted inverse temperature
+    (`domain.calibration.EMBEDDING`). `cosines` holds one row per distinct object of O. A sum,
+    not a mean: each object is one more piece of evidence, as in naive Bayes (a softmax per
+    object of b * cos differs from it only by a normaliser that does not depend on r)."""
     if not cosines:
         raise ValueError("embedding_object_score needs at least one object")
     arr = np.asarray(cosines, dtype=np.float64)
-    return [float(scale * x) for x in arr.mean(axis=0)]
+    return [float(scale * x) for x in arr.sum(axis=0)]
+
+
+# -- the room-name prior of the per-object rows, and its corrections --------------------------
+# A per-object row log P(" {r}." | "A {o} is usually found in the") mixes what o says about r
+# with how likely the LM finds the room name r after that prefix whatever o is (a prior that
+# favours short, frequent names: on real rooms the uncorrected rows never pick living room,
+# dining room, office or hallway). Each correction below is one candidate of the real-room
+# study (bench/eval_real_rooms.py); the service applies `per_token_row` and
+# `with_room_offsets` (LM backends) and `with_room_offsets` (embedding backend).
+def debiased_row(row: Sequence[float], content_free: Sequence[float]) -> list[float]:
+    """Content-free subtraction: log softmax_r (s(o, r) - s(thing, r)), with s(thing, r) the
+    same prompt's number for the content-free object "thing"
+    (`prompts.CONTENT_FREE_TARGET`): divides the LM's prior over room names out of the row."""
+    arr = np.asarray(row, dtype=np.float64) - np.asarray(content_free, dtype=np.float64)
+    return log_softmax(arr.tolist())
+
+
+def per_token_row(row: Sequence[float], tokens: Sequence[int]) -> list[float]:
+    """Per-token normalisation: log softmax_r (s(o, r) / |c(r)|), |c(r)| the number of tokens
+    of the continuation " {r}." (so two-token names are not charged for their length)."""
+    arr = np.asarray(row, dtype=np.float64) / np.maximum(np.asarray(tokens, dtype=np.float64), 1)
+    return log_softmax(arr.tolist())
+
+
+def phrasing_ensemble_row(
+    phrase_rows: Sequence[Sequence[float]], free_rows: Sequence[Sequence[float]]
+) -> list[float]:
+    """Room-phrasing ensemble: for each room r with phrasings p_1..p_k (one entry each of
+    `phrase_rows[r]`), log mean_k exp(s(o, p_k) - s(thing, p_k)): the debiased probability of
+    any phrasing of r, then log softmax over the rooms."""
+    values = []
+    for row, free in zip(phrase_rows, free_rows, strict=True):
+        diff = np.asarray(row, dtype=np.float64) - np.asarray(free, dtype=np.float64)
+        top = diff.max()
+        values.append(float(top + np.log(np.exp(diff - top).mean())))
+    return log_softmax(values)
+
+
+def template_ensemble_row(template_rows: Sequence[Sequence[float]]) -> list[float]:
+    """Prompt-template ensemble: the mean over templates of one object's (already corrected)
+    log-softmax rows, renormalised."""
+    return log_softmax(np.asarray(template_rows, dtype=np.float64).mean(axis=0).tolist())
+
+
+def with_room_offsets(scores: Sequence[float], offsets: Sequence[float]) -> list[float]:
+    """Fitted per-room offsets: score(r | O) + b_r (a learned room prior, one number per
+    label; fitted by the NLL of the true room on the real tuning rooms)."""
+    return [float(s + b) for s, b in zip(scores, offsets, strict=True)]
+
+
+def product_of_experts(
+    expert_scores: Sequence[Sequence[float]], weights: Sequence[float]
+) -> list[float]:
+    """Log-linear mix of classifiers: score(r | O) = sum_k w_k * score_k(r | O), so eq. 4
+    gives P(r | O) proportional to prod_k P_k(r | O)^(w_k) (each expert's scores in log space,
+    any offset per expert; the weights fitted on the real tuning rooms)."""
+    arr = np.asarray(expert_scores, dtype=np.float64)
+    w = np.asarray(weights, dtype=np.float64)
+    if arr.shape[0] != w.shape[0]:
+        raise ValueError(f"{arr.shape[0]} experts but {w.shape[0]} weights")
+    return [float(x) for x in (w[:, None] * arr).sum(axis=0)]
 
 
 # -- eq. 4: P(r | O) -----------------------------------------------------------------------

@@ -1,8 +1,9 @@
 """The embedding backend's `RoomClassifier`: per-object cosines between sentence embeddings,
-combined as in domain.equations.embedding_object_score (scoring mode object_nb).
+combined as in domain.equations.embedding_object_score (scoring mode object_nb), plus the
+model's fitted per-room offsets for the room query (domain.calibration.EMBEDDING).
 
-The object side is each object's name alone (the room-classifier study's best text on its
-tuning rooms, feature "emb.obj.list"); the label side is the mean cosine over LABEL_TEXTS
+The object side is "a {o}" (OBJECT_TEXT; the real-room study's choice on its tuning rooms,
+docs/results/2026-12-22-real-room-scoring/); the label side is the mean cosine over LABEL_TEXTS
 (the study's room-text ensemble). The same rows serve the three queries: "room" (labels are
 rooms), "target" (the target is the one object; eq. 6's LM fallback) and "object" (labels are
 goal categories; untuned there). Vectors are cached by the backend, so a decision over known
@@ -16,10 +17,15 @@ from collections.abc import Sequence
 import numpy as np
 
 from room_reasoner.domain import equations
+from room_reasoner.domain.calibration import EMBEDDING, RoomCalibration
 from room_reasoner.domain.classifier import Query, ServedBy, Subject
 from room_reasoner.runtime.backends.embedding import EmbeddingBackend
 
 MODE = "object_nb"
+# The text embedded for an object o.
+OBJECT_TEXT = "a {o}"
+# The numbers of a local model folder (not one of the packaged models).
+FALLBACK_CALIBRATION_MODEL = "all-mpnet-base-v2"
 # Label texts whose cosines are averaged (docs/results/2026-12-16-room-classifier-study:
 # "room-text ensemble").
 LABEL_TEXTS: tuple[str, ...] = (
@@ -36,6 +42,9 @@ class EmbeddingClassifier:
 
     def __init__(self, backend: EmbeddingBackend) -> None:
         self.backend = backend
+        self.calibration: RoomCalibration = EMBEDDING.get(
+            backend.model_id, EMBEDDING[FALLBACK_CALIBRATION_MODEL]
+        )
 
     @property
     def served_by(self) -> ServedBy:
@@ -45,7 +54,7 @@ class EmbeddingClassifier:
         """(len(objects), len(labels)) cosines, each averaged over LABEL_TEXTS."""
         texts = [t.format(label=lab) for t in LABEL_TEXTS for lab in labels]
         label_vecs = self.backend.encode(texts).reshape(len(LABEL_TEXTS), len(labels), -1)
-        obj_vecs = self.backend.encode(list(objects))
+        obj_vecs = self.backend.encode([OBJECT_TEXT.format(o=o) for o in objects])
         cos: np.ndarray = np.einsum("od,tld->ol", obj_vecs, label_vecs) / len(LABEL_TEXTS)
         return cos
 
@@ -55,8 +64,13 @@ class EmbeddingClassifier:
         objects = list(dict.fromkeys(o for subject in subjects for o in subject))
         cos = self.object_cosines(objects, labels)
         rows = {o: [float(x) for x in cos[k]] for k, o in enumerate(objects)}
+        scale = self.calibration.scale
+        offsets = self.calibration.offsets_for(labels) if query == "room" else [0.0] * len(labels)
         return [
-            equations.embedding_object_score([rows[o] for o in dict.fromkeys(subject)])
+            equations.with_room_offsets(
+                equations.embedding_object_score([rows[o] for o in dict.fromkeys(subject)], scale),
+                offsets,
+            )
             for subject in subjects
         ]
 

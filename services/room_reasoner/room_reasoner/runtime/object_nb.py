@@ -10,8 +10,14 @@ decision over known objects costs no LM time; objects never seen are scored on d
 missing pairs of one call in one micro-batcher job.
 
 Per query, from the rows of a subject's distinct objects:
-- "room", "object": equations.object_nb_score (sum of per-object log-softmaxes, scaled by
-  OBJECT_NB_SCALE, fitted for rooms; the goal query reuses it untuned);
+- "room" (mode object_nb): each row divided by its room name's token count
+  (equations.per_token_row: the LM's prior against two-token names divided out), then
+  equations.object_nb_score with the scale of domain.calibration.LM_OBJECT_NB, plus its
+  fitted per-room offsets (equations.with_room_offsets; fitted on real homes). The token
+  counts come from the content-free prompt of each label ("A thing is usually found in the
+  {r}."), scored once per label;
+- "object": equations.object_nb_score (sum of per-object log-softmaxes, scaled by
+  OBJECT_NB_SCALE; untuned for goals);
 - "target": the target's own row (log-softmax, no scale): P(r | g) for eq. 6's LM fallback.
 
 Mode object_nb_prefix (`prefix_only=True`): each number is log P(first token of " {r}" |
@@ -30,6 +36,7 @@ from pathlib import Path
 
 from room_reasoner.config import DEFAULT_GOALS, DEFAULT_ROOMS
 from room_reasoner.domain import equations
+from room_reasoner.domain.calibration import LM_OBJECT_NB
 from room_reasoner.domain.classifier import Query, ServedBy, Subject
 from room_reasoner.domain.prompts import PROMPT_FAMILIES, PromptFamily
 from room_reasoner.errors import BackendConfigError, RequestValidationFailed
@@ -116,6 +123,8 @@ class ObjectNBClassifier:
             identity, persist = table_identity(backend, family.template, self.mode)
             self.tables[family_name] = ScoreTable.in_dir(identity, table_dir if persist else None)
         self._checked: LRUCache[bool] = LRUCache(CHECKED_LABEL_SETS)
+        # tokens of each label's continuation " {r}." (the same after any object)
+        self._label_tokens: LRUCache[int] = LRUCache(CHECKED_LABEL_SETS)
         if prefix_only:
             defaults: tuple[tuple[Query, tuple[str, ...]], ...] = (
                 ("room", DEFAULT_ROOMS),
@@ -174,7 +183,29 @@ class ObjectNBClassifier:
             prompts = [family.make((obj,), label) for obj, label in todo]
             scores = self.batcher.submit(prompts)
             table.add({pair: s.cont_logprob for pair, s in zip(todo, scores, strict=True)})
+            if family_name == ROW_FAMILY["room"]:
+                for (_, label), s in zip(todo, scores, strict=True):
+                    self._label_tokens.put(label, s.cont_tokens)
         return table.rows(objects, labels)
+
+    def label_tokens(self, labels: Sequence[str]) -> list[int]:
+        """Token count of each label's continuation " {r}." in the room prompt: seen when a
+        row was scored, else from the label's content-free prompt (scored once per label,
+        for tables read from disk)."""
+        todo = [lab for lab in dict.fromkeys(labels) if self._label_tokens.get(lab) is None]
+        if todo:
+            family = PROMPT_FAMILIES[ROW_FAMILY["room"]]
+            scores = self.batcher.submit([family.make_free(lab) for lab in todo])
+            for lab, s in zip(todo, scores, strict=True):
+                self._label_tokens.put(lab, s.cont_tokens)
+        return [self._label_tokens.get(lab) or 1 for lab in labels]
+
+    def _room_score(self, rows: list[list[float]], labels: Sequence[str]) -> list[float]:
+        """object_nb's room score over per-token rows plus the fitted room offsets."""
+        tokens = self.label_tokens(labels)
+        per_token = [equations.per_token_row(row, tokens) for row in rows]
+        score = equations.object_nb_score(per_token, LM_OBJECT_NB.scale)
+        return equations.with_room_offsets(score, LM_OBJECT_NB.offsets_for(labels))
 
     def label_scores(
         self, query: Query, subjects: Sequence[Subject], labels: Sequence[str]
@@ -188,6 +219,8 @@ class ObjectNBClassifier:
                 out.append(equations.log_softmax(rows[distinct[0]]))
             elif self.prefix_only:
                 out.append(equations.object_nb_prefix_score([rows[o] for o in distinct]))
+            elif query == "room":
+                out.append(self._room_score([rows[o] for o in distinct], labels))
             else:
                 out.append(equations.object_nb_score([rows[o] for o in distinct]))
         return out

@@ -1,0 +1,76 @@
+"""Fitted numbers of the room query: one inverse temperature and one offset per default room,
+per classifier, fitted on real homes.
+
+Fitted by bench/eval_real_rooms.py (`--fit`) on the real tuning rooms only: the 673 rooms of
+the 7 types in the 60 tuning buildings of the Gibson 3D Scene Graph medium split (building
+split with seed 20261222, docs/results/2026-12-22-real-room-scoring/), by the mean negative
+log-likelihood of the true room (scipy L-BFGS-B, offsets centred to mean 0). Nothing was
+fitted on the validation buildings or the ProcTHOR sets.
+
+The offsets b_r are a room prior learned from real rooms together with the correction of
+the classifier's bias for or against room names (`equations.with_room_offsets`). A label a
+request adds that is not one of the default rooms gets offset 0 (the mean). They apply to the
+room query only; M(target) and the goal query use the scale alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class RoomCalibration:
+    """score(r | O) = scale * sum_o row_o(r) + offsets[r] (offset 0 for other labels)."""
+
+    scale: float
+    offsets: Mapping[str, float] = field(default_factory=dict)
+
+    def offsets_for(self, labels: Sequence[str]) -> list[float]:
+        return [float(self.offsets.get(label, 0.0)) for label in labels]
+
+
+# LM backends, mode object_nb: per-token rows log P(" {r}." | "A {o} is usually found in the")
+# / |tokens of " {r}."| (`equations.per_token_row`), fitted for the packaged SmolLM2-135M
+# (another LM gets the same numbers unless refitted with the bench script).
+LM_OBJECT_NB = RoomCalibration(
+    scale=1.4711,
+    offsets={
+        "living room": -0.7973,
+        "bedroom": -0.1477,
+        "bathroom": 0.2668,
+        "kitchen": -4.5482,
+        "dining room": -0.5429,
+        "office": 2.0443,
+        "hallway": 3.7251,
+    },
+)
+# Embedding backend: rows cos("a {o}", r) averaged over the room texts
+# (runtime.embedding_classifier), per packaged model; a local model folder gets the default
+# model's numbers.
+EMBEDDING: dict[str, RoomCalibration] = {
+    "all-mpnet-base-v2": RoomCalibration(
+        scale=17.1512,
+        offsets={
+            "living room": -0.5723,
+            "bedroom": 0.4926,
+            "bathroom": -0.8862,
+            "kitchen": -1.7395,
+            "dining room": -3.0324,
+            "office": 2.2761,
+            "hallway": 3.4616,
+        },
+    ),
+    "all-MiniLM-L6-v2": RoomCalibration(
+        scale=14.9444,
+        offsets={
+            "living room": 1.7814,
+            "bedroom": 0.2383,
+            "bathroom": -1.0525,
+            "kitchen": -2.3062,
+            "dining room": -3.1612,
+            "office": 1.6730,
+            "hallway": 2.8272,
+        },
+    ),
+}

@@ -1,0 +1,84 @@
+"""The corrections of the room-name prior (domain.equations) and the fitted calibrations
+(domain.calibration): each formula on numbers worked by hand."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from room_reasoner.config import DEFAULT_ROOMS
+from room_reasoner.domain import calibration, equations
+
+RECORD = (
+    Path(__file__).resolve().parents[3]
+    / "docs"
+    / "results"
+    / "2026-12-22-real-room-scoring"
+    / "results.json"
+)
+
+
+def lsm(x: list[float]) -> np.ndarray:
+    a = np.asarray(x, dtype=np.float64)
+    return a - np.log(np.exp(a).sum())
+
+
+def test_debiased_row_divides_out_the_content_free_row() -> None:
+    row, free = [-2.0, -5.0, -3.0], [-1.0, -6.0, -3.0]
+    assert np.allclose(equations.debiased_row(row, free), lsm([-1.0, 1.0, 0.0]))
+    # a room the LM likes whatever the object loses its head start
+    assert np.argmax(equations.debiased_row(row, free)) == 1 != np.argmax(row)
+
+
+def test_per_token_row_divides_by_the_token_count() -> None:
+    got = equations.per_token_row([-6.0, -4.0, -3.0], [3, 1, 0])
+    assert np.allclose(got, lsm([-2.0, -4.0, -3.0]))  # a count of 0 counts as 1
+
+
+def test_phrasing_ensemble_is_the_mean_probability_of_the_phrasings() -> None:
+    rows = [[-1.0, -3.0], [-2.0]]
+    free = [[0.0, 0.0], [-1.0]]
+    want = lsm([math.log((math.exp(-1) + math.exp(-3)) / 2), -1.0])
+    assert np.allclose(equations.phrasing_ensemble_row(rows, free), want)
+
+
+def test_template_ensemble_is_the_renormalised_mean() -> None:
+    rows = [lsm([0.0, 1.0]).tolist(), lsm([2.0, 0.0]).tolist()]
+    want = lsm(list(np.mean(rows, axis=0)))
+    assert np.allclose(equations.template_ensemble_row(rows), want)
+
+
+def test_room_offsets_and_product_of_experts() -> None:
+    assert equations.with_room_offsets([1.0, 2.0], [0.5, -1.0]) == [1.5, 1.0]
+    got = equations.product_of_experts([[1.0, 0.0], [0.0, 2.0]], [2.0, 0.5])
+    assert np.allclose(got, [2.0, 1.0])
+    with pytest.raises(ValueError, match="2 experts but 1 weights"):
+        equations.product_of_experts([[1.0], [2.0]], [1.0])
+
+
+def test_offsets_cover_the_default_rooms_and_give_other_labels_zero() -> None:
+    for cal in (calibration.LM_OBJECT_NB, *calibration.EMBEDDING.values()):
+        assert set(cal.offsets) == set(DEFAULT_ROOMS)
+        assert abs(sum(cal.offsets.values())) < 1e-3  # centred when fitted
+        assert cal.offsets_for(["office", "closet"]) == [cal.offsets["office"], 0.0]
+
+
+def test_calibrations_are_the_recorded_fit() -> None:
+    """The committed numbers are those bench/eval_real_rooms.py --fit wrote in the record."""
+    if not RECORD.is_file():
+        pytest.skip(f"no record at {RECORD}")
+    results = json.loads(RECORD.read_text())["results"]
+    fits = {
+        "packaged/object_nb": calibration.LM_OBJECT_NB,
+        "embedding/all-mpnet-base-v2 (default)": calibration.EMBEDDING["all-mpnet-base-v2"],
+        "embedding/all-MiniLM-L6-v2": calibration.EMBEDDING["all-MiniLM-L6-v2"],
+    }
+    for name, cal in fits.items():
+        fitted = results[name]["fitted"]
+        assert abs(fitted["scale"] - cal.scale) < 0.01 * cal.scale, name
+        for room, b in fitted["offsets"].items():
+            assert abs(b - cal.offsets[room]) < 0.02, (name, room)
