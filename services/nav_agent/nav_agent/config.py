@@ -69,6 +69,23 @@ class FrontierConfig:
 
 
 @dataclass(frozen=True)
+class RoomSegmentationConfig:
+    """Rooms on the agent's map (mapping/room_segmentation.py): the free space is eroded step by
+    step; a component whose area falls into [room_min, room_max] is a room's seed, and the
+    seeds are grown back over the free space by a watershed on the distance transform, so
+    doorways and narrow passages separate rooms. Lengths in metres, areas in square metres.
+    The defaults were chosen on the tuning houses (procthor-dev train + procthor-large,
+    docs/results/2026-12-22-room-segmentation/)."""
+
+    free_opening_m: float = 0.15  # free space opened by a disc of this radius (slivers dropped)
+    erosion_step_m: float = 0.05  # erosion radius grows by this each level
+    max_erosion_m: float = 1.0  # deepest erosion; unseeded components left there become seeds
+    room_min_area_m2: float = 1.0  # eroded components smaller than this are no room seed
+    room_max_area_m2: float = 5.0  # ... larger than this are eroded further
+    min_region_area_m2: float = 0.5  # free components without a seed become regions from this
+
+
+@dataclass(frozen=True)
 class PlannerConfig:
     """FMM planning, the deterministic local policy, collision recovery and the stop rule."""
 
@@ -171,6 +188,7 @@ class AgentConfig:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     noise: DetectorNoiseConfig = field(default_factory=DetectorNoiseConfig)
+    rooms: RoomSegmentationConfig = field(default_factory=RoomSegmentationConfig)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -243,6 +261,7 @@ def validate(cfg: AgentConfig) -> None:
             raise ConfigError(f"config.{name}: {msg}")
 
     m, f, p, pol, n = cfg.map, cfg.frontiers, cfg.planner, cfg.policy, cfg.noise
+    validate_rooms(cfg.rooms)
     need(m.cell_size_m > 0, "map.cell_size_m", "must be > 0")
     need(m.map_size_m >= 4 * m.cell_size_m, "map.map_size_m", "too small")
     need(m.pixel_stride >= 1, "map.pixel_stride", "must be >= 1")
@@ -280,3 +299,18 @@ def validate(cfg: AgentConfig) -> None:
     need(
         0 < n.phantom_min_frac <= n.phantom_max_frac <= 1, "noise.phantom_min_frac", "0<min<=max<=1"
     )
+
+
+def validate_rooms(rooms: RoomSegmentationConfig) -> None:
+    """Range checks of the room segmentation; raises ConfigError naming the field."""
+    positive = ("erosion_step_m", "max_erosion_m", "room_min_area_m2", "room_max_area_m2")
+    for name in positive:
+        if not getattr(rooms, name) > 0:
+            raise ConfigError(f"config.rooms.{name}: must be > 0")
+    for name in ("free_opening_m", "min_region_area_m2"):
+        if not getattr(rooms, name) >= 0:
+            raise ConfigError(f"config.rooms.{name}: must be >= 0")
+    if rooms.room_max_area_m2 < rooms.room_min_area_m2:
+        raise ConfigError("config.rooms.room_max_area_m2: must be >= room_min_area_m2")
+    if rooms.max_erosion_m < rooms.erosion_step_m:
+        raise ConfigError("config.rooms.max_erosion_m: must be >= erosion_step_m")
