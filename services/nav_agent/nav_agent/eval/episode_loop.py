@@ -1,4 +1,5 @@
-"""Run one episode: env and agent in a loop until the env says done; optional GIF.
+"""Run one episode: env and agent in a loop until the env says done; optional GIF (its map
+panel tints the regions of the agent's room segmentation, read from the map only).
 
 The env is anything that satisfies `nav_agent.contracts.Environment` (the embedded simulator,
 a Habitat-Sim wrapper); the video needs the embedded simulator (it draws the top-down map).
@@ -16,6 +17,7 @@ import numpy as np
 from nav_agent.agent import HROAgent
 from nav_agent.contracts import STOP, Environment, Observation
 from nav_agent.eval.records import EpisodeRecord, classify_failure, scene_label
+from nav_agent.mapping.room_segmentation import segment_map_rooms
 from nav_agent.sim import Episode, EpisodeRecorder, ObjectNavEnv
 
 VIDEO_EVERY_N_STEPS = 1  # every step becomes a GIF frame (500 frames at most)
@@ -30,6 +32,37 @@ def start_frame_to_world(
     fx, fz = -math.sin(h0), -math.cos(h0)
     lx, lz = -math.cos(h0), math.sin(h0)
     return x0 + forward * fx + left * lx, z0 + forward * fz + left * lz
+
+
+def world_to_start_frame(
+    episode: Episode, xs: np.ndarray, zs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """World (x, z) -> the agent's start-frame metres (forward, left); the inverse of
+    `start_frame_to_world` (its two axes are orthonormal)."""
+    x0, _, z0 = episode.start_position
+    h0 = episode.start_heading
+    dx, dz = np.asarray(xs) - x0, np.asarray(zs) - z0
+    forward = dx * -math.sin(h0) + dz * -math.cos(h0)
+    left = dx * -math.cos(h0) + dz * math.sin(h0)
+    return forward, left
+
+
+def region_overlay(agent: HROAgent, env: ObjectNavEnv, episode: Episode) -> np.ndarray | None:
+    """The agent map's room segmentation on the scene's grid (each scene cell takes the
+    region of the agent-map cell under its centre; 0 = none), for the video."""
+    seg = segment_map_rooms(agent.semantic_map, agent.config.rooms)
+    if seg is None or seg.window is None or seg.count == 0:
+        return None
+    frame = env.scene.geometry.frame
+    xs, zs = frame.cell_centers()
+    gx, gz = np.meshgrid(xs, zs, indexing="ij")
+    fwd, left = world_to_start_frame(episode, gx.ravel(), gz.ravel())
+    rows, cols = agent.semantic_map.to_cells(fwd, left)
+    r0, r1, c0, c1 = seg.window
+    inside = (rows >= r0) & (rows < r1) & (cols >= c0) & (cols < c1)
+    out = np.zeros(gx.size, dtype=np.int32)
+    out[inside] = seg.labels[rows[inside] - r0, cols[inside] - c0]
+    return out.reshape(frame.shape)
 
 
 def _cells_to_world(
@@ -122,4 +155,5 @@ def _add_frame(
         env.pose,
         frontiers=frontiers,
         chosen_goal=chosen[0] if chosen else None,
+        regions=region_overlay(agent, env, episode),
     )

@@ -32,3 +32,13 @@ def category_colors() -> np.ndarray:
 
 def category_colors_u8() -> np.ndarray:
     return (category_colors() * 255).round().astype(np.uint8)
+
+
+def region_colors_u8(count: int) -> np.ndarray:
+    """(count + 1, 3) uint8 RGB, one distinct colour per map region 1..count (row 0 unused):
+    hues spread by the golden ratio from a different start than the categories'."""
+    colors = np.zeros((count + 1, 3), dtype=np.float32)
+    for i in range(1, count + 1):
+        hue = (0.1 + i * GOLDEN_RATIO_HUE_STEP) % 1.0
+        colors[i] = colorsys.hsv_to_rgb(hue, 0.6, 0.95)
+    return (colors * 255).round().astype(np.uint8)

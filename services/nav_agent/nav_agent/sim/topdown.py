@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
-from .palette import category_colors_u8
+from .palette import category_colors_u8, region_colors_u8
 from .scene import Scene
 
 TOPDOWN_PIXELS_PER_CELL = 2  # 5 cm cells -> 2.5 cm per pixel
@@ -20,6 +20,7 @@ GOAL_REGION_RGB = (120, 200, 120)
 PATH_RGB = (220, 30, 30)
 FRONTIER_RGB = (30, 90, 230)
 CHOSEN_GOAL_RGB = (250, 160, 0)
+REGION_ALPHA = 0.55  # weight of a region's colour over the map beneath it
 GIF_FRAME_SECONDS = 0.1
 # FourCC of the MP4 episode videos (MPEG-4 part 2: in every opencv-python-headless wheel).
 MP4_CODEC = "mp4v"
@@ -33,26 +34,18 @@ def render_topdown(
     chosen_goal: tuple[float, float] | None = None,
     agent: tuple[float, float, float] | None = None,
     scale: int = TOPDOWN_PIXELS_PER_CELL,
+    regions: np.ndarray | None = None,
 ) -> np.ndarray:
     """RGB uint8 image: image x = world x, image y = world z (rows = z).
 
     path: world (x, z) points; goal: goal index whose success region is tinted; frontiers:
     world (x, z) points drawn as blue dots; chosen_goal: world (x, z) of the selected target;
-    agent: (x, z, heading) drawn as a triangle-less dot with a heading tick.
+    agent: (x, z, heading) drawn as a triangle-less dot with a heading tick; regions: an int
+    grid of the scene's cells (0 = none), each region 1..n tinted in its own colour (the
+    agent's room segmentation taken to the scene's grid).
     """
     geo = scene.geometry
-    img = np.empty((*geo.navigable.shape, 3), dtype=np.uint8)
-    img[:] = OUTSIDE_RGB
-    img[geo.floor] = FLOOR_RGB
-    img[geo.navigable] = NAVIGABLE_RGB
-    if goal is not None:
-        region = scene.distance_field(goal).goal_region
-        img[region & geo.navigable] = GOAL_REGION_RGB
-    labels = geo.labels
-    colors = category_colors_u8()
-    has = labels > 0
-    img[has] = colors[labels[has]]
-    img = np.transpose(img, (1, 0, 2))  # rows = z, columns = x
+    img = np.transpose(_cell_colours(scene, goal, regions), (1, 0, 2))  # rows = z, columns = x
     pil = Image.fromarray(np.ascontiguousarray(img)).resize(
         (img.shape[1] * scale, img.shape[0] * scale), Image.Resampling.NEAREST
     )
@@ -84,6 +77,37 @@ def render_topdown(
     return np.asarray(pil)
 
 
+def _cell_colours(scene: Scene, goal: int | None, regions: np.ndarray | None) -> np.ndarray:
+    """One RGB colour per scene cell (rows = x): floor, navigable, the goal region, objects
+    and the tinted regions."""
+    geo = scene.geometry
+    img = np.empty((*geo.navigable.shape, 3), dtype=np.uint8)
+    img[:] = OUTSIDE_RGB
+    img[geo.floor] = FLOOR_RGB
+    img[geo.navigable] = NAVIGABLE_RGB
+    if goal is not None:
+        region = scene.distance_field(goal).goal_region
+        img[region & geo.navigable] = GOAL_REGION_RGB
+    labels = geo.labels
+    has = labels > 0
+    img[has] = category_colors_u8()[labels[has]]
+    if regions is not None:
+        tint_regions(img, regions)
+    return img
+
+
+def tint_regions(img: np.ndarray, regions: np.ndarray) -> None:
+    """Blend each region's colour into the (rows = x, columns = z) map image in place."""
+    if regions.shape != img.shape[:2]:
+        raise ValueError(f"regions grid {regions.shape} is not the scene grid {img.shape[:2]}")
+    inside = regions > 0
+    if not inside.any():
+        return
+    colours = region_colors_u8(int(regions.max())).astype(np.float32)
+    mixed = REGION_ALPHA * colours[regions[inside]] + (1 - REGION_ALPHA) * img[inside]
+    img[inside] = np.round(mixed).astype(np.uint8)
+
+
 def save_topdown(out: str | Path, scene: Scene, **overlays) -> Path:
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -108,8 +132,10 @@ class EpisodeRecorder:
         pose: tuple,
         frontiers: Iterable[tuple[float, float]] | None = None,
         chosen_goal: tuple[float, float] | None = None,
+        regions: np.ndarray | None = None,
     ) -> None:
-        """One frame: ``rgb`` beside the map with the path, frontiers and the chosen goal."""
+        """One frame: ``rgb`` beside the map with the path, frontiers, the chosen goal and
+        the agent's map regions (a scene-grid label array, see ``render_topdown``)."""
         top = render_topdown(
             self.scene,
             path=path,
@@ -118,6 +144,7 @@ class EpisodeRecorder:
             chosen_goal=chosen_goal,
             agent=pose,
             scale=1,
+            regions=regions,
         )
         h = rgb.shape[0]
         width = max(1, round(top.shape[1] * h / top.shape[0]))
