@@ -116,6 +116,16 @@ class ReasonerClient(Protocol):
         ...
 
 
+class RoomDistributionClient(Protocol):
+    """The reasoner's POST /room-distribution (contract 3), over HTTP or in-process: P(room |
+    objects) for each entry of `frontiers` (any object lists: a frontier's window, a map
+    region's objects); failures raise `ReasonerError`."""
+
+    def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
+        """POST /room-distribution."""
+        ...
+
+
 def goal_index(obs: Observation) -> int:
     """The episode's target index from `obs["objectgoal"]` (0..5 Habitat's goals; 6 and up
     only from the embedded simulator, see the module docstring)."""

@@ -144,6 +144,9 @@ class HTTPReasonerClient:
     def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
         return self._request("/affinity", body)
 
+    def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
+        return self._request("/room-distribution", body)
+
     def info(self) -> dict[str, Any]:
         return self._request("/info", None)
 
@@ -223,8 +226,15 @@ class InProcessReasonerClient:
         self._reasoner = reasoner
 
     def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
+        return self._call(self._reasoner.affinity, body)
+
+    def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
+        return self._call(self._reasoner.room_distribution, body)
+
+    @staticmethod
+    def _call(method: Any, body: dict[str, Any]) -> dict[str, Any]:
         try:
-            out = self._reasoner.affinity(body)
+            out = method(body)
         except ReasonerError:
             raise
         except Exception as exc:  # the in-process reasoner's own errors
