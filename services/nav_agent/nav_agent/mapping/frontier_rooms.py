@@ -28,7 +28,8 @@ from nav_agent.mapping.room_graph import RoomGraph, object_owner
 from nav_agent.mapping.room_segmentation import distance_to_blocked
 
 Opening = Literal["same-room", "new-room"]
-PASSAGE_WIDTH_M = 1.2  # openings narrower than this are doorways / passages
+PASSAGE_WIDTH_M = 1.5  # openings narrower than this are doorways / passages (chosen on the
+# tuning episodes, docs/results/2026-12-22-room-segmentation/frontier_rooms)
 REACH_M = 0.3  # a frontier cell borders the nearest region cell this close
 
 
