@@ -29,7 +29,7 @@ from nav_agent.sim.episodes import generate_scene_episodes
 FRACTIONS = (0.25, 0.5, 1.0)
 MIN_ROOM_M2 = 1.0  # a true room counts from this much evaluated free floor
 POLICY = "nearest"
-MIN_GEODESIC_M = 4.0  # as the held-out protocol's episodes (docs/results/issue10/run.sh)
+MIN_GEODESIC_M = 4.0  # as the held-out protocol's episodes (hro-eval --min-geodesic 4)
 
 
 @dataclass
