@@ -33,9 +33,16 @@ EMBEDDING_SCORING_MODES: tuple[str, ...] = ("object_nb",)
 # returns prompt log-probabilities of the tokens sent, not a next-token distribution).
 PREFIX_ONLY_SCORING_MODES: tuple[str, ...] = ("object_nb_prefix",)
 PREFIX_ONLY_BACKENDS: tuple[str, ...] = ("auto", "hf", "packaged")
+# Default backend: embedding with all-mpnet-base-v2 (offline, packaged), chosen by the
+# real-room study (bench/eval_real_rooms.py, docs/results/2026-12-22-real-room-scoring/) on
+# the real tuning buildings and the ProcTHOR agent tuning views, by the rule written before
+# the run (PROTOCOL.md there): the best mean tuning top-1 among candidates that recall each of
+# the 7 rooms at >= 0.40 on real tuning rooms. "auto" picks a causal LM (GPT-2 when cached,
+# else the packaged SmolLM2), the paper's kind of model.
+DEFAULT_BACKEND: BackendName = "embedding"
 # The packaged sentence-embedding model of backend embedding when --model names none
 # (runtime.backends.packaged_embeddings.MODEL_NAMES).
-DEFAULT_EMBEDDING_MODEL = "all-MiniLM-L6-v2"
+DEFAULT_EMBEDDING_MODEL = "all-mpnet-base-v2"
 # The reference model of the paper; used by backend "auto" when it is in the local HF cache.
 REFERENCE_MODEL = "gpt2"
 # Seven room types of the paper (candidate set R).
@@ -93,7 +100,7 @@ class SettingsError(ValueError):
 
 @dataclass(frozen=True)
 class Settings:
-    backend: BackendName = "auto"
+    backend: BackendName = DEFAULT_BACKEND
     # hf: model id or local folder (default gpt2); openai: served model name; packaged: unused.
     model: str | None = None
     scoring: ScoringMode = DEFAULT_SCORING

@@ -36,9 +36,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     serve.add_argument("--host", default=DEFAULT_HOST, help=f"bind address ({DEFAULT_HOST})")
     serve.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port ({DEFAULT_PORT})")
-    serve.add_argument("--backend", choices=BACKENDS, help="auto (default), hf, packaged, openai")
     serve.add_argument(
-        "--model", help="hf: model id or folder (default gpt2); openai: served model name"
+        "--backend",
+        choices=BACKENDS,
+        help="embedding (default: all-mpnet-base-v2), auto (GPT-2 if cached, else packaged), hf, "
+        "packaged (SmolLM2-135M), openai (vLLM)",
+    )
+    serve.add_argument(
+        "--model",
+        help="hf: model id or folder (default gpt2); openai: served model name; embedding: "
+        "all-mpnet-base-v2 (default), all-MiniLM-L6-v2 or a local folder",
     )
     serve.add_argument("--scoring", choices=SCORING_MODES, help="scoring mode")
     serve.add_argument("--openai-base-url", help="openai backend: engine URL (vLLM)")
