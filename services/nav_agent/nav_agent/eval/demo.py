@@ -1,6 +1,6 @@
 """``hro-demo`` (``make demo``): the main job on a fresh machine.
 
-Starts the room reasoner service on loopback (packaged offline LM unless GPT-2 is cached),
+Starts the room reasoner service on loopback (its default backend: all-mpnet-base-v2, offline),
 runs the HRO policy over HTTP on a handful of episodes in the shipped ProcTHOR houses, prints
 the SR/SPL table and writes one episode GIF (first-person view beside the top-down map).
 """
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.out.exists():  # the demo always starts afresh (hro-eval resumes instead)
         shutil.rmtree(args.out)
     started = time.perf_counter()
-    print("== starting the room reasoner on loopback (first run converts the packaged LM)")
+    print("== starting the room reasoner on loopback (first run unpacks the packaged model)")
     with LocalReasonerService(args.out / "reasoner.log") as url:
         with HTTPReasonerClient(ReasonerClientConfig(base_url=url)) as client:
             info = client.info()

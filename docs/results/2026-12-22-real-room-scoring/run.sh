@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Reproduces results.json / results.md of this record (and the fitted numbers of
+# services/room_reasoner/room_reasoner/domain/calibration.py with --fit). About 10 min on 2 cores.
+set -euo pipefail
+cd "$(dirname "$0")/../../.."
+.venv/bin/python bench/eval_real_rooms.py --fit --out docs/results/2026-12-22-real-room-scoring
+# The cold / warm decision time of the default beside the previous default's:
+.venv/bin/python bench/bench_default_decision.py --rounds 8
