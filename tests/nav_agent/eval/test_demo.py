@@ -1,5 +1,5 @@
 """`hro-demo` (the main job of `make demo`) end to end on the smallest shipped house: it
-starts the room reasoner service with the packaged LM on loopback, runs HRO over HTTP and
+starts the room reasoner service with its default backend on loopback, runs HRO over HTTP and
 writes the summary, the chart and one GIF."""
 
 from __future__ import annotations
@@ -24,11 +24,11 @@ def test_demo_runs_end_to_end_on_one_house(tmp_path: Path, capsys: pytest.Captur
     (out / "stale").mkdir(parents=True)  # the demo starts afresh
     assert main(["--out", str(out), "--houses", str(HOUSE), "--max-steps", str(STEPS)]) == 0
     printed = capsys.readouterr().out
-    assert "backend packaged" in printed and "demo finished" in printed
+    assert "backend embedding" in printed and "demo finished" in printed
     assert not (out / "stale").exists()
     summary = json.loads((out / "summary.json").read_text())
     assert summary["policy"] == "hro" and summary["episodes"] == 1 and summary["complete"]
-    assert summary["backend"] == "packaged" and summary["model"] == "SmolLM2-135M-Instruct"
+    assert summary["backend"] == "embedding" and summary["model"] == "all-mpnet-base-v2"
     assert summary["skipped_episodes"] == []
     (row,) = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
     assert "house_100" in row["scene"]
