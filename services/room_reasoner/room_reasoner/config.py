@@ -100,7 +100,9 @@ class SettingsError(ValueError):
 
 @dataclass(frozen=True)
 class Settings:
-    backend: BackendName = DEFAULT_BACKEND
+    # None: DEFAULT_BACKEND for the object_nb mode, "auto" (a causal LM) for the LM-only modes
+    # (`backend_name`), so `--scoring calibrated` alone still gets a model that can score it.
+    backend: BackendName | None = None
     # hf: model id or local folder (default gpt2); openai: served model name; packaged: unused.
     model: str | None = None
     scoring: ScoringMode = DEFAULT_SCORING
@@ -132,23 +134,33 @@ class Settings:
     # by backend, model, revision and template), so each object is scored once per model.
     score_tables: bool = True
 
+    @property
+    def backend_name(self) -> BackendName:
+        """The backend that serves: the one set, else the default for the scoring mode."""
+        if self.backend is not None:
+            return self.backend
+        return DEFAULT_BACKEND if self.scoring in EMBEDDING_SCORING_MODES else "auto"
+
     def __post_init__(self) -> None:
-        if self.backend not in BACKENDS:
+        if self.backend is not None and self.backend not in BACKENDS:
             raise SettingsError(f"backend must be one of {list(BACKENDS)}, got {self.backend!r}")
         if self.scoring not in SCORING_MODES:
             raise SettingsError(
                 f"scoring must be one of {list(SCORING_MODES)}, got {self.scoring!r}"
             )
-        if self.backend == "embedding" and self.scoring not in EMBEDDING_SCORING_MODES:
+        if self.backend_name == "embedding" and self.scoring not in EMBEDDING_SCORING_MODES:
             raise SettingsError(
                 f"backend embedding supports scoring {list(EMBEDDING_SCORING_MODES)} only "
                 f"(no token log-likelihoods), got {self.scoring!r}"
             )
-        if self.scoring in PREFIX_ONLY_SCORING_MODES and self.backend not in PREFIX_ONLY_BACKENDS:
+        if (
+            self.scoring in PREFIX_ONLY_SCORING_MODES
+            and self.backend_name not in PREFIX_ONLY_BACKENDS
+        ):
             raise SettingsError(
                 f"scoring {self.scoring!r} (prefix-only: one pass over each prompt's prefix, "
                 f"the rooms' first tokens read from its next-token distribution) needs a local "
-                f"torch backend {list(PREFIX_ONLY_BACKENDS)}, got backend {self.backend!r}; "
+                f"torch backend {list(PREFIX_ONLY_BACKENDS)}, got backend {self.backend_name!r}; "
                 "use scoring object_nb there"
             )
         for name in ("cache_size", "max_batch_sentences", "max_queue"):

@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
-from room_reasoner.config import DEFAULT_ROOMS, Settings, SettingsError
+from room_reasoner.config import (
+    DEFAULT_BACKEND,
+    DEFAULT_EMBEDDING_MODEL,
+    DEFAULT_ROOMS,
+    Settings,
+    SettingsError,
+)
 from room_reasoner.domain import equations
 from room_reasoner.errors import BackendConfigError
 from room_reasoner.http import create_app
@@ -36,7 +42,8 @@ def client() -> Iterator[TestClient]:
         packaged_model_dir()
     except BackendConfigError as exc:
         pytest.skip(str(exc))
-    app = create_app(Settings(backend="embedding", torch_threads=1), load_in_background=False)
+    settings = Settings(backend="embedding", model="all-MiniLM-L6-v2", torch_threads=1)
+    app = create_app(settings, load_in_background=False)
     with TestClient(app) as c:
         yield c
 
@@ -96,3 +103,17 @@ def test_encoding_is_mean_pooled_and_normalised(client: TestClient) -> None:
     padded = backend._encode_new(["bed", "a much longer text about a kitchen with an oven"])
     assert np.allclose(np.linalg.norm(padded, axis=1), 1.0, atol=1e-5)
     assert float(alone[0] @ padded[0]) > 1 - 1e-5
+
+
+def test_default_backend_follows_the_scoring_mode() -> None:
+    """object_nb (the default mode) is served by all-mpnet-base-v2; a mode that needs token
+    log-likelihoods, asked without a backend, gets a causal LM ("auto"); a backend named
+    explicitly is kept, and embedding with an LM mode stays an error."""
+    assert Settings().backend_name == "embedding" == DEFAULT_BACKEND
+    assert DEFAULT_EMBEDDING_MODEL == "all-mpnet-base-v2"
+    assert Settings(scoring="calibrated").backend_name == "auto"
+    assert Settings().with_overrides(scoring="room_loglik").backend_name == "auto"
+    assert Settings.from_env({"HRO_SCORING": "object_nb_prefix"}).backend_name == "auto"
+    assert Settings(backend="packaged").backend_name == "packaged"
+    with pytest.raises(SettingsError, match="object_nb"):
+        Settings(backend="embedding").with_overrides(scoring="calibrated")

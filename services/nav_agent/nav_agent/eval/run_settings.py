@@ -45,7 +45,10 @@ def _reasoner_settings(spec: RunSpec) -> dict[str, Any]:
     except ImportError:  # no in-process reasoner here: the flags are all there is
         return given
     resolved = Settings.from_env().with_overrides(**given)
-    return {k: getattr(resolved, k) for k in REASONER_SETTINGS}
+    # the backend that serves (Settings.backend is None when left to the mode's default)
+    return {
+        k: getattr(resolved, "backend_name" if k == "backend" else k) for k in REASONER_SETTINGS
+    }
 
 
 def result_settings(spec: RunSpec) -> dict[str, Any]:

@@ -111,7 +111,9 @@ def main(argv: list[str] | None = None) -> int:
         service = ReasonerService(settings)
         service.start(background=True)
     except (BackendConfigError, SettingsError, OSError, ValueError) as exc:
-        print(f"hro-reasoner: cannot start backend {settings.backend!r}: {exc}", file=sys.stderr)
+        print(
+            f"hro-reasoner: cannot start backend {settings.backend_name!r}: {exc}", file=sys.stderr
+        )
         return 2
     if args.host not in LOOPBACK_HOSTS and not settings.api_key:
         log.warning(

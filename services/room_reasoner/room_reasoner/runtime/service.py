@@ -151,7 +151,7 @@ class ReasonerService:
         extra = backend.info() if backend is not None and self.ready else {}
         return {
             "api_version": API_VERSION,
-            "backend": backend.name if backend else self.settings.backend,
+            "backend": backend.name if backend else self.settings.backend_name,
             "model": backend.model_id if backend else (self.settings.model or "(resolving)"),
             "revision": extra.get("revision"),
             "dtype": extra.get("dtype"),

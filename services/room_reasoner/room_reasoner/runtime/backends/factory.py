@@ -25,7 +25,7 @@ def build_backend(settings: Settings) -> ScoringBackend:
     """
     threads = settings.resolved_torch_threads()
     batch = settings.max_batch_sentences
-    if settings.backend == "auto":
+    if settings.backend_name == "auto":
         model = settings.model or REFERENCE_MODEL
         if in_local_hf_cache(model):
             log.info("backend auto: %s found in the local Hugging Face cache", model)
@@ -40,11 +40,11 @@ def build_backend(settings: Settings) -> ScoringBackend:
         return PackagedBackend(
             settings.cache_dir, device=settings.device, max_batch=batch, torch_threads=threads
         )
-    if settings.backend == "packaged":
+    if settings.backend_name == "packaged":
         return PackagedBackend(
             settings.cache_dir, device=settings.device, max_batch=batch, torch_threads=threads
         )
-    if settings.backend == "hf":
+    if settings.backend_name == "hf":
         model = settings.model or REFERENCE_MODEL
         return HFBackend(
             model,
@@ -53,9 +53,9 @@ def build_backend(settings: Settings) -> ScoringBackend:
             local_files_only=not settings.allow_download or in_local_hf_cache(model),
             torch_threads=threads,
         )
-    if settings.backend == "embedding":
+    if settings.backend_name == "embedding":
         return _embedding_backend(settings, threads)
-    if settings.backend == "openai":
+    if settings.backend_name == "openai":
         if not settings.model:
             raise BackendConfigError("backend openai needs --model (the served model name)")
         return OpenAIBackend(
@@ -66,7 +66,7 @@ def build_backend(settings: Settings) -> ScoringBackend:
             retries=settings.openai_retries,
             retry_after_s=settings.retry_after_s,
         )
-    raise BackendConfigError(f"unknown backend {settings.backend!r}")
+    raise BackendConfigError(f"unknown backend {settings.backend_name!r}")
 
 
 def _embedding_backend(settings: Settings, threads: int) -> ScoringBackend:
