@@ -3,7 +3,7 @@
     python scripts/tune_policy.py --houses ../shared/data/houses/procthor-large \
         ../shared/data/houses/procthor-dev/train.jsonl.gz --episodes-per-house 1 \
         --min-geodesic 4 --max-episodes 40 --out runs/tune
-    python scripts/tune_policy.py --room-prior --houses ...   # room prior of houses (README)
+    python scripts/tune_policy.py --room-prior --houses ...   # room prior (docs/EVALUATION.md)
 
 One episode list is generated for the whole search (``OUT/episodes_spec.json``; with
 ``--max-episodes N``, N episodes evenly spaced over the generated list, so that every source
@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from nav_agent.eval.cli import shared_reasoner
+from nav_agent.eval.cli_args import missing_path_message
 from nav_agent.eval.compare import metric_by_episode
 from nav_agent.eval.harness import EPISODES_SPEC, load_source, run_evaluation
 from nav_agent.eval.paired import paired_difference
@@ -108,7 +109,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         p.error("--out is required (except with --room-prior)")
     for path in args.houses:
         if not path.exists():
-            p.error(f"--houses: {path} does not exist")
+            p.error(missing_path_message("--houses", path))
     args.rule_list = [r.strip() for r in args.rules.split(",") if r.strip()]
     bad = [r for r in args.rule_list if r not in RULES]
     if bad or not args.rule_list:

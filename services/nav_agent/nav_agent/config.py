@@ -1,6 +1,6 @@
 """Typed configuration of the navigation agent: every weight, window and threshold it uses.
 
-All defaults are named here and documented in README.md (section "Navigation agent").
+All defaults are named here and documented in docs/AGENT.md.
 `AgentConfig.from_dict` builds a configuration from plain JSON-like data and rejects unknown
 fields or wrong types with a `ConfigError` naming the field.
 """
@@ -59,13 +59,30 @@ class FrontierConfig:
     area_weight: float = 0.4  # alpha of the mixed-criteria score (area, normalised by the max)
     distance_weight: float = 0.6  # beta: nearness = 1 - d / max d (nearer scores higher)
     # n best frontiers by mixed criteria sent to the reasoner: 8, chosen with a = 0.2 on the
-    # tuning set (procthor-large + procthor-dev train, 60 episodes; README "Results"); the
+    # tuning set (procthor-large + procthor-dev train, 60 episodes; docs/EVALUATION.md); the
     # paper's n is 4 (--set frontiers.num_candidates=4).
     num_candidates: int = 8
     window_w_m: float = 3.0  # object window around a frontier: width (map columns) ...
     window_h_m: float = 3.0  # ... and height (map rows), centred on the frontier point
     max_objects_per_frontier: int = 16  # most-mapped categories sent (service keeps 12)
     blacklist_radius_m: float = 0.5  # frontiers near a reached/failed goal are ignored
+
+
+@dataclass(frozen=True)
+class RoomSegmentationConfig:
+    """Rooms on the agent's map (mapping/room_segmentation.py): the free space is eroded step by
+    step; a component whose area falls into [room_min, room_max] is a room's seed, and the
+    seeds are grown back over the free space by a watershed on the distance transform, so
+    doorways and narrow passages separate rooms. Lengths in metres, areas in square metres.
+    The defaults were chosen on the tuning houses (procthor-dev train + procthor-large,
+    docs/results/2026-12-22-room-segmentation/)."""
+
+    free_opening_m: float = 0.15  # free space opened by a disc of this radius (slivers dropped)
+    erosion_step_m: float = 0.05  # erosion radius grows by this each level
+    max_erosion_m: float = 1.0  # deepest erosion; unseeded components left there become seeds
+    room_min_area_m2: float = 1.0  # eroded components smaller than this are no room seed
+    room_max_area_m2: float = 5.0  # ... larger than this are eroded further
+    min_region_area_m2: float = 0.5  # free components without a seed become regions from this
 
 
 @dataclass(frozen=True)
@@ -90,8 +107,8 @@ class PlannerConfig:
     # ... and only by obstacle cells tall enough to hide the target: a cell whose highest
     # mapped point is below min(camera height, the target's highest mapped point) lies under
     # every sight line from the camera to the target's top (a tv over its stand, a plant
-    # beyond a low shelf) and does not block it. False: every obstacle cell blocks (before
-    # issue 11).
+    # beyond a low shelf) and does not block it. False: every obstacle cell blocks (the
+    # earlier rule).
     stop_sight_over_low_obstacles: bool = True
     # A target on furniture (plant on a table, tv on a stand): when the cells within the
     # inflation of it cannot be reached even with min_inflation_m, the approach goal becomes
@@ -118,12 +135,12 @@ class PolicyConfig:
 
     name: PolicyName = "hro"
     # a in eq. 8, a * affinity term + (1 - a) * mixed criteria: 0.2, the best of 0.2 / 0.4 /
-    # 0.6 / 0.8 on the tuning set (README "Results"); the paper's a is 0.6.
+    # 0.6 / 0.8 on the tuning set (docs/EVALUATION.md); the paper's a is 0.6.
     affinity_weight: float = 0.2
     # How the affinity becomes eq. 8's affinity term (nav_agent.scoring): "paper" (S_aff / max,
     # the paper's rule), "prior" (no objects -> the expected affinity of the episode's frontiers
     # with objects) or "ratio" (S_aff relative to it). "prior" was chosen on the tuning set
-    # (procthor-large + procthor-dev train; README "Results: decision rules").
+    # (procthor-large + procthor-dev train; docs/EVALUATION.md, "Held-out results").
     decision_rule: DecisionRule = "prior"
     decision_interval_steps: int = 10  # k: decide again every k steps (or on reaching the goal)
     initial_spin_turns: int = 12  # turn_left x 12 = a full look around before the first decision
@@ -171,6 +188,7 @@ class AgentConfig:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     noise: DetectorNoiseConfig = field(default_factory=DetectorNoiseConfig)
+    rooms: RoomSegmentationConfig = field(default_factory=RoomSegmentationConfig)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -243,6 +261,7 @@ def validate(cfg: AgentConfig) -> None:
             raise ConfigError(f"config.{name}: {msg}")
 
     m, f, p, pol, n = cfg.map, cfg.frontiers, cfg.planner, cfg.policy, cfg.noise
+    validate_rooms(cfg.rooms)
     need(m.cell_size_m > 0, "map.cell_size_m", "must be > 0")
     need(m.map_size_m >= 4 * m.cell_size_m, "map.map_size_m", "too small")
     need(m.pixel_stride >= 1, "map.pixel_stride", "must be >= 1")
@@ -280,3 +299,18 @@ def validate(cfg: AgentConfig) -> None:
     need(
         0 < n.phantom_min_frac <= n.phantom_max_frac <= 1, "noise.phantom_min_frac", "0<min<=max<=1"
     )
+
+
+def validate_rooms(rooms: RoomSegmentationConfig) -> None:
+    """Range checks of the room segmentation; raises ConfigError naming the field."""
+    positive = ("erosion_step_m", "max_erosion_m", "room_min_area_m2", "room_max_area_m2")
+    for name in positive:
+        if not getattr(rooms, name) > 0:
+            raise ConfigError(f"config.rooms.{name}: must be > 0")
+    for name in ("free_opening_m", "min_region_area_m2"):
+        if not getattr(rooms, name) >= 0:
+            raise ConfigError(f"config.rooms.{name}: must be >= 0")
+    if rooms.room_max_area_m2 < rooms.room_min_area_m2:
+        raise ConfigError("config.rooms.room_max_area_m2: must be >= room_min_area_m2")
+    if rooms.max_erosion_m < rooms.erosion_step_m:
+        raise ConfigError("config.rooms.max_erosion_m: must be >= erosion_step_m")

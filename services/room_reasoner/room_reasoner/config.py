@@ -18,7 +18,8 @@ SCORING_MODES: tuple[str, ...] = get_args(ScoringMode)
 
 # Default scoring mode: object_nb, per-object LM scores combined by naive Bayes with one fitted
 # temperature (equations.object_nb_score). Chosen by the room-classifier study
-# (bench/eval_room_classifiers.py, docs/results/room_classifiers) on its tuning rooms only
+# (bench/eval_room_classifiers.py, docs/results/2026-12-16-room-classifier-study) on its
+# tuning rooms only
 # (procthor-large train + procthor-dev train, mean top-1 over 4 set views) among candidates
 # with <= 8 fitted numbers and a request time <= 1.25x the old default's; the old default
 # `calibrated` (chosen on navigation results) stays selectable. The paper's setting is
@@ -28,10 +29,20 @@ DEFAULT_SCORING: ScoringMode = "object_nb"
 EMBEDDING_SCORING_MODES: tuple[str, ...] = ("object_nb",)
 # Modes that read each room's first token from the next-token distribution after one pass
 # over the prefix (object_nb_prefix: object_nb's table from "A {o} is usually found in the"
-# alone, README "Scoring"); only the local torch backends can (a remote completions API
+# alone, docs/SERVICE.md); only the local torch backends can (a remote completions API
 # returns prompt log-probabilities of the tokens sent, not a next-token distribution).
 PREFIX_ONLY_SCORING_MODES: tuple[str, ...] = ("object_nb_prefix",)
 PREFIX_ONLY_BACKENDS: tuple[str, ...] = ("auto", "hf", "packaged")
+# Default backend: embedding with all-mpnet-base-v2 (offline, packaged), chosen by the
+# real-room study (bench/eval_real_rooms.py, docs/results/2026-12-22-real-room-scoring/) on
+# the real tuning buildings and the ProcTHOR agent tuning views, by the rule written before
+# the run (PROTOCOL.md there): the best mean tuning top-1 among candidates that recall each of
+# the 7 rooms at >= 0.40 on real tuning rooms. "auto" picks a causal LM (GPT-2 when cached,
+# else the packaged SmolLM2), the paper's kind of model.
+DEFAULT_BACKEND: BackendName = "embedding"
+# The packaged sentence-embedding model of backend embedding when --model names none
+# (runtime.backends.packaged_embeddings.MODEL_NAMES).
+DEFAULT_EMBEDDING_MODEL = "all-mpnet-base-v2"
 # The reference model of the paper; used by backend "auto" when it is in the local HF cache.
 REFERENCE_MODEL = "gpt2"
 # Seven room types of the paper (candidate set R).
@@ -57,7 +68,7 @@ DEFAULT_BATCH_WINDOW_MS = 2.0
 DEFAULT_MAX_QUEUE = 64
 # Queue-wait deadline (milliseconds): a scoring job not expected to start within it is refused
 # with 429 + Retry-After, one still waiting at it is answered 503 unscored. Chosen from the
-# load test (README "Limits, caching, batching"): a cold 4-frontier request takes ~0.5-1 s
+# load test (docs/SERVICE.md, "Limits"): a cold 4-frontier request takes ~0.5-1 s
 # of forward pass on the shared 2-core CPU, so 2 s admits a queue of about 2-4 such requests
 # and keeps an admitted request's answer within ~2 s plus its own batch.
 DEFAULT_MAX_QUEUE_WAIT_MS = 2000.0
@@ -89,7 +100,9 @@ class SettingsError(ValueError):
 
 @dataclass(frozen=True)
 class Settings:
-    backend: BackendName = "auto"
+    # None: DEFAULT_BACKEND for the object_nb mode, "auto" (a causal LM) for the LM-only modes
+    # (`backend_name`), so `--scoring calibrated` alone still gets a model that can score it.
+    backend: BackendName | None = None
     # hf: model id or local folder (default gpt2); openai: served model name; packaged: unused.
     model: str | None = None
     scoring: ScoringMode = DEFAULT_SCORING
@@ -124,23 +137,33 @@ class Settings:
     # by backend, model, revision and template), so each object is scored once per model.
     score_tables: bool = True
 
+    @property
+    def backend_name(self) -> BackendName:
+        """The backend that serves: the one set, else the default for the scoring mode."""
+        if self.backend is not None:
+            return self.backend
+        return DEFAULT_BACKEND if self.scoring in EMBEDDING_SCORING_MODES else "auto"
+
     def __post_init__(self) -> None:
-        if self.backend not in BACKENDS:
+        if self.backend is not None and self.backend not in BACKENDS:
             raise SettingsError(f"backend must be one of {list(BACKENDS)}, got {self.backend!r}")
         if self.scoring not in SCORING_MODES:
             raise SettingsError(
                 f"scoring must be one of {list(SCORING_MODES)}, got {self.scoring!r}"
             )
-        if self.backend == "embedding" and self.scoring not in EMBEDDING_SCORING_MODES:
+        if self.backend_name == "embedding" and self.scoring not in EMBEDDING_SCORING_MODES:
             raise SettingsError(
                 f"backend embedding supports scoring {list(EMBEDDING_SCORING_MODES)} only "
                 f"(no token log-likelihoods), got {self.scoring!r}"
             )
-        if self.scoring in PREFIX_ONLY_SCORING_MODES and self.backend not in PREFIX_ONLY_BACKENDS:
+        if (
+            self.scoring in PREFIX_ONLY_SCORING_MODES
+            and self.backend_name not in PREFIX_ONLY_BACKENDS
+        ):
             raise SettingsError(
                 f"scoring {self.scoring!r} (prefix-only: one pass over each prompt's prefix, "
                 f"the rooms' first tokens read from its next-token distribution) needs a local "
-                f"torch backend {list(PREFIX_ONLY_BACKENDS)}, got backend {self.backend!r}; "
+                f"torch backend {list(PREFIX_ONLY_BACKENDS)}, got backend {self.backend_name!r}; "
                 "use scoring object_nb there"
             )
         for name in ("cache_size", "max_batch_sentences", "max_queue"):

@@ -78,9 +78,9 @@ def test_object_nb_is_the_scaled_sum_of_per_object_log_softmaxes() -> None:
         object_nb_score([], 2.5)
 
 
-def test_embedding_score_is_the_scaled_mean_cosine() -> None:
+def test_embedding_score_is_the_scaled_sum_of_cosines() -> None:
     cosines = [[0.2, 0.5], [0.4, -0.1]]
-    assert embedding_object_score(cosines, 3.0) == pytest.approx([0.9, 0.6], abs=1e-12)
+    assert embedding_object_score(cosines, 3.0) == pytest.approx([1.8, 1.2], abs=1e-12)
     with pytest.raises(ValueError, match="at least one object"):
         embedding_object_score([], 3.0)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+from typing import Any
 
 from room_reasoner.config import BACKENDS, SCORING_MODES, Settings, SettingsError
 from room_reasoner.errors import BackendConfigError, BackendUnavailable
@@ -12,6 +13,12 @@ from room_reasoner.errors import BackendConfigError, BackendUnavailable
 # Defaults of `serve`: loopback only unless the user asks for another interface.
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8000
+# The worked example that ends `--help` (the docs tests parse its command line).
+EXAMPLE = """example: serve the packaged offline LM here, then ask it about two frontiers:
+  hro-reasoner serve --backend packaged --port 8000
+  curl -s http://127.0.0.1:8000/room-distribution -H 'Content-Type: application/json' \\
+    -d '{"frontiers": [{"objects": ["bed", "lamp"]}, {"objects": []}]}'
+  (the interactive API page is http://127.0.0.1:8000/docs)"""
 # Bind addresses only this machine can reach (no warning about a missing API key).
 LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "::1"})
 
@@ -19,14 +26,26 @@ log = logging.getLogger("room_reasoner")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="hro-reasoner", description="HRO room reasoner")
+    raw = argparse.RawDescriptionHelpFormatter
+    parser = argparse.ArgumentParser(
+        prog="hro-reasoner", description="HRO room reasoner", epilog=EXAMPLE, formatter_class=raw
+    )
     sub = parser.add_subparsers(dest="command")
-    serve = sub.add_parser("serve", help="run the HTTP service")
+    serve = sub.add_parser(
+        "serve", help="run the HTTP service", epilog=EXAMPLE, formatter_class=raw
+    )
     serve.add_argument("--host", default=DEFAULT_HOST, help=f"bind address ({DEFAULT_HOST})")
     serve.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port ({DEFAULT_PORT})")
-    serve.add_argument("--backend", choices=BACKENDS, help="auto (default), hf, packaged, openai")
     serve.add_argument(
-        "--model", help="hf: model id or folder (default gpt2); openai: served model name"
+        "--backend",
+        choices=BACKENDS,
+        help="embedding (default: all-mpnet-base-v2), auto (GPT-2 if cached, else packaged), hf, "
+        "packaged (SmolLM2-135M), openai (vLLM)",
+    )
+    serve.add_argument(
+        "--model",
+        help="hf: model id or folder (default gpt2); openai: served model name; embedding: "
+        "all-mpnet-base-v2 (default), all-MiniLM-L6-v2 or a local folder",
     )
     serve.add_argument("--scoring", choices=SCORING_MODES, help="scoring mode")
     serve.add_argument("--openai-base-url", help="openai backend: engine URL (vLLM)")
@@ -79,8 +98,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hro-reasoner: {exc}", file=sys.stderr)
         return 2
 
-    import uvicorn
-
     from room_reasoner.http.app import create_app
     from room_reasoner.runtime.service import ReasonerService
 
@@ -94,7 +111,9 @@ def main(argv: list[str] | None = None) -> int:
         service = ReasonerService(settings)
         service.start(background=True)
     except (BackendConfigError, SettingsError, OSError, ValueError) as exc:
-        print(f"hro-reasoner: cannot start backend {settings.backend!r}: {exc}", file=sys.stderr)
+        print(
+            f"hro-reasoner: cannot start backend {settings.backend_name!r}: {exc}", file=sys.stderr
+        )
         return 2
     if args.host not in LOOPBACK_HOSTS and not settings.api_key:
         log.warning(
@@ -112,5 +131,20 @@ def main(argv: list[str] | None = None) -> int:
         args.port,
     )
     app = create_app(settings, service=service)
-    uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level)
+    _serve(app, args.host, args.port, args.log_level)
     return 0
+
+
+def _serve(app: Any, host: str, port: int, log_level: str) -> None:
+    """Run uvicorn and log the URL of the interactive API page once the server listens."""
+    import uvicorn
+
+    url = f"http://{host}:{port}"
+
+    class AnnouncingServer(uvicorn.Server):
+        async def startup(self, sockets: list[Any] | None = None) -> None:
+            await super().startup(sockets=sockets)
+            if self.started:
+                log.info("ready on %s; API docs: %s/docs", url, url)
+
+    AnnouncingServer(uvicorn.Config(app, host=host, port=port, log_level=log_level)).run()
