@@ -57,6 +57,8 @@ from room_reasoner.config import (
     SCORING_MODES,
     Settings,
 )
+from room_reasoner.domain.calibration import LM_OBJECT_NB
+from room_reasoner.domain.labels import MAX_PROMPT_OBJECTS
 from room_reasoner.inprocess import InProcessReasoner
 
 REPO = Path(__file__).resolve().parents[1]
@@ -119,10 +121,11 @@ MODE_SCORE_FACTOR = {
     "room_mean": lambda n: 1.0,
     "room_loglik": lambda n: float(n),
     "calibrated": lambda n: 2.0 * n,
-    # object_nb: a log-softmax of one object's row moves by <= 2 n tol (the entry and the
-    # normaliser); the rooms' score sums <= 12 of them times OBJECT_NB_SCALE = 0.0686, i.e.
-    # <= 1.65 n tol, so the target query's unscaled row (2 n tol) bounds both.
-    "object_nb": lambda n: 2.0 * n,
+    # object_nb: the target query's unscaled row moves by <= 2 n tol (the entry and the
+    # normaliser); a room row divided by its n tokens moves by <= tol an entry, its
+    # log-softmax by <= 2 tol, and the rooms' score sums <= MAX_PROMPT_OBJECTS of them times
+    # LM_OBJECT_NB.scale (the fitted offsets are exact): 2 * 12 * 1.4711 = 35.3 tol.
+    "object_nb": lambda n: max(2.0 * n, 2.0 * MAX_PROMPT_OBJECTS * LM_OBJECT_NB.scale),
 }
 
 # ---------------------------------------------------------------------------- fixed cases

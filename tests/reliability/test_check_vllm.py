@@ -202,7 +202,10 @@ def test_tolerance_per_mode() -> None:
     assert cv.prob_tolerance("room_mean", n) == pytest.approx(tol / 2)
     assert cv.prob_tolerance("room_loglik", n) == pytest.approx(n * tol / 2)
     assert cv.prob_tolerance("calibrated", n) == pytest.approx(n * tol)
-    assert cv.prob_tolerance("object_nb", n) == pytest.approx(n * tol)
+    # object_nb: the per-token room rows summed over at most 12 objects at the fitted scale
+    # bound it (2 * 12 * a tol), above the target row's 2 n tol for n = 4
+    assert cv.prob_tolerance("object_nb", n) == pytest.approx(12 * cv.LM_OBJECT_NB.scale * tol)
+    assert cv.prob_tolerance("object_nb", 40) == pytest.approx(40 * tol)
     assert set(cv.MODE_SCORE_FACTOR) == set(cv.OPENAI_SCORING_MODES)
     assert (
         "object_nb_prefix" in cv.SCORING_MODES and "object_nb_prefix" not in cv.OPENAI_SCORING_MODES
