@@ -35,15 +35,17 @@ def test_debiased_row_divides_out_the_content_free_row() -> None:
 
 
 def test_per_token_row_divides_by_the_token_count() -> None:
-    got = equations.per_token_row([-6.0, -4.0, -3.0], [3, 1, 0])
-    assert np.allclose(got, lsm([-2.0, -4.0, -3.0]))  # a count of 0 counts as 1
+    got = equations.per_token_row([-7.0, -4.0, -3.0], [2, 1, 0])
+    assert np.allclose(got, lsm([-3.5, -4.0, -3.0]))  # a count of 0 counts as 1
 
 
 def test_phrasing_ensemble_is_the_mean_probability_of_the_phrasings() -> None:
     rows = [[-1.0, -3.0], [-2.0]]
-    free = [[0.0, 0.0], [-1.0]]
-    want = lsm([math.log((math.exp(-1) + math.exp(-3)) / 2), -1.0])
+    free = [[0.0, 0.0], [0.0]]
+    want = lsm([math.log((math.exp(-1) + math.exp(-3)) / 2), -2.0])
     assert np.allclose(equations.phrasing_ensemble_row(rows, free), want)
+    with pytest.raises(ValueError):
+        equations.phrasing_ensemble_row(rows, free[:1])
 
 
 def test_template_ensemble_is_the_renormalised_mean() -> None:
@@ -54,10 +56,14 @@ def test_template_ensemble_is_the_renormalised_mean() -> None:
 
 def test_room_offsets_and_product_of_experts() -> None:
     assert equations.with_room_offsets([1.0, 2.0], [0.5, -1.0]) == [1.5, 1.0]
-    got = equations.product_of_experts([[1.0, 0.0], [0.0, 2.0]], [2.0, 0.5])
-    assert np.allclose(got, [2.0, 1.0])
+    with pytest.raises(ValueError):
+        equations.with_room_offsets([1.0, 2.0], [0.5])
+    got = equations.product_of_experts([[1.0, 0.0, 3.0], [0.0, 2.0, 1.0]], [2.0, 0.5])
+    assert np.allclose(got, [2.0, 1.0, 6.5])
     with pytest.raises(ValueError, match="2 experts but 1 weights"):
         equations.product_of_experts([[1.0], [2.0]], [1.0])
+    with pytest.raises(ValueError, match="2 experts but 3 weights"):
+        equations.product_of_experts([[1.0, 0.0], [2.0, 0.0]], [1.0, 1.0, 1.0])
 
 
 def test_offsets_cover_the_default_rooms_and_give_other_labels_zero() -> None:
