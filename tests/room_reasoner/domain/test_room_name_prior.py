@@ -41,8 +41,8 @@ def test_per_token_row_divides_by_the_token_count() -> None:
 
 def test_phrasing_ensemble_is_the_mean_probability_of_the_phrasings() -> None:
     rows = [[-1.0, -3.0], [-2.0]]
-    free = [[0.0, 0.0], [0.0]]
-    want = lsm([math.log((math.exp(-1) + math.exp(-3)) / 2), -2.0])
+    free = [[0.5, -0.5], [0.0]]
+    want = lsm([math.log((math.exp(-1.5) + math.exp(-2.5)) / 2), -2.0])
     assert np.allclose(equations.phrasing_ensemble_row(rows, free), want)
     with pytest.raises(ValueError):
         equations.phrasing_ensemble_row(rows, free[:1])
