@@ -1,7 +1,7 @@
 """One example request and 200 response per operation of the spec. The responses are what
-the default service (embedding backend, all-mpnet-base-v2, scoring object_nb) answered to the requests on
-2026-12-22 (numbers rounded to 4 decimals); test_openapi_examples checks each request is
-accepted and each response matches its schema."""
+the default service (embedding backend, all-mpnet-base-v2, scoring object_nb) answered to the
+requests on 2026-12-22 (numbers rounded to 4 decimals); test_openapi_examples checks each
+request is accepted and each response matches its schema."""
 
 from __future__ import annotations
 
