@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from room_reasoner.config import DEFAULT_EMBEDDING_MODEL
 from room_reasoner.domain import equations
 from room_reasoner.domain.calibration import EMBEDDING, RoomCalibration
 from room_reasoner.domain.classifier import Query, ServedBy, Subject
@@ -24,8 +25,6 @@ from room_reasoner.runtime.backends.embedding import EmbeddingBackend
 MODE = "object_nb"
 # The text embedded for an object o.
 OBJECT_TEXT = "a {o}"
-# The numbers of a local model folder (not one of the packaged models).
-FALLBACK_CALIBRATION_MODEL = "all-mpnet-base-v2"
 # Label texts whose cosines are averaged (docs/results/2026-12-16-room-classifier-study:
 # "room-text ensemble").
 LABEL_TEXTS: tuple[str, ...] = (
@@ -43,7 +42,8 @@ class EmbeddingClassifier:
     def __init__(self, backend: EmbeddingBackend) -> None:
         self.backend = backend
         self.calibration: RoomCalibration = EMBEDDING.get(
-            backend.model_id, EMBEDDING[FALLBACK_CALIBRATION_MODEL]
+            backend.model_id,
+            EMBEDDING[DEFAULT_EMBEDDING_MODEL],  # a local folder: the default's
         )
 
     @property

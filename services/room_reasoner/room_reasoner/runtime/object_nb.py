@@ -14,8 +14,8 @@ Per query, from the rows of a subject's distinct objects:
   (equations.per_token_row: the LM's prior against two-token names divided out), then
   equations.object_nb_score with the scale of domain.calibration.LM_OBJECT_NB, plus its
   fitted per-room offsets (equations.with_room_offsets; fitted on real homes). The token
-  counts come from the content-free prompt of each label ("A thing is usually found in the
-  {r}."), scored once per label;
+  counts are kept as rows are scored (for a table read from disk: from each label's
+  content-free prompt, "A thing is usually found in the {r}.", scored once per label);
 - "object": equations.object_nb_score (sum of per-object log-softmaxes, scaled by
   OBJECT_NB_SCALE; untuned for goals);
 - "target": the target's own row (log-softmax, no scale): P(r | g) for eq. 6's LM fallback.
@@ -200,9 +200,10 @@ class ObjectNBClassifier:
                 self._label_tokens.put(lab, s.cont_tokens)
         return [self._label_tokens.get(lab) or 1 for lab in labels]
 
-    def _room_score(self, rows: list[list[float]], labels: Sequence[str]) -> list[float]:
+    def _room_score(
+        self, rows: list[list[float]], labels: Sequence[str], tokens: Sequence[int]
+    ) -> list[float]:
         """object_nb's room score over per-token rows plus the fitted room offsets."""
-        tokens = self.label_tokens(labels)
         per_token = [equations.per_token_row(row, tokens) for row in rows]
         score = equations.object_nb_score(per_token, LM_OBJECT_NB.scale)
         return equations.with_room_offsets(score, LM_OBJECT_NB.offsets_for(labels))
@@ -212,6 +213,8 @@ class ObjectNBClassifier:
     ) -> list[list[float]]:
         objects = list(dict.fromkeys(o for subject in subjects for o in subject))
         rows = dict(zip(objects, self.object_rows(query, objects, labels), strict=True))
+        per_token_room = query == "room" and not self.prefix_only
+        tokens = self.label_tokens(labels) if per_token_room else []
         out = []
         for subject in subjects:
             distinct = list(dict.fromkeys(subject))
@@ -219,8 +222,8 @@ class ObjectNBClassifier:
                 out.append(equations.log_softmax(rows[distinct[0]]))
             elif self.prefix_only:
                 out.append(equations.object_nb_prefix_score([rows[o] for o in distinct]))
-            elif query == "room":
-                out.append(self._room_score([rows[o] for o in distinct], labels))
+            elif per_token_room:
+                out.append(self._room_score([rows[o] for o in distinct], labels, tokens))
             else:
                 out.append(equations.object_nb_score([rows[o] for o in distinct]))
         return out
