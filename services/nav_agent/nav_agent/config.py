@@ -13,7 +13,17 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any, Literal, get_args, get_origin
 
-PolicyName = Literal["hro", "object", "rt", "nearest", "random", "oracle-room", "oracle-objects"]
+PolicyName = Literal[
+    "hro",
+    "object",
+    "rt",
+    "nearest",
+    "random",
+    "oracle-room",
+    "oracle-objects",
+    "hro-rooms",
+    "oracle-beyond",
+]
 POLICY_NAMES: tuple[str, ...] = get_args(PolicyName)
 # Decision rules of nav_agent.scoring (the formulas are there).
 DecisionRule = Literal["paper", "prior", "ratio"]
@@ -145,6 +155,16 @@ class PolicyConfig:
     decision_interval_steps: int = 10  # k: decide again every k steps (or on reaching the goal)
     initial_spin_turns: int = 12  # turn_left x 12 = a full look around before the first decision
     seed: int = 0  # seed of the random policy
+    # Policies hro-rooms and oracle-beyond (nav_agent.room_beyond, nav_agent.beyond_policy):
+    # when the candidates' values (the expected M(target) of the room beyond each frontier)
+    # spread (max - min) less than this, the decision keeps the nearest (mixed-criteria)
+    # ordering instead of amplifying noise. Chosen on the tuning set (docs/EVALUATION.md).
+    beyond_spread_threshold: float = 0.05
+    # A room type already found and fully explored without the target keeps this share of its
+    # value (a region with objects whose boundary touches unexplored space on at most
+    # beyond_explored_share of its cells counts as fully explored). Set by hand, not tuned.
+    beyond_explored_discount: float = 0.5
+    beyond_explored_share: float = 0.05
 
 
 @dataclass(frozen=True)
@@ -288,6 +308,8 @@ def validate(cfg: AgentConfig) -> None:
     need(pol.decision_interval_steps >= 1, "policy.decision_interval_steps", "must be >= 1")
     need(pol.initial_spin_turns >= 0, "policy.initial_spin_turns", "must be >= 0")
     need(pol.name in POLICY_NAMES, "policy.name", f"must be one of {list(POLICY_NAMES)}")
+    for name in ("beyond_spread_threshold", "beyond_explored_discount", "beyond_explored_share"):
+        need(0.0 <= getattr(pol, name) <= 1.0, f"policy.{name}", "must be in [0, 1]")
     need(
         pol.decision_rule in DECISION_RULES,
         "policy.decision_rule",

@@ -126,6 +126,18 @@ class RoomDistributionClient(Protocol):
         ...
 
 
+class RoomAdjacencyClient(Protocol):
+    """The reasoner's POST /room-adjacency (contract 3), over HTTP or in-process: body
+    `{"from_rooms": [...], "rooms": [...] optional, "seen_rooms": [...] optional}`, answer
+    `{"rooms": [...], "distributions": [[...] one per from_rooms entry], "model", "scoring"}`:
+    P(room on the other side of a door or opening | from room); failures raise
+    `ReasonerError`."""
+
+    def room_adjacency(self, body: dict[str, Any]) -> dict[str, Any]:
+        """POST /room-adjacency."""
+        ...
+
+
 def goal_index(obs: Observation) -> int:
     """The episode's target index from `obs["objectgoal"]` (0..5 Habitat's goals; 6 and up
     only from the embedded simulator, see the module docstring)."""

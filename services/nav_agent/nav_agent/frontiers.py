@@ -42,6 +42,12 @@ class Frontier:
     affinity: float | None = None  # raw reasoner affinity (rt: 1/0 room match)
     score: float = 0.0
     position_m: tuple[float, float] | None = None  # the point in start-frame metres (fwd, left)
+    # set by the agent for hro-rooms / oracle-beyond (nav_agent.room_beyond): the region the
+    # frontier borders (0: none), its same-room / new-room call, and the points of the area
+    # beyond it (1-2 m past the point, start-frame metres; None: no outward direction)
+    region: int = 0
+    opening: str | None = None
+    beyond_m: list[tuple[float, float]] | None = None
 
     def shifted(self, dr: int, dc: int) -> Frontier:
         return Frontier(
@@ -54,6 +60,9 @@ class Frontier:
             affinity=self.affinity,
             score=self.score,
             position_m=self.position_m,
+            region=self.region,
+            opening=self.opening,
+            beyond_m=None if self.beyond_m is None else list(self.beyond_m),
         )
 
 

@@ -21,6 +21,14 @@ except `random`, which draws uniformly among all reachable frontiers (seeded).
   inside the window stand in), so it knows what the objects tell, perfectly, and nothing of
   the unseen space; asked, like `hro`, only when a candidate has objects.
 
+- `hro-rooms`: the affinity of a frontier is the expected M(target) of the room beyond it
+  (`nav_agent.beyond_policy`: the room graph of the map, the regions classified through
+  /room-distribution, the same-room / new-room call and /room-adjacency for a doorway),
+  mixed with S_MC by eq. 8 under the configured rule; when the candidates' values spread
+  (max - min) less than `PolicyConfig.beyond_spread_threshold`, the nearest ordering is kept.
+- `oracle-beyond`: the same with the true room type of the area 1-2 m past each frontier
+  (the harness's oracle, `nav_agent.eval.oracle_beyond`).
+
 `object` uses rule `paper` whatever the configuration (the L3MVN-style baseline as published);
 `hro`, `oracle-room` and `oracle-objects` use the configured rule.
 
@@ -37,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from nav_agent.beyond_policy import ROOM_POLICIES, BeyondScorer, RoomContext
 from nav_agent.config import FrontierConfig, PolicyConfig
 from nav_agent.contracts import ReasonerClient
 from nav_agent.frontiers import Frontier
@@ -48,10 +57,12 @@ from nav_agent.reasoner_client import (
 from nav_agent.scoring import affinity_term, expected_affinity, mix_scores, mixed_criteria
 
 ORACLE_POLICY = "oracle-room"
-ORACLE_POLICIES = (ORACLE_POLICY, "oracle-objects")  # answered from the scene, never an LM
-SERVICE_POLICIES = ("hro", "object", "rt")  # the policies that ask the room reasoner service
+# answered from the scene, never an LM
+ORACLE_POLICIES = (ORACLE_POLICY, "oracle-objects", "oracle-beyond")
+# the policies that ask the room reasoner service
+SERVICE_POLICIES = ("hro", "object", "rt", "hro-rooms")
 LM_POLICIES = (*SERVICE_POLICIES, *ORACLE_POLICIES)  # the policies with a reasoner client
-RULE_POLICIES = ("hro", *ORACLE_POLICIES)  # the policies that use PolicyConfig.decision_rule
+RULE_POLICIES = ("hro", "hro-rooms", *ORACLE_POLICIES)  # those that use decision_rule
 
 
 @dataclass
@@ -96,14 +107,20 @@ class FrontierSelector:
         self.calls = 0
         self.failures = 0
         self.seen_affinities: list[float] = []  # S_aff of the episode's frontiers with objects
+        self.beyond = BeyondScorer(policy, client) if policy.name in ROOM_POLICIES else None
 
     def reset(self, seed: int | None = None) -> None:
         self.rng = np.random.default_rng(self.policy.seed if seed is None else seed)
         self.calls = 0
         self.failures = 0
         self.seen_affinities = []
+        if self.beyond is not None:
+            self.beyond.reset()
 
-    def choose(self, frontiers: list[Frontier], target: str) -> Decision:
+    def choose(
+        self, frontiers: list[Frontier], target: str, rooms: RoomContext | None = None
+    ) -> Decision:
+        """The decision; `rooms` (the room graph) is needed by hro-rooms only."""
         name = self.policy.name
         reachable = [f for f in frontiers if np.isfinite(f.distance_m)]
         if not reachable:
@@ -123,6 +140,8 @@ class FrontierSelector:
         decision = Decision(policy=name, candidates=cands, chosen=0)
         if name == "nearest":
             return decision
+        if name in ROOM_POLICIES:
+            return self._choose_beyond(decision, target, rooms or RoomContext(None, (0, 0)))
         if name not in LM_POLICIES:
             raise ValueError(f"unknown policy {name!r}")
         oracle = name == "oracle-room"
@@ -153,6 +172,42 @@ class FrontierSelector:
             f.score = float(s)
         decision.target_rooms = list(response.get("target_rooms") or [])
         decision.chosen = int(np.argmax(scores))  # ties: the better mixed-criteria frontier
+        return decision
+
+    def _choose_beyond(self, decision: Decision, target: str, rooms: RoomContext) -> Decision:
+        """hro-rooms / oracle-beyond: eq. 8 over the values of the room beyond each candidate,
+        or the nearest ordering when the values barely differ."""
+        cands = decision.candidates
+        if self.client is None or self.beyond is None:
+            decision.degraded = True
+            decision.error = "no reasoner client configured"
+            return decision
+        decision.reasoner_called = True
+        self.calls += 1
+        try:
+            scored = self.beyond.score(cands, target, rooms)
+        except ReasonerError as exc:
+            self.failures += 1
+            decision.degraded = True
+            decision.error = str(exc)
+            return decision
+        if scored is None:  # no room graph yet: nothing to tell the frontiers apart
+            return decision
+        decision.target_rooms = scored.target_rooms
+        for f, v in zip(cands, scored.values, strict=True):
+            f.affinity = float(v)
+        self.seen_affinities.extend(
+            v for v, e in zip(scored.values, scored.evidence, strict=True) if e
+        )
+        if max(scored.values) - min(scored.values) < self.policy.beyond_spread_threshold:
+            return decision  # the nearest ordering: the values would only amplify noise
+        prior = expected_affinity(self.seen_affinities)
+        rule = self.policy.decision_rule if prior > 0 else "paper"
+        term = affinity_term(rule, scored.values, scored.evidence, prior)
+        scores = mix_scores(term, [f.mc_score for f in cands], self.policy.affinity_weight)
+        for f, s in zip(cands, scores, strict=True):
+            f.score = float(s)
+        decision.chosen = int(np.argmax(scores))
         return decision
 
     def _body(self, cands: list[Frontier], target: str) -> dict[str, Any]:

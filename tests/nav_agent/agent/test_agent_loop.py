@@ -47,7 +47,7 @@ def test_finds_the_target_in_the_other_room_and_stops_near_it():
     assert s["reasoner_calls"] == 0 and s["decisions"] >= 1
     r, c = agent.pose_cell
     assert agent.semantic_map.explored[r, c]
-    assert set(agent.timings) == {"mapping", "frontiers", "reasoner", "planning"}
+    assert set(agent.timings) == {"mapping", "frontiers", "rooms", "reasoner", "planning"}
 
 
 class FlakyReasoner:

@@ -62,7 +62,7 @@ def args(*argv: str) -> argparse.Namespace:
     return compare_parser().parse_args([*argv, "--out", "/tmp/unused-r10-compare"])
 
 
-@pytest.mark.parametrize("policy", ["oracle-room", "oracle-objects"])
+@pytest.mark.parametrize("policy", ["oracle-room", "oracle-objects", "oracle-beyond"])
 def test_oracle_room_on_gibson_is_a_usage_error(tmp_path, policy):
     maps = tmp_path / "m.pbz2"
     maps.write_bytes(b"")
@@ -126,7 +126,7 @@ def test_several_house_sources_are_named_apart(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("policy", ["oracle-room", "oracle-objects"])
+@pytest.mark.parametrize("policy", ["oracle-room", "oracle-objects", "oracle-beyond"])
 def test_oracle_room_runs_through_the_harness(tmp_path, policy):
     from nav_agent.eval.harness import run_evaluation
     from nav_agent.eval.results_file import read_records

@@ -1,6 +1,11 @@
 """One frontier decision: the frontiers of the planning crop, minus the blacklisted ones,
 with their FMM path distances (keeping the reachable), the objects around each, ranked by the
-frontier-selection policy (which asks the reasoner for the LM policies)."""
+frontier-selection policy (which asks the reasoner for the LM policies).
+
+For `oracle-beyond` each reachable frontier also gets the points of the area beyond it
+(`nav_agent.room_beyond.beyond_cells`, in start-frame metres); for `hro-rooms` the map's room
+graph is built (`map_room_graph`) and each frontier gets the region it borders and its
+same-room / new-room call (`frontier_rooms`)."""
 
 from __future__ import annotations
 
@@ -10,11 +15,15 @@ import numpy as np
 
 from nav_agent.agent.frontier_memory import FrontierMemory
 from nav_agent.agent.timings import StepTimings
-from nav_agent.config import FrontierConfig
-from nav_agent.frontiers import extract_frontiers, window_objects
+from nav_agent.beyond_policy import ROOM_POLICIES, RoomContext
+from nav_agent.config import FrontierConfig, RoomSegmentationConfig
+from nav_agent.frontiers import Frontier, extract_frontiers, window_objects
 from nav_agent.mapping import SemanticMap
+from nav_agent.mapping.frontier_rooms import frontier_rooms
+from nav_agent.mapping.room_graph import map_room_graph
 from nav_agent.planning.goal_planner import GoalPlanner
 from nav_agent.policies import Decision, FrontierSelector
+from nav_agent.room_beyond import beyond_cells
 
 
 class FrontierDecider:
@@ -26,6 +35,7 @@ class FrontierDecider:
         selector: FrontierSelector,
         config: FrontierConfig,
         category_names: Sequence[str],
+        rooms: RoomSegmentationConfig | None = None,
     ) -> None:
         self.map = semantic_map
         self.planner = planner
@@ -33,6 +43,7 @@ class FrontierDecider:
         self.selector = selector
         self.config = config
         self.category_names = category_names
+        self.rooms = rooms or RoomSegmentationConfig()
 
     def decide(self, agent: tuple[int, int], target: str, timings: StepTimings) -> Decision:
         m = self.map
@@ -53,5 +64,32 @@ class FrontierDecider:
                 )
                 fwd, left = m.to_metres(np.array(f.point[0]), np.array(f.point[1]))
                 f.position_m = (float(fwd), float(left))
+        context = None
+        if self.selector.policy.name in ROOM_POLICIES:
+            with timings.part("rooms"):
+                context = self.room_context(reachable, agent)
         with timings.part("reasoner"):
-            return self.selector.choose(reachable, target)
+            return self.selector.choose(reachable, target, context)
+
+    def room_context(self, frontiers: list[Frontier], agent: tuple[int, int]) -> RoomContext:
+        """oracle-beyond: each frontier's beyond points; hro-rooms: the room graph and calls."""
+        m = self.map
+        res = m.config.cell_size_m
+        if self.selector.policy.name == "oracle-beyond":
+            explored = m.explored_mask((0, m.cells, 0, m.cells))
+            for f in frontiers:
+                cells = beyond_cells(explored, f.point, res)
+                if cells is not None:
+                    fwd, left = m.to_metres(cells[:, 0], cells[:, 1])
+                    f.beyond_m = [(float(a), float(b)) for a, b in zip(fwd, left, strict=True)]
+            return RoomContext(None, agent)
+        graph = map_room_graph(m, self.rooms, self.category_names)
+        if graph is None:
+            return RoomContext(None, agent)
+        h, w = graph.labels.shape
+        r0, c0 = graph.origin
+        walls = m.obstacle_mask((r0, r0 + h, c0, c0 + w), with_blocked=True)
+        calls = frontier_rooms(graph, walls, [f.cells for f in frontiers], res)
+        for f, call in zip(frontiers, calls, strict=True):
+            f.region, f.opening = call.region, call.opening
+        return RoomContext(graph, agent)

@@ -33,7 +33,7 @@ State the evaluation harness and the video may read after each `act` (read-only)
   `planner.stuck_after_collisions` consecutive or `planner.max_collisions_per_goal`
   collisions), `stuck_events`, `collisions`, `stop_reason` ("target" or "no_frontiers" once
   the agent has chosen STOP), `timings` (seconds of the last step per component: mapping,
-  frontiers, reasoner, planning).
+  frontiers, rooms (the room graph of hro-rooms), reasoner, planning).
 - `summary()`: the above scalars as a JSON-ready dict.
 
 The agent stops (action 0) only when a mapped target cell is within
@@ -110,6 +110,7 @@ class HROAgent(AgentView):
             self.selector,
             cfg.frontiers,
             self.categories.names,
+            cfg.rooms,
         )
         self.target_id = None
         self.target_name = None

@@ -6,7 +6,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-PARTS = ("mapping", "frontiers", "reasoner", "planning")
+PARTS = ("mapping", "frontiers", "rooms", "reasoner", "planning")
 
 
 class StepTimings(dict[str, float]):

@@ -15,7 +15,7 @@ from nav_agent.eval.run_spec import (
     DEFAULT_RESOLUTION,
 )
 from nav_agent.eval.targets import DEFAULT_EPISODES_PER_TARGET, TargetError, parse_targets
-from nav_agent.policies import ORACLE_POLICIES, RULE_POLICIES
+from nav_agent.policies import ORACLE_POLICIES, RULE_POLICIES, SERVICE_POLICIES
 
 POLICIES = POLICY_NAMES  # config.PolicyName
 DEFAULT_COMPARE_POLICIES = ("hro", "object", "rt", "nearest", "random")  # run anywhere
@@ -268,7 +268,7 @@ def validate(args: argparse.Namespace) -> None:
             "--reasoner-url with `hro-reasoner serve --no-knowledge-base` instead"
         )
     parse_overrides(args.set)
-    lm_policies = {"hro", "object", "rt"}
+    lm_policies = set(SERVICE_POLICIES)
     wanted = {getattr(args, "policy", None), *str(getattr(args, "policies", "")).split(",")}
     oracles = sorted(str(p) for p in wanted & set(ORACLE_POLICIES))
     if oracles and has_gibson:

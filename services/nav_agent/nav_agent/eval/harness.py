@@ -24,6 +24,7 @@ from nav_agent.contracts import Environment, ReasonerClient
 from nav_agent.eval.episode_loop import run_episode
 from nav_agent.eval.executors import Executor, ProcessExecutor, SerialExecutor
 from nav_agent.eval.oracle import ORACLE_INFO, OracleRoomReasoner, OracleUnavailable
+from nav_agent.eval.oracle_beyond import BEYOND_INFO, OracleBeyondReasoner
 from nav_agent.eval.records import EpisodeKey, EpisodeRecord, episode_key
 from nav_agent.eval.results_file import ResultsWriter, read_records
 from nav_agent.eval.run_settings import check_and_store
@@ -215,6 +216,8 @@ def make_reasoner_client(spec: RunSpec) -> ReasonerClient | None:
     """The run's reasoner client: the service at the URL, else the LM in this process."""
     if not spec.uses_reasoner:
         return None
+    if spec.policy == "oracle-beyond":  # the true room past each frontier, from the scene
+        return OracleBeyondReasoner()
     if spec.policy in ORACLE_POLICIES:  # true room types from the scene, never the service
         return OracleRoomReasoner("objects" if spec.policy == "oracle-objects" else "window")
     r = spec.reasoner
@@ -333,7 +336,7 @@ def reasoner_info(spec: RunSpec, context: WorkerContext | None) -> dict[str, str
     if not spec.uses_reasoner:
         return {"model": "none", "backend": "none"}
     if spec.policy in ORACLE_POLICIES:
-        return dict(ORACLE_INFO)
+        return dict(BEYOND_INFO if spec.policy == "oracle-beyond" else ORACLE_INFO)
     r = spec.reasoner
     if r.url is not None:
         with HTTPReasonerClient(ReasonerClientConfig(base_url=r.url, api_key=r.api_key)) as c:

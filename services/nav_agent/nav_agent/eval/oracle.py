@@ -156,6 +156,14 @@ class OracleRoomReasoner:
                 on[ok] |= grid[cells[ok, 0], cells[ok, 1]]
         return on
 
+    def _frontier_counts(self, k: int, frontier: dict[str, Any]) -> dict[str, int]:
+        """Sample counts per room type of the k-th frontier's window."""
+        window = frontier.get("window")
+        if not isinstance(window, dict):
+            raise ReasonerRequestError(422, f"oracle: frontiers[{k}] has no window")
+        objects = list(frontier.get("objects") or []) if self.source == "objects" else None
+        return self.window_rooms(window["centre_m"], window["size_m"], objects)
+
     def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
         if body.get("method", "room") != "room":
             raise ReasonerRequestError(400, "the oracle answers method 'room' only")
@@ -166,11 +174,7 @@ class OracleRoomReasoner:
             raise ReasonerRequestError(422, f"oracle: no target rooms for {target!r}")
         dists, evidence = [], []
         for k, frontier in enumerate(body["frontiers"]):
-            window = frontier.get("window")
-            if not isinstance(window, dict):
-                raise ReasonerRequestError(422, f"oracle: frontiers[{k}] has no window")
-            objects = list(frontier.get("objects") or []) if self.source == "objects" else None
-            counts = self.window_rooms(window["centre_m"], window["size_m"], objects)
+            counts = self._frontier_counts(k, frontier)
             dists.append(room_distribution(counts, self.labels))
             evidence.append(bool(counts))
         self.calls += 1

@@ -1,0 +1,167 @@
+"""Policies hro-rooms and oracle-beyond: the value of the room beyond each frontier through
+eq. 8, the spread fallback to the nearest ordering, degraded decisions (fake clients)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from nav_agent.beyond_policy import RoomContext, target_rooms_body
+from nav_agent.config import AgentConfig, ConfigError, FrontierConfig, PolicyConfig
+from nav_agent.frontiers import Frontier
+from nav_agent.mapping.room_graph import Region, RoomGraph
+from nav_agent.policies import FrontierSelector
+from nav_agent.reasoner_client import ReasonerUnavailable
+from nav_agent.scoring import mix_scores, prior_affinity_term
+
+ROOMS = ["bedroom", "kitchen", "bathroom"]
+ADJ = [[0.1, 0.2, 0.7], [0.6, 0.2, 0.2], [0.5, 0.3, 0.2]]
+
+
+class FakeReasoner:
+    """affinity (M(bed) = bedroom), /room-distribution (0.8 on the cue's room), adjacency."""
+
+    def __init__(self, fail: str = "") -> None:
+        self.fail = fail
+        self.affinity_bodies: list[dict[str, Any]] = []
+
+    def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
+        self.affinity_bodies.append(body)
+        if self.fail == "affinity":
+            raise ReasonerUnavailable("down")
+        n = len(body["frontiers"])
+        return {
+            "target": body["target"],
+            "target_rooms": ["bedroom"],
+            "affinities": [0.3] * n,
+            "distributions": [[1 / 3] * 3] * n,
+            "rooms": ROOMS,
+        }
+
+    def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
+        cue = {"bed": 0, "fridge": 1}
+        dists = []
+        for entry in body["frontiers"]:
+            d = [1 / 3] * 3
+            for o in entry["objects"]:
+                if o in cue:
+                    d = [0.1] * 3
+                    d[cue[o]] = 0.8
+            dists.append(d)
+        return {"rooms": ROOMS, "distributions": dists}
+
+    def room_adjacency(self, body: dict[str, Any]) -> dict[str, Any]:
+        if self.fail == "adjacency":
+            raise ReasonerUnavailable("down")
+        return {"rooms": ROOMS, "distributions": ADJ, "model": "fake", "scoring": "fake"}
+
+
+def graph() -> RoomGraph:
+    """Region 1: the kitchen the agent stands in (open); region 2: a bedroom (open)."""
+    labels = np.zeros((10, 20), dtype=np.int32)
+    labels[:, :10], labels[:, 10:] = 1, 2
+    regions = (
+        Region(1, 4.0, (5, 5), ("fridge",), (10,), 100, 50),
+        Region(2, 4.0, (5, 15), ("bed",), (10,), 100, 50),
+    )
+    return RoomGraph(regions, (), labels, (0, 0))
+
+
+def frontiers() -> list[Frontier]:
+    # (area, distance, region, opening): f0 is the best by mixed criteria (the kitchen's open
+    # side), f1 continues the bedroom, f2 is a door out of the kitchen
+    spec = [(40, 1.0, 1, "same-room"), (30, 3.0, 2, "same-room"), (20, 2.0, 1, "new-room")]
+    out = []
+    for i, (a, d, reg, opening) in enumerate(spec):
+        f = Frontier(cells=np.array([[i, 0]]), point=(i, 0), area=a, distance_m=d)
+        f.region, f.opening = reg, opening
+        f.beyond_m = [(float(i), 0.0)]
+        out.append(f)
+    return out
+
+
+def select(client: Any, threshold: float = 0.05, weight: float = 0.6, name: str = "hro-rooms"):
+    policy = PolicyConfig(
+        name=name,  # type: ignore[arg-type]
+        affinity_weight=weight,
+        decision_rule="prior",
+        beyond_spread_threshold=threshold,
+    )
+    sel = FrontierSelector(policy, FrontierConfig(num_candidates=4), client)
+    return sel, sel.choose(frontiers(), "bed", RoomContext(graph(), (5, 5)))
+
+
+def test_hro_rooms_sends_the_agent_toward_the_room_of_the_target():
+    client = FakeReasoner()
+    sel, d = select(client)
+    assert d.reasoner_called and not d.degraded
+    assert [f.point[0] for f in d.candidates] == [0, 2, 1]  # by mixed criteria
+    by_point = {f.point[0]: f.affinity for f in d.candidates}
+    # kitchen's open side: P(bedroom) 0.1; the bedroom: 0.8; the kitchen's door: ADJ mix
+    door = float(np.dot([0.1, 0.8, 0.1], np.array(ADJ))[0])
+    assert door == pytest.approx(0.54)
+    assert by_point == pytest.approx({0: 0.1, 1: 0.8, 2: door})
+    values = [f.affinity for f in d.candidates]
+    assert d.target_rooms == ["bedroom"]
+    term = prior_affinity_term(values, [True] * 3, float(np.mean(values)))
+    expected = mix_scores(term, [f.mc_score for f in d.candidates], 0.6)
+    assert [f.score for f in d.candidates] == pytest.approx(expected)
+    assert d.chosen == int(np.argmax(expected)) and d.candidates[d.chosen].point[0] == 1
+    assert client.affinity_bodies == [target_rooms_body("bed")]
+    sel.choose(frontiers(), "bed", RoomContext(graph(), (5, 5)))
+    assert len(client.affinity_bodies) == 1  # M(target) asked once per target
+
+
+def test_values_that_barely_differ_keep_the_nearest_ordering():
+    _, d = select(FakeReasoner(), threshold=0.8)  # the spread here is 0.7
+    assert d.reasoner_called and not d.degraded
+    assert d.chosen == 0  # the best mixed-criteria frontier
+    assert [f.score for f in d.candidates] == [f.mc_score for f in d.candidates]
+    _, d2 = select(FakeReasoner(), threshold=0.69)
+    assert d2.candidates[d2.chosen].point[0] == 1
+
+
+def test_reasoner_failures_and_a_missing_client_degrade_to_mixed_criteria():
+    for fail in ("affinity", "adjacency"):
+        sel, d = select(FakeReasoner(fail=fail))
+        assert d.degraded and d.chosen == 0 and "down" in (d.error or "")
+        assert sel.failures == 1
+    _, d = select(None)
+    assert d.degraded and d.chosen == 0 and not d.reasoner_called
+
+
+def test_no_room_graph_yet_keeps_the_mixed_criteria_ranking():
+    policy = PolicyConfig(name="hro-rooms")
+    sel = FrontierSelector(policy, FrontierConfig(num_candidates=4), FakeReasoner())
+    d = sel.choose(frontiers(), "bed", RoomContext(None, (0, 0)))
+    assert d.chosen == 0 and not d.degraded
+
+
+class FakeOracle(FakeReasoner):
+    """room_beyond: the frontier at point row 1 looks into a bedroom, the others a kitchen."""
+
+    def room_beyond(self, body: dict[str, Any]) -> dict[str, Any]:
+        dists = []
+        for entry in body["frontiers"]:
+            bedroom = entry["points_m"] == [[1.0, 0.0]]
+            dists.append([0.98, 0.01, 0.01] if bedroom else [0.01, 0.98, 0.01])
+        return {"rooms": ROOMS, "distributions": dists, "evidence": [True] * len(dists)}
+
+
+def test_oracle_beyond_scores_the_true_room_past_each_frontier():
+    _, d = select(FakeOracle(), name="oracle-beyond")
+    assert [f.affinity for f in d.candidates] == pytest.approx([0.01, 0.01, 0.98])
+    assert d.candidates[d.chosen].point[0] == 1 and not d.degraded
+    _, d = select(FakeReasoner(), name="oracle-beyond")  # a client without room_beyond
+    assert d.degraded and "room_beyond" in (d.error or "")
+
+
+def test_the_spread_threshold_and_discount_are_validated():
+    with pytest.raises(ConfigError, match=r"policy\.beyond_spread_threshold"):
+        AgentConfig.from_dict({"policy": {"beyond_spread_threshold": 1.5}})
+    with pytest.raises(ConfigError, match=r"policy\.beyond_explored_discount"):
+        AgentConfig.from_dict({"policy": {"beyond_explored_discount": -0.1}})
+    with pytest.raises(ConfigError, match="expected a number"):
+        AgentConfig.from_dict({"policy": {"beyond_spread_threshold": "high"}})
