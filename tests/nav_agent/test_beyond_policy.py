@@ -165,3 +165,37 @@ def test_the_spread_threshold_and_discount_are_validated():
         AgentConfig.from_dict({"policy": {"beyond_explored_discount": -0.1}})
     with pytest.raises(ConfigError, match="expected a number"):
         AgentConfig.from_dict({"policy": {"beyond_spread_threshold": "high"}})
+
+
+def test_a_frontier_without_evidence_gets_the_expected_value_under_rule_prior():
+    labels = np.zeros((10, 30), dtype=np.int32)
+    labels[:, :10], labels[:, 10:20], labels[:, 20:] = 1, 2, 3
+    g = RoomGraph((*graph().regions, Region(3, 4.0, (5, 25), (), (), 100, 50)), (), labels, (0, 0))
+    fronts = frontiers()
+    fronts[2].region, fronts[2].opening = 3, "same-room"  # a region without objects
+    policy = PolicyConfig(name="hro-rooms", affinity_weight=0.6, decision_rule="prior")
+    sel = FrontierSelector(policy, FrontierConfig(num_candidates=4), FakeReasoner())
+    d = sel.choose(fronts, "bed", RoomContext(g, (5, 5)))
+    by_point = {f.point[0]: f for f in d.candidates}
+    assert by_point[2].affinity == pytest.approx(1 / 3)  # uniform over the three rooms
+    values = [f.affinity for f in d.candidates]
+    evidence = [f.point[0] != 2 for f in d.candidates]
+    prior = float(np.mean([0.1, 0.8]))  # the frontiers with evidence
+    term = prior_affinity_term(values, evidence, prior)
+    expected = mix_scores(term, [f.mc_score for f in d.candidates], 0.6)
+    assert [f.score for f in d.candidates] == pytest.approx(expected)
+    assert by_point[2].score == pytest.approx(0.6 * prior / 0.8 + 0.4 * by_point[2].mc_score)
+
+
+def test_a_fully_explored_type_loses_half_its_value():
+    closed = RoomGraph(
+        (graph().regions[0], Region(2, 4.0, (5, 15), ("bed",), (10,), 100, 0)),
+        (),
+        graph().labels,
+        (0, 0),
+    )
+    policy = PolicyConfig(name="hro-rooms", beyond_explored_discount=0.5)
+    sel = FrontierSelector(policy, FrontierConfig(num_candidates=4), FakeReasoner())
+    d = sel.choose(frontiers(), "bed", RoomContext(closed, (5, 5)))
+    by_point = {f.point[0]: f.affinity for f in d.candidates}
+    assert by_point[1] == pytest.approx(0.4)  # P(bedroom) 0.8, bedroom explored: value 0.5
