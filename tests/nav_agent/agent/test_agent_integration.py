@@ -126,3 +126,15 @@ def test_unreachable_service_degrades_but_the_episode_goes_on(scenes):
         assert client.attempts == 2 * agent.reasoner_calls
     assert agent.degraded and agent.reasoner_failures == agent.reasoner_calls >= 1
     assert metrics["success"]  # mixed criteria alone still finds this bed
+
+
+def test_hro_rooms_in_process_decides_on_the_room_beyond(scenes, in_process):
+    """hro-rooms with the real reasoner: the room graph, /room-distribution per region and
+    /room-adjacency past doorways, through a whole short episode."""
+    agent, actions, metrics = run(episode(scenes, *EXPLORE), in_process, policy="hro-rooms")
+    assert actions[-1] == 0 and metrics["success"], (metrics, agent.summary())
+    assert agent.reasoner_calls >= 1 and not agent.degraded
+    decision = agent.last_decision
+    assert decision is not None and decision.policy == "hro-rooms"
+    assert decision.target_rooms  # M(target) came from the service
+    assert all(f.opening in ("same-room", "new-room") for f in decision.candidates)
