@@ -20,7 +20,8 @@ LINK = re.compile(r"!?\[[^\]\n]*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
 HEADING = re.compile(r"^(#{1,6})[ \t]+(.+?)[ \t]*#*[ \t]*$", re.MULTILINE)
 HTML_ANCHOR = re.compile(r"<a\s+(?:id|name)=\"([^\"]+)\"", re.IGNORECASE)
 # An hro-* command mentioned in text: not part of a longer name or a path (".hro-installed").
-COMMAND = re.compile(r"(?<![\w./-])hro-([a-z]+)\b")
+# Policy names that look like commands (nav_agent.config.PolicyName) are not commands.
+COMMAND = re.compile(r"(?<![\w./-])hro-(?!rooms\b)([a-z]+)\b")
 FLAG = re.compile(r"(?<![\w-])(--[a-z][a-z0-9-]*)")
 # Where a command's own arguments end on a line: a shell operator or a comment.
 COMMAND_END = re.compile(r"\s(?:\||;|&&|#)\s|\)\s*$")

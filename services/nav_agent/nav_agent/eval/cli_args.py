@@ -157,7 +157,15 @@ def eval_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_common(parser)
-    parser.add_argument("--policy", choices=POLICIES, default="hro")
+    parser.add_argument(
+        "--policy",
+        choices=POLICIES,
+        default="hro",
+        help="frontier-selection policy (nav_agent.policies): hro scores the objects near a "
+        "frontier, hro-rooms the room beyond it (room graph + /room-adjacency; "
+        "--set policy.beyond_spread_threshold=T), oracle-room / oracle-objects / "
+        "oracle-beyond the true rooms (ProcTHOR only)",
+    )
     return parser
 
 
