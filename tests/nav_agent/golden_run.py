@@ -23,7 +23,9 @@ harness worker does, so that state left over from a previous episode would show.
   wrong stop), so the failure paths are pinned;
 - `lm/hro`: the `decide` episodes with the real packaged SmolLM2 in-process (settings pinned
   in `LM_SETTINGS`, not the service defaults), its affinities recorded and compared within
-  `LM_AFFINITY_TOLERANCE`.
+  `LM_AFFINITY_TOLERANCE`;
+- `decide/hro-rooms`: the `decide` episodes with policy `hro-rooms` and `FakeRoomReasoner`
+  (its /room-distribution and /room-adjacency too).
 
 Each episode stores its actions as a string of action ids, the agent's summary and the
 simulator's metrics, the reasoner requests' digest, and checksums that tell a renderer (or
@@ -134,15 +136,18 @@ class FakeRoomReasoner:
     def __init__(self) -> None:
         self.bodies: list[dict[str, Any]] = []
 
+    @staticmethod
+    def distribution(objects: list[str]) -> list[float]:
+        weights = [1 + sum(o in FAKE_ROOM_OBJECTS[r] for o in objects) for r in FAKE_ROOMS]
+        total = sum(weights)
+        return [w / total for w in weights]
+
     def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
         self.bodies.append(json.loads(json.dumps(body)))
         targets = FAKE_TARGET_ROOMS[body["target"]]
         dists, affs = [], []
         for frontier in body["frontiers"]:
-            objects = frontier["objects"]
-            weights = [1 + sum(o in FAKE_ROOM_OBJECTS[r] for o in objects) for r in FAKE_ROOMS]
-            total = sum(weights)
-            dist = [w / total for w in weights]
+            dist = self.distribution(frontier["objects"])
             dists.append(dist)
             affs.append(sum(p for r, p in zip(FAKE_ROOMS, dist, strict=True) if r in targets))
         return {
@@ -152,6 +157,20 @@ class FakeRoomReasoner:
             "affinities": affs,
             "target_rooms": targets,
         }
+
+    def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
+        """POST /room-distribution (hro-rooms' regions): the distribution of `affinity`."""
+        self.bodies.append(json.loads(json.dumps(body)))
+        dists = [self.distribution(f["objects"]) for f in body["frontiers"]]
+        return {"rooms": list(FAKE_ROOMS), "distributions": dists}
+
+    def room_adjacency(self, body: dict[str, Any]) -> dict[str, Any]:
+        """POST /room-adjacency: another type is three times as likely as the same one."""
+        self.bodies.append(json.loads(json.dumps(body)))
+        rooms = list(body.get("rooms") or FAKE_ROOMS)
+        n = len(rooms)
+        dists = [[(1 if b == a else 3) / (3 * n - 2) for b in rooms] for a in body["from_rooms"]]
+        return {"rooms": rooms, "distributions": dists, "model": "fake", "scoring": "fake"}
 
 
 # Shipped-house episodes (scene, goal of its seed-0 episode) in which `hro` with the fake
@@ -220,6 +239,7 @@ GROUPS = (
     Group("timeout/hro", "shipped", "hro", "gt", TIMEOUT_MAX_STEPS, DECIDE_PICKS[1:]),
     Group("blind/hro", "shipped", "hro", "blind", 500, BLIND_PICKS),
     Group("lm/hro", "shipped", "hro", "gt", 500, DECIDE_PICKS, reasoner="lm"),
+    Group("decide/hro-rooms", "shipped", "hro-rooms", "gt", 500, DECIDE_PICKS),
 )
 
 
@@ -322,7 +342,7 @@ def run_group(
 ) -> Iterator[dict[str, Any]]:
     """Run the group's episodes with one agent (as a harness worker does); yield traces."""
     reasoner: FakeRoomReasoner | LMRoomReasoner | None = None
-    if group.policy == "hro":
+    if group.policy in ("hro", "hro-rooms"):
         reasoner = LMRoomReasoner() if group.reasoner == "lm" else FakeRoomReasoner()
     agent: HROAgent | None = None
     config = SimConfig(width=RESOLUTION[0], height=RESOLUTION[1], max_steps=group.max_steps)
