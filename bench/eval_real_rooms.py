@@ -17,7 +17,8 @@ embedding backend with each packaged model; and the previous defaults, recompute
 same classifiers' per-object rows with the previous formulas (uncorrected rows with
 OBJECT_NB_SCALE; MiniLM's mean cosine of the object's bare name times 37.18).
 `--lm-room-modes` adds the whole-room prompt modes room_loglik and calibrated (slow: every
-room is 7 LM prompts). `--fit` refits domain/calibration.py's numbers on real-tuning only.
+room is 7 LM prompts). `--fit` refits domain/calibration.py's numbers on real-tuning only
+(the label-weighted default's numbers come from bench/fit_label_weights.py).
 """
 
 from __future__ import annotations
@@ -173,7 +174,8 @@ def run_config(
             print(previous, flush=True)
             rule = "lm" if settings.backend == "packaged" else "embedding"
             results[previous] = evaluate(rows_classify(rows_of, rule), sets)
-        if fit and settings.scoring == "object_nb":
+        label_weighted = settings.backend == "embedding" and settings.label_weights
+        if fit and settings.scoring == "object_nb" and not label_weighted:
             tuning = next(s for s in sets if s.name == "real-tuning")
             labels = list(DEFAULT_ROOMS)
             rows = [np.asarray(rows_of(subject(r.objects), labels)) for r in tuning.rooms]
@@ -244,13 +246,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     configs: list[tuple[str, Settings, str | None]] = [
         ("packaged/object_nb", base.with_overrides(backend="packaged"), PREVIOUS_DEFAULT),
         (
-            "embedding/all-mpnet-base-v2 (default)",
+            "embedding/all-mpnet-base-v2 + label weights (default)",
             base.with_overrides(backend="embedding", model="all-mpnet-base-v2"),
             None,
         ),
         (
+            "embedding/all-mpnet-base-v2, zero-shot (label weights off)",
+            base.with_overrides(
+                backend="embedding", model="all-mpnet-base-v2", label_weights=False
+            ),
+            None,
+        ),
+        (
             "embedding/all-MiniLM-L6-v2",
-            base.with_overrides(backend="embedding", model="all-MiniLM-L6-v2"),
+            base.with_overrides(backend="embedding", model="all-MiniLM-L6-v2", label_weights=False),
             "embedding/all-MiniLM-L6-v2, previous (mean cosine of the bare name)",
         ),
     ]

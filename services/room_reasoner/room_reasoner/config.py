@@ -133,6 +133,10 @@ class Settings:
     # (HRO_KNOWLEDGE_BASE=off, `serve --no-knowledge-base`) derives M(target) with the LM for
     # every target (target_rooms_source "language_model"), to measure the LM alone.
     knowledge_base: bool = True
+    # Embedding backend: add the label weights fitted on real homes to the room query (the
+    # default; domain.calibration.LABEL_WEIGHTED); off (HRO_LABEL_WEIGHTS=off, `serve
+    # --no-label-weights`) serves the zero-shot embedding scores with fitted offsets only.
+    label_weights: bool = True
     # object_nb: keep the per-object score table on disk under cache_dir/score_tables (keyed
     # by backend, model, revision and template), so each object is scored once per model.
     score_tables: bool = True

@@ -80,7 +80,9 @@ def test_calibrations_are_the_recorded_fit() -> None:
     results = json.loads(RECORD.read_text())["results"]
     fits = {
         "packaged/object_nb": calibration.LM_OBJECT_NB,
-        "embedding/all-mpnet-base-v2 (default)": calibration.EMBEDDING["all-mpnet-base-v2"],
+        "embedding/all-mpnet-base-v2, zero-shot (label weights off)": calibration.EMBEDDING[
+            "all-mpnet-base-v2"
+        ],
         "embedding/all-MiniLM-L6-v2": calibration.EMBEDDING["all-MiniLM-L6-v2"],
     }
     for name, cal in fits.items():
@@ -88,3 +90,44 @@ def test_calibrations_are_the_recorded_fit() -> None:
         assert abs(fitted["scale"] - cal.scale) < 0.01 * cal.scale, name
         for room, b in fitted["offsets"].items():
             assert abs(b - cal.offsets[room]) < 0.02, (name, room)
+
+
+def test_label_weights_add_one_row_per_weighted_object() -> None:
+    assert equations.with_label_weights([1.0, 2.0], []) == [1.0, 2.0]
+    got = equations.with_label_weights([1.0, 2.0], [[0.5, -1.0], [0.25, 3.0]])
+    assert got == [1.75, 4.0]
+    with pytest.raises(ValueError, match="weight row of 3 for 2 labels"):
+        equations.with_label_weights([1.0, 2.0], [[0.0, 0.0, 0.0]])
+
+
+def test_label_weight_rows_cover_weighted_labels_only() -> None:
+    cal = calibration.RoomCalibration(
+        scale=1.0,
+        offsets={},
+        label_weights={"chair": {"office": 0.5, "kitchen": -0.25}, "book": {"office": 1.0}},
+    )
+    rows = cal.label_weight_rows(["chair", "hoverboard", "book"], ["office", "kitchen", "closet"])
+    assert rows == [[0.5, -0.25, 0.0], [1.0, 0.0, 0.0]]
+
+
+def test_shipped_label_weights_are_the_chosen_cross_validated_fit() -> None:
+    """The packaged file is what bench/fit_label_weights.py chose on the tuning buildings."""
+    from room_reasoner.domain.labels import normalize_label
+
+    cal = calibration.LABEL_WEIGHTED["all-mpnet-base-v2"]
+    assert set(cal.offsets) == set(DEFAULT_ROOMS) and abs(sum(cal.offsets.values())) < 1e-3
+    assert len(cal.label_weights) >= 20
+    for label, row in cal.label_weights.items():
+        assert normalize_label(label) == label  # the form requests are matched in
+        assert set(row) == set(DEFAULT_ROOMS) and all(math.isfinite(w) for w in row.values())
+    cv = RECORD.parent / "label_weights" / "cv.json"
+    if not cv.is_file():
+        pytest.skip(f"no record at {cv}")
+    record = json.loads(cv.read_text())
+    chosen = record["candidates"][record["chosen"]]["params"]
+    assert abs(chosen["scale"] - cal.scale) < 1e-4
+    assert np.allclose(chosen["offsets"], [cal.offsets[r] for r in DEFAULT_ROOMS], atol=1e-4)
+    weights = dict(zip(record["vocab"], chosen["W"], strict=True))
+    assert set(weights) == set(cal.label_weights)
+    for label, row in weights.items():
+        assert np.allclose(row, [cal.label_weights[label][r] for r in DEFAULT_ROOMS], atol=1e-5)

@@ -11,12 +11,21 @@ The offsets b_r are a room prior learned from real rooms together with the corre
 the classifier's bias for or against room names (`equations.with_room_offsets`). A label a
 request adds that is not one of the default rooms gets offset 0 (the mean). They apply to the
 room query only; M(target) and the goal query use the scale alone.
+
+Label weights w(o, r) (`equations.with_label_weights`) are fitted the same way, together with
+their own scale and offsets, by bench/fit_label_weights.py, for the default embedding model
+only, and shipped as data/label_weights/<model>.json (`LABEL_WEIGHTED`). They exist for the
+labels seen in at least a few real tuning rooms (COCO-style names: chair, couch, book, ...);
+any other label has none and is scored by the embedding alone. Setting `label_weights` off
+serves the zero-shot numbers (`EMBEDDING`).
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from importlib import resources
 
 
 @dataclass(frozen=True)
@@ -25,9 +34,39 @@ class RoomCalibration:
 
     scale: float
     offsets: Mapping[str, float] = field(default_factory=dict)
+    # w(o, r): object label -> room label -> weight (rooms of the fit only; others 0).
+    label_weights: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
 
     def offsets_for(self, labels: Sequence[str]) -> list[float]:
         return [float(self.offsets.get(label, 0.0)) for label in labels]
+
+    def label_weight_rows(self, objects: Sequence[str], labels: Sequence[str]) -> list[list[float]]:
+        """One row of w(o, r) over `labels` per object that has fitted weights."""
+        return [
+            [float(self.label_weights[o].get(label, 0.0)) for label in labels]
+            for o in objects
+            if o in self.label_weights
+        ]
+
+
+LABEL_WEIGHTS_DIR = "label_weights"  # package data: room_reasoner/data/label_weights/
+
+
+def load_label_weighted(model: str) -> RoomCalibration | None:
+    """The fitted calibration with label weights shipped for `model`, or None."""
+    path = resources.files("room_reasoner").joinpath("data", LABEL_WEIGHTS_DIR, f"{model}.json")
+    if not path.is_file():
+        return None
+    data = json.loads(path.read_text())
+    rooms = data["rooms"]
+    return RoomCalibration(
+        scale=float(data["scale"]),
+        offsets={r: float(b) for r, b in zip(rooms, data["offsets"], strict=True)},
+        label_weights={
+            o: {r: float(w) for r, w in zip(rooms, ws, strict=True)}
+            for o, ws in data["label_weights"].items()
+        },
+    )
 
 
 # LM backends, mode object_nb: per-token rows log P(" {r}." | "A {o} is usually found in the")
@@ -73,4 +112,9 @@ EMBEDDING: dict[str, RoomCalibration] = {
             "hallway": 2.8272,
         },
     ),
+}
+# Embedding backend with fitted label weights (setting label_weights, the default), per
+# packaged model that has a fit shipped.
+LABEL_WEIGHTED: dict[str, RoomCalibration] = {
+    m: c for m in EMBEDDING if (c := load_label_weighted(m)) is not None
 }

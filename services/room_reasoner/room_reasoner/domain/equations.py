@@ -197,6 +197,20 @@ def with_room_offsets(scores: Sequence[float], offsets: Sequence[float]) -> list
     return [float(s + b) for s, b in zip(scores, offsets, strict=True)]
 
 
+def with_label_weights(
+    scores: Sequence[float], weight_rows: Sequence[Sequence[float]]
+) -> list[float]:
+    """Fitted label evidence: score(r | O) + sum over o in O of w(o, r), one row of weights
+    per object (a row of zeros for a label without fitted weights; fitted with the scale and
+    the offsets on the real tuning rooms, domain.calibration)."""
+    total = np.zeros(len(scores), dtype=np.float64)
+    for row in weight_rows:
+        if len(row) != len(scores):
+            raise ValueError(f"weight row of {len(row)} for {len(scores)} labels")
+        total += np.asarray(row, dtype=np.float64)
+    return [float(s + w) for s, w in zip(scores, total, strict=True)]
+
+
 def product_of_experts(
     expert_scores: Sequence[Sequence[float]], weights: Sequence[float]
 ) -> list[float]:

@@ -292,6 +292,8 @@ class InfoResponse(BaseModel):
     goals: list[str]
     # False: the knowledge base is off (setting knowledge_base), M(target) comes from the LM.
     knowledge_base: bool = True
+    # False: setting label_weights off (embedding backend: zero-shot room scores).
+    label_weights: bool = True
     ready: bool
     load_error: str | None = None
     limits: dict[str, int]

@@ -1,5 +1,6 @@
 """One example request and 200 response per operation of the spec. The responses are what
-the default service (embedding backend, all-mpnet-base-v2, scoring object_nb) answered to the
+the default service (embedding backend, all-mpnet-base-v2 with its label weights, scoring
+object_nb) answered to the
 requests on 2026-12-22 (numbers rounded to 4 decimals); test_openapi_examples checks each
 request is accepted and each response matches its schema."""
 
@@ -28,7 +29,7 @@ RESPONSES: dict[str, Any] = {
     "room_distribution": {
         **_SERVED,
         "rooms": ["bedroom", "kitchen", "bathroom"],
-        "distributions": [[0.9995, 0.0001, 0.0004], [0.3333, 0.3333, 0.3333]],
+        "distributions": [[0.9989, 0.0002, 0.0009], [0.3333, 0.3333, 0.3333]],
         "evidence": [True, False],
         "objects": [["bed", "lamp", "nightstand"], []],
         "dropped": [[], []],
@@ -40,11 +41,11 @@ RESPONSES: dict[str, Any] = {
         "target_rooms": ["bathroom"],
         "target_rooms_source": "knowledge_base",
         "labels": ROOMS,
-        "affinities": [0.6724, 0.0036],
-        "normalized": [1.0, 0.0054],
+        "affinities": [0.8439, 0.0167],
+        "normalized": [1.0, 0.0198],
         "distributions": [
-            [0.0032, 0.0396, 0.6724, 0.0174, 0.0002, 0.0106, 0.2567],
-            [0.6817, 0.1817, 0.0036, 0.0064, 0.0116, 0.0556, 0.0594],
+            [0.0022, 0.0148, 0.8439, 0.0437, 0.0009, 0.0042, 0.0904],
+            [0.5481, 0.1335, 0.0167, 0.0233, 0.0851, 0.0339, 0.1593],
         ],
         "evidence": [True, True],
         "objects": [["sink", "towel"], ["sofa", "tv"]],
@@ -71,6 +72,7 @@ RESPONSES: dict[str, Any] = {
         "rooms": ROOMS,
         "goals": ["chair", "sofa", "potted plant", "bed", "toilet", "tv"],
         "knowledge_base": True,
+        "label_weights": True,
         "ready": True,
         "load_error": None,
         "limits": {

@@ -66,6 +66,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="M(target) from the LM for every target, the knowledge base unused "
         "(HRO_KNOWLEDGE_BASE=off)",
     )
+    serve.add_argument(
+        "--no-label-weights",
+        action="store_true",
+        help="embedding backend: zero-shot room scores, without the label weights fitted on "
+        "real homes (HRO_LABEL_WEIGHTS=off)",
+    )
     serve.add_argument("--log-level", default="info", choices=["debug", "info", "warning"])
     return parser
 
@@ -81,6 +87,7 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
         api_key=args.api_key,
         rate_limit_rps=args.rate_limit,
         knowledge_base=False if args.no_knowledge_base else None,
+        label_weights=False if args.no_label_weights else None,
     )
 
 

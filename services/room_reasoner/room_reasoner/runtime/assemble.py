@@ -39,7 +39,7 @@ def build_classifier(
                 f"backend embedding supports scoring {list(EMBEDDING_SCORING_MODES)} only, "
                 f"got {settings.scoring!r}"
             )
-        return EmbeddingClassifier(backend)
+        return EmbeddingClassifier(backend, label_weights=settings.label_weights)
     batcher = MicroBatcher(
         backend.score,
         max_sentences=settings.max_batch_sentences,

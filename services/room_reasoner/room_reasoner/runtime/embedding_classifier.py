@@ -1,6 +1,8 @@
 """The embedding backend's `RoomClassifier`: per-object cosines between sentence embeddings,
-combined as in domain.equations.embedding_object_score (scoring mode object_nb), plus the
-model's fitted per-room offsets for the room query (domain.calibration.EMBEDDING).
+combined as in domain.equations.embedding_object_score (scoring mode object_nb), plus, for the
+room query, the model's fitted per-room offsets and, with setting `label_weights` (the
+default), its fitted per-label weights (domain.calibration.LABEL_WEIGHTED; off:
+domain.calibration.EMBEDDING, zero-shot).
 
 The object side is "a {o}" (OBJECT_TEXT; the real-room study's choice on its tuning rooms,
 docs/results/2026-12-22-real-room-scoring/); the label side is the mean cosine over LABEL_TEXTS
@@ -18,7 +20,7 @@ import numpy as np
 
 from room_reasoner.config import DEFAULT_EMBEDDING_MODEL
 from room_reasoner.domain import equations
-from room_reasoner.domain.calibration import EMBEDDING, RoomCalibration
+from room_reasoner.domain.calibration import EMBEDDING, LABEL_WEIGHTED, RoomCalibration
 from room_reasoner.domain.classifier import Query, ServedBy, Subject
 from room_reasoner.runtime.backends.embedding import EmbeddingBackend
 
@@ -39,11 +41,13 @@ LABEL_TEXTS: tuple[str, ...] = (
 class EmbeddingClassifier:
     """RoomClassifier over an EmbeddingBackend (thread-safe: the backend locks its cache)."""
 
-    def __init__(self, backend: EmbeddingBackend) -> None:
+    def __init__(self, backend: EmbeddingBackend, label_weights: bool = True) -> None:
         self.backend = backend
-        self.calibration: RoomCalibration = EMBEDDING.get(
+        fits = LABEL_WEIGHTED if label_weights else EMBEDDING
+        # A model without its own fit (a local folder) gets the default model's numbers.
+        self.calibration: RoomCalibration = fits.get(
             backend.model_id,
-            EMBEDDING[DEFAULT_EMBEDDING_MODEL],  # a local folder: the default's
+            fits.get(DEFAULT_EMBEDDING_MODEL, EMBEDDING[DEFAULT_EMBEDDING_MODEL]),
         )
 
     @property
@@ -65,14 +69,20 @@ class EmbeddingClassifier:
         cos = self.object_cosines(objects, labels)
         rows = {o: [float(x) for x in cos[k]] for k, o in enumerate(objects)}
         scale = self.calibration.scale
-        offsets = self.calibration.offsets_for(labels) if query == "room" else [0.0] * len(labels)
-        return [
-            equations.with_room_offsets(
-                equations.embedding_object_score([rows[o] for o in dict.fromkeys(subject)], scale),
-                offsets,
-            )
-            for subject in subjects
-        ]
+        if query != "room":  # M(target) and the goal query: the scale alone
+            return [
+                equations.embedding_object_score([rows[o] for o in dict.fromkeys(s)], scale)
+                for s in subjects
+            ]
+        offsets = self.calibration.offsets_for(labels)
+        out = []
+        for subject in subjects:
+            objs = list(dict.fromkeys(subject))
+            score = equations.embedding_object_score([rows[o] for o in objs], scale)
+            score = equations.with_room_offsets(score, offsets)
+            weights = self.calibration.label_weight_rows(objs, labels)
+            out.append(equations.with_label_weights(score, weights))
+        return out
 
     def close(self) -> None:
         """Nothing to release (the backend owns the model)."""

@@ -163,6 +163,9 @@ class ReasonerService:
             "rooms": list(DEFAULT_ROOMS),
             "goals": list(DEFAULT_GOALS),
             "knowledge_base": self.settings.knowledge_base,
+            # in effect: the embedding backend only (LM backends have no label weights)
+            "label_weights": self.settings.label_weights
+            and self.settings.backend_name == "embedding",
             "ready": self.ready,
             "load_error": self.load_error,
             "limits": {

@@ -1,0 +1,105 @@
+"""The embedding classifier's fitted label weights: added to the room query only, for the
+labels that have them, switchable by setting, environment variable and flag; end to end with
+the packaged all-mpnet-base-v2."""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pytest
+
+from room_reasoner.config import DEFAULT_ROOMS, Settings
+from room_reasoner.domain import calibration
+from room_reasoner.errors import BackendConfigError
+from room_reasoner.launch.cli import build_parser, settings_from_args
+from room_reasoner.runtime.embedding_classifier import EmbeddingClassifier
+
+MODEL = "all-mpnet-base-v2"
+
+
+class HashedVectors:
+    """A stand-in EmbeddingBackend: a fixed unit vector per text (seeded by its hash)."""
+
+    name = "embedding"
+    model_id = MODEL
+
+    def encode(self, texts: Sequence[str]) -> np.ndarray:
+        out = []
+        for t in texts:
+            seed = int.from_bytes(hashlib.sha256(t.encode()).digest()[:4], "little")
+            v = np.random.default_rng(seed).normal(size=16)
+            out.append(v / np.linalg.norm(v))
+        return np.stack(out)
+
+
+def _scores(label_weights: bool, query: Any, subjects: list[list[str]]) -> np.ndarray:
+    clf = EmbeddingClassifier(HashedVectors(), label_weights=label_weights)  # type: ignore[arg-type]
+    return np.asarray(clf.label_scores(query, subjects, list(DEFAULT_ROOMS)))
+
+
+def test_room_query_adds_the_weights_of_weighted_labels_only() -> None:
+    cal = calibration.LABEL_WEIGHTED[MODEL]
+    assert "chair" in cal.label_weights and "hoverboard" not in cal.label_weights
+    subjects = [["chair", "book"], ["hoverboard"]]
+    got = _scores(True, "room", subjects)
+    clf = EmbeddingClassifier(HashedVectors())  # type: ignore[arg-type]
+    rooms = list(DEFAULT_ROOMS)
+    for k, objs in enumerate(subjects):
+        cos = clf.object_cosines(objs, rooms)
+        want = cal.scale * cos.sum(0) + np.asarray(cal.offsets_for(rooms))
+        want += sum(
+            (
+                np.asarray([cal.label_weights[o][r] for r in rooms])
+                for o in objs
+                if o in cal.label_weights
+            ),
+            np.zeros(len(rooms)),
+        )
+        assert np.allclose(got[k], want, atol=1e-9)
+    zero_shot = calibration.EMBEDDING[MODEL]
+    off = _scores(False, "room", subjects)
+    cos = clf.object_cosines(["hoverboard"], rooms)
+    assert np.allclose(off[1], zero_shot.scale * cos[0] + zero_shot.offsets_for(rooms))
+
+
+def test_other_queries_use_the_scale_alone() -> None:
+    for on in (True, False):
+        cal = (calibration.LABEL_WEIGHTED if on else calibration.EMBEDDING)[MODEL]
+        clf = EmbeddingClassifier(HashedVectors(), label_weights=on)  # type: ignore[arg-type]
+        cos = clf.object_cosines(["chair"], list(DEFAULT_ROOMS))
+        got = clf.label_scores("target", [["chair"]], list(DEFAULT_ROOMS))
+        assert np.allclose(got[0], cal.scale * cos[0])
+
+
+def test_the_switch_from_env_and_cli(monkeypatch: pytest.MonkeyPatch) -> None:
+    assert Settings().label_weights is True
+    assert Settings.from_env({"HRO_LABEL_WEIGHTS": "off"}).label_weights is False
+    monkeypatch.delenv("HRO_LABEL_WEIGHTS", raising=False)
+    off = build_parser().parse_args(["serve", "--no-label-weights"])
+    assert settings_from_args(off).label_weights is False
+    assert settings_from_args(build_parser().parse_args(["serve"])).label_weights is True
+
+
+@pytest.mark.slow
+def test_packaged_mpnet_end_to_end_with_and_without_label_weights() -> None:
+    from room_reasoner.inprocess import InProcessReasoner
+    from room_reasoner.runtime.backends import packaged_embeddings
+
+    try:
+        packaged_embeddings.mpnet_part_paths()
+    except BackendConfigError as exc:
+        pytest.skip(f"all-mpnet-base-v2 wheels not installed: {exc}")
+    body = {"frontiers": [{"objects": ["chair", "book", "keyboard"]}, {"objects": ["couch"]}]}
+    out = {}
+    for on in (True, False):
+        settings = Settings(backend="embedding", label_weights=on, rate_limit_rps=0)
+        with InProcessReasoner(settings) as reasoner:
+            assert reasoner.info()["label_weights"] is on
+            out[on] = reasoner.room_distribution(body)["distributions"]
+    rooms = list(DEFAULT_ROOMS)
+    assert [rooms[int(np.argmax(d))] for d in out[True]] == ["office", "living room"]
+    assert not np.allclose(out[True], out[False])
+    assert abs(sum(out[True][0]) - 1.0) < 1e-9
