@@ -100,11 +100,15 @@ def test_every_operation_through_the_generated_client(generated, base_url) -> No
     models = importlib.import_module(f"{PACKAGE}.models")
     room_distribution = api(pkg, "scoring.room_distribution")
     affinity = api(pkg, "scoring.affinity")
+    room_adjacency = api(pkg, "scoring.room_adjacency")
     info, healthz = api(pkg, "service.info"), api(pkg, "operations.healthz")
     readyz, metrics = api(pkg, "operations.readyz"), api(pkg, "operations.metrics")
     frontiers = [models.Frontier(objects=["bed", "lamp"]), models.Frontier(objects=[])]
     rd_body = models.RoomDistributionRequest(frontiers=frontiers)
     af_body = models.AffinityRequest(target="bed", frontiers=frontiers)
+    adj_body = models.RoomAdjacencyRequest(
+        from_rooms=["kitchen", "Hallway"], seen_rooms=["kitchen"]
+    )
 
     anonymous = pkg.Client(base_url=base_url)
     assert isinstance(healthz.sync(client=anonymous), models.HealthResponse)
@@ -112,6 +116,7 @@ def test_every_operation_through_the_generated_client(generated, base_url) -> No
     for call in (
         lambda c: room_distribution.sync_detailed(client=c, body=rd_body),
         lambda c: affinity.sync_detailed(client=c, body=af_body),
+        lambda c: room_adjacency.sync_detailed(client=c, body=adj_body),
         lambda c: info.sync_detailed(client=c),
         lambda c: metrics.sync_detailed(client=c),
     ):
@@ -129,6 +134,16 @@ def test_every_operation_through_the_generated_client(generated, base_url) -> No
         af = affinity.sync(client=client, body=af_body, x_request_deadline_ms=100)
         assert isinstance(af, models.AffinityResponse), af
         assert len(af.affinities) == 2 and af.target == "bed"
+        adj = room_adjacency.sync(client=client, body=adj_body, x_request_deadline_ms=5000)
+        assert isinstance(adj, models.RoomAdjacencyResponse), adj
+        assert adj.from_rooms == ["kitchen", "hallway"] and adj.seen_rooms == ["kitchen"]
+        assert len(adj.distributions) == 2 and len(adj.distributions[0]) == len(adj.rooms)
+        unknown = models.RoomAdjacencyRequest(from_rooms=["garage"])
+        refused_room = room_adjacency.sync_detailed(client=client, body=unknown)
+        assert refused_room.status_code == 422 and isinstance(
+            refused_room.parsed, models.ErrorResponse
+        )
+        assert "from_rooms[0] 'garage'" in refused_room.parsed.error.message
         served = info.sync(client=client)
         assert isinstance(served, models.InfoResponse) and served.ready
         text = metrics.sync(client=client)

@@ -10,11 +10,13 @@ from __future__ import annotations
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, seed, settings
+from pydantic import TypeAdapter, ValidationError
 from reliability_support import FakeBackend
 from starlette.types import ASGIApp, Receive, Scope, Send
 
-from room_reasoner.config import Settings
+from room_reasoner.config import DEFAULT_ROOMS, Settings
 from room_reasoner.domain.labels import normalize_label
+from room_reasoner.domain.schemas import Label
 from room_reasoner.http import create_app
 from room_reasoner.http.security import OPEN_PATHS
 from room_reasoner.runtime.service import ReasonerService
@@ -66,6 +68,43 @@ def distinct_after_normalisation(_ctx: object, body: object) -> bool:
     return True
 
 
+_LABEL = TypeAdapter(Label)
+
+
+def _is_label(value: object) -> bool:
+    try:
+        _LABEL.validate_python(value)
+    except ValidationError:
+        return False
+    return True
+
+
+def rooms_of_the_list(body: object) -> object:
+    """The other rule stated in words only: /room-adjacency's `from_rooms` and `seen_rooms`
+    entries are rooms of the room list (`rooms`, else the defaults). Each generated entry that
+    is a valid label becomes a room of that list (the k-th entry the (k mod n)-th room): one
+    valid label for another, so a body the spec allows stays allowed and one it forbids stays
+    forbidden. test_room_adjacency_api checks the 422 for rooms outside the list."""
+    if not isinstance(body, dict) or "from_rooms" not in body:
+        return body
+    rooms = body.get("rooms")
+    choices = rooms if isinstance(rooms, list) and rooms else list(DEFAULT_ROOMS)
+    for key in ("from_rooms", "seen_rooms"):
+        values = body.get(key)
+        if isinstance(values, list):
+            body[key] = [
+                choices[k % len(choices)] if _is_label(v) else v for k, v in enumerate(values)
+            ]
+    return body
+
+
+def adjacency_rooms_of_the_list(_ctx: object, case: schemathesis.Case) -> schemathesis.Case:
+    """`rooms_of_the_list` on every case's body (a case hook: the coverage phase's boundary
+    cases and the examples pass through case hooks, not body hooks)."""
+    case.body = rooms_of_the_list(case.body)
+    return case
+
+
 def fuzzed(app: ASGIApp, **kwargs: object) -> schemathesis.BaseSchema:
     """The app's served spec, generating valid requests (scored by the fake backend) and
     requests the spec forbids (each must get a 4xx)."""
@@ -74,6 +113,7 @@ def fuzzed(app: ASGIApp, **kwargs: object) -> schemathesis.BaseSchema:
         modes=[schemathesis.GenerationMode.POSITIVE, schemathesis.GenerationMode.NEGATIVE]
     )
     loaded.hook("filter_body")(distinct_after_normalisation)
+    loaded.hook("map_case")(adjacency_rooms_of_the_list)
     return loaded
 
 
@@ -99,7 +139,7 @@ def test_each_scoring_operation_was_fuzzed_with_at_least_max_examples() -> None:
         pytest.skip("run with test_api_conforms_to_its_spec (the counts come from it)")
     print("schemathesis requests per operation:", CASES)
     posts = {label: n for label, n in CASES.items() if label.startswith("POST")}
-    assert len(posts) == 2 and min(posts.values()) >= MAX_EXAMPLES, CASES
+    assert len(posts) == 3 and min(posts.values()) >= MAX_EXAMPLES, CASES
 
 
 # The same app with an API key: authorised requests behave as above, and the same request

@@ -24,6 +24,8 @@ BODY = {"target": "bed", "frontiers": [{"objects": ["bed", "lamp"]}]}
 PROTECTED = [
     ("POST", "/affinity"),
     ("POST", "/room-distribution"),
+    ("POST", "/room-adjacency"),
+    ("POST", "/v1/room-adjacency"),
     ("GET", "/info"),
     ("GET", "/metrics"),
     ("GET", "/openapi.json"),
@@ -60,7 +62,8 @@ def test_every_endpoint_but_the_probes_needs_the_key(method: str, path: str) -> 
     with make_client(api_key=KEY) as client:
         json_body = None
         if method == "POST":
-            json_body = BODY if path == "/affinity" else {"frontiers": BODY["frontiers"]}
+            bodies = {"/affinity": BODY, "/room-distribution": {"frontiers": BODY["frontiers"]}}
+            json_body = bodies.get(path, {"from_rooms": ["kitchen"]})
         missing = client.request(method, path, json=json_body)
         err = envelope_of(missing, 401, "unauthorized")
         assert "missing" in err["message"] and missing.headers["WWW-Authenticate"]
@@ -161,12 +164,13 @@ def test_body_limit_applies_with_the_key() -> None:
 SECRET = "Traceback (most recent call last): File /srv/secret_path.py, line 7, password=hunter2"
 
 
-@pytest.mark.parametrize("path", ["/affinity", "/room-distribution"])
+@pytest.mark.parametrize("path", ["/affinity", "/room-distribution", "/room-adjacency"])
 def test_unexpected_backend_errors_are_a_clean_500(path: str) -> None:
     backend = FakeBackend()
+    bodies = {"/affinity": BODY, "/room-adjacency": {"from_rooms": ["kitchen"]}}
     with make_client(backend) as client:
         backend.fail_with = RuntimeError(SECRET)
-        body = BODY if path == "/affinity" else {"frontiers": BODY["frontiers"]}
+        body = bodies.get(path, {"frontiers": BODY["frontiers"]})
         resp = client.post(path, json=body)
         err = envelope_of(resp, 500, "internal_error")
         for leak in ("Traceback", "secret_path", "hunter2", 'File "'):

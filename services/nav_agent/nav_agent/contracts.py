@@ -7,7 +7,8 @@ docs/ARCHITECTURE.md describes them in prose; the simulator (`nav_agent.sim`), t
 - `SensorSpec`, the camera an environment offers (the agent builds its intrinsics from it);
 - `Observation` and the `Environment` protocol (`sensor_spec`, `reset`, `step`): the embedded
   simulator satisfies it, and so can a Habitat-Sim wrapper or a test fake;
-- the `ReasonerClient` protocol (contract 3): `affinity(body)` and `info()`.
+- the `ReasonerClient` protocol (contract 3): `affinity(body)` and `info()`; the narrower
+  `RoomDistributionClient` and `RoomAdjacencyClient` of the room graph.
 
 Targets beyond Habitat's six (open vocabulary, ``hro-eval --targets``). Habitat's
 ``objectgoal`` index is defined for chair, sofa, potted plant, bed, toilet and tv only (0..5).
@@ -123,6 +124,18 @@ class RoomDistributionClient(Protocol):
 
     def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
         """POST /room-distribution."""
+        ...
+
+
+class RoomAdjacencyClient(Protocol):
+    """The reasoner's POST /room-adjacency (contract 3), over HTTP or in-process: for each
+    entry of `from_rooms` (room labels of the room list, optional `rooms` override and
+    `seen_rooms`), P(room on the other side of a door or opening | from room); the answer's
+    `rooms`, `distributions` (one per from room), `model` and `scoring`. Failures raise
+    `ReasonerError`."""
+
+    def room_adjacency(self, body: dict[str, Any]) -> dict[str, Any]:
+        """POST /room-adjacency."""
         ...
 
 

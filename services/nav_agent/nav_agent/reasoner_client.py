@@ -21,7 +21,10 @@ transport, and `info() -> dict` returns GET /v1/info (model, backend) for the ru
   lazily; optional extra `inprocess`).
 
 `check_affinity_response` validates a response against the request (one affinity and one
-distribution per frontier) and raises `ReasonerResponseError` otherwise.
+distribution per frontier) and raises `ReasonerResponseError` otherwise;
+`check_adjacency_response` does the same for POST /v1/room-adjacency (`room_adjacency(body)`,
+`nav_agent.contracts.RoomAdjacencyClient`): one distribution per from room over the room list,
+finite, non-negative, summing to 1.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ __all__ = [
     "ReasonerRequestError",
     "ReasonerResponseError",
     "ReasonerUnavailable",
+    "check_adjacency_response",
     "check_affinity_response",
     "distribution_labels",
 ]
@@ -149,6 +153,10 @@ class HTTPReasonerClient:
         region classifier asks this)."""
         return self._request("/v1/room-distribution", body)
 
+    def room_adjacency(self, body: dict[str, Any]) -> dict[str, Any]:
+        """POST /room-adjacency: P(room through a door | from room) per `from_rooms` entry."""
+        return self._request("/v1/room-adjacency", body)
+
     def info(self) -> dict[str, Any]:
         return self._request("/v1/info", None)
 
@@ -233,6 +241,9 @@ class InProcessReasonerClient:
     def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
         return self._call(self._reasoner.room_distribution, body)
 
+    def room_adjacency(self, body: dict[str, Any]) -> dict[str, Any]:
+        return self._call(self._reasoner.room_adjacency, body)
+
     @staticmethod
     def _call(method: Any, body: dict[str, Any]) -> dict[str, Any]:
         try:
@@ -279,3 +290,31 @@ def check_affinity_response(body: dict[str, Any], response: dict[str, Any]) -> N
             raise ReasonerResponseError("each distribution must have one value per room")
         if not isinstance(response.get("target_rooms"), list):
             raise ReasonerResponseError("room method response needs target_rooms")
+
+
+# Largest |sum - 1| of a distribution the adjacency check accepts (float rounding of JSON).
+SUM_TOLERANCE = 1e-6
+
+
+def check_adjacency_response(body: dict[str, Any], response: dict[str, Any]) -> None:
+    """ReasonerResponseError unless `response` answers the /room-adjacency `body`: a `rooms`
+    list of strings (the body's `rooms`, when it sent some, in the service's normalised
+    spelling: the same count), one distribution per `from_rooms` entry, each one value per room,
+    finite, >= 0, summing to 1."""
+    rooms = response.get("rooms")
+    if not isinstance(rooms, list) or not rooms or not all(isinstance(r, str) for r in rooms):
+        raise ReasonerResponseError(f"adjacency response needs a list of rooms, got {rooms!r}")
+    asked = body.get("rooms")
+    if asked and len(asked) != len(rooms):
+        raise ReasonerResponseError(f"asked for {len(asked)} rooms, got {len(rooms)}: {rooms!r}")
+    n = len(body["from_rooms"])
+    dists = response.get("distributions")
+    if not isinstance(dists, list) or len(dists) != n:
+        raise ReasonerResponseError(f"expected {n} distributions (one per from room)")
+    for i, dist in enumerate(dists):
+        if not isinstance(dist, list) or len(dist) != len(rooms):
+            raise ReasonerResponseError(f"distribution {i} must have one value per room")
+        if not all(isinstance(p, int | float) and math.isfinite(p) and p >= 0 for p in dist):
+            raise ReasonerResponseError(f"distribution {i} must be finite numbers >= 0: {dist}")
+        if abs(sum(dist) - 1.0) > SUM_TOLERANCE:
+            raise ReasonerResponseError(f"distribution {i} sums to {sum(dist)}, not 1")

@@ -1,9 +1,9 @@
 """In-process use of the reasoner (docs/ARCHITECTURE.md contract 3).
 
 `InProcessReasoner(settings)` loads the model at construction and offers
-`.room_distribution(body)` and `.affinity(body)` taking and returning exactly the JSON bodies
-of the HTTP endpoints, with the same validation (a ReasonerError carrying `.status` and
-`.message`) and the same cache.
+`.room_distribution(body)`, `.affinity(body)` and `.room_adjacency(body)` taking and
+returning exactly the JSON bodies of the HTTP endpoints, with the same validation (a
+ReasonerError carrying `.status` and `.message`) and the same cache.
 """
 
 from __future__ import annotations
@@ -13,7 +13,11 @@ from typing import Any, TypeVar
 from pydantic import BaseModel, ValidationError
 
 from room_reasoner.config import Settings
-from room_reasoner.domain.schemas import AffinityRequest, RoomDistributionRequest
+from room_reasoner.domain.schemas import (
+    AffinityRequest,
+    RoomAdjacencyRequest,
+    RoomDistributionRequest,
+)
 from room_reasoner.errors import ReasonerError, RequestValidationFailed, format_validation_errors
 from room_reasoner.runtime.backends.base import ScoringBackend
 from room_reasoner.runtime.service import ReasonerService
@@ -49,6 +53,11 @@ class InProcessReasoner:
     def affinity(self, body: dict[str, Any]) -> dict[str, Any]:
         req = parse_body(AffinityRequest, body)
         return self.service.affinity(req).model_dump(mode="json")
+
+    def room_adjacency(self, body: dict[str, Any]) -> dict[str, Any]:
+        """POST /v1/room-adjacency in-process: P(room through a door | from room)."""
+        req = parse_body(RoomAdjacencyRequest, body)
+        return self.service.room_adjacency(req).model_dump(mode="json")
 
     def info(self) -> dict[str, Any]:
         return self.service.info()

@@ -27,6 +27,7 @@ from room_reasoner.http.routes import ALIASES
 OPERATIONS = {
     ("/v1/room-distribution", "post"): ("room_distribution", "scoring"),
     ("/v1/affinity", "post"): ("affinity", "scoring"),
+    ("/v1/room-adjacency", "post"): ("room_adjacency", "scoring"),
     ("/v1/info", "get"): ("info", "service"),
     ("/healthz", "get"): ("healthz", "operations"),
     ("/readyz", "get"): ("readyz", "operations"),
@@ -214,12 +215,12 @@ def test_every_error_status_uses_the_one_envelope(tiny_backend, spec) -> None:
 
 
 def test_unversioned_aliases_answer_like_v1(client) -> None:
-    assert set(ALIASES) == {"/room-distribution", "/affinity", "/info"}
+    assert set(ALIASES) == {"/room-distribution", "/affinity", "/room-adjacency", "/info"}
     for alias, versioned in ALIASES.items():
         if alias == "/info":
             assert client.get(alias).json() == client.get(versioned).json()
             continue
-        name = "affinity" if alias == "/affinity" else "room_distribution"
+        name = alias.strip("/").replace("-", "_")
         a = client.post(alias, json=REQUESTS[name])
         b = client.post(versioned, json=REQUESTS[name])
         assert a.status_code == b.status_code == 200 and a.json() == b.json()

@@ -21,7 +21,8 @@ def test_openapi_file_matches_the_app() -> None:
 
 def test_openapi_has_the_endpoints_and_error_envelope() -> None:
     spec = openapi_spec()
-    paths = ["/v1/room-distribution", "/v1/affinity", "/v1/info", "/healthz", "/readyz", "/metrics"]
+    paths = ["/v1/room-distribution", "/v1/affinity", "/v1/room-adjacency", "/v1/info"]
+    paths += ["/healthz", "/readyz", "/metrics"]
     assert sorted(spec["paths"]) == sorted(paths)
     responses = spec["paths"]["/v1/affinity"]["post"]["responses"]
     for code in ("401", "413", "415", "422", "429", "503"):

@@ -18,6 +18,8 @@ its continuation " {r}." (the room name and the full stop).
   `target_rooms_from_lm`.
 - eq. 7: `room_affinity`; the object baseline's `object_affinity`.
 - the affinity term of eq. 8: `normalized_affinities`.
+- room adjacency (not in the paper; /room-adjacency): `adjacency_scores`, `seen_room_scores`,
+  `adjacency_posterior`, and `restricted_distribution` for evaluations over fewer types.
 """
 
 from __future__ import annotations
@@ -267,3 +269,52 @@ def normalized_affinities(affinities: Sequence[float]) -> list[float]:
     of one request (all 0 when every affinity is 0)."""
     top = max(affinities)
     return [a / top if top > 0 else 0.0 for a in affinities]
+
+
+# -- room adjacency (/room-adjacency): P(b | a), the room through a door of room a -----------
+# Inverse temperature of `adjacency_scores` (1: the debiased LM row as it is). The door-graph
+# check (bench/eval_room_adjacency.py) fits it on the tuning houses and reports it.
+ADJACENCY_SCALE = 1.0
+# Weight of a room type the house has already shown (`seen_room_scores`): a chosen prior, not
+# fitted. A house seldom has a second kitchen or living room; bedrooms, bathrooms and hallways
+# repeat often, which is why the weight halves a seen type's odds rather than removing it.
+SEEN_ROOM_WEIGHT = 0.5
+
+
+def adjacency_scores(
+    row: Sequence[float], content_free: Sequence[float], scale: float = ADJACENCY_SCALE
+) -> list[float]:
+    """score(b | a) = k * log softmax_b (s(a, b) - s(room, b)), with s(a, b) = log P(" {b}." |
+    "In a house, a door from the {a} leads to the") (`prompts.adjacency_prompt`), s(room, b)
+    the same for the content-free from-room "room" (`prompts.CONTENT_FREE_ROOM`: the LM's
+    prior over the names b after these words, divided out as in `debiased_row`) and k =
+    ADJACENCY_SCALE. b = a is a candidate like any other (a hallway opens onto a hallway)."""
+    return [float(scale * x) for x in debiased_row(row, content_free)]
+
+
+def seen_room_scores(
+    scores: Sequence[float], seen: Sequence[bool], weight: float = SEEN_ROOM_WEIGHT
+) -> list[float]:
+    """score(b | a, S) = score(b | a) + log(w) for each b in S, the room types the house has
+    already shown (w = SEEN_ROOM_WEIGHT): P(b | a, S) proportional to P(b | a) * w^[b in S],
+    applied after the LM row. `seen[i]` says whether label i is in S."""
+    if not 0.0 < weight <= 1.0:
+        raise ValueError(f"seen-room weight must be in (0, 1], got {weight}")
+    penalty = math.log(weight)
+    return [float(s + penalty) if hit else float(s) for s, hit in zip(scores, seen, strict=True)]
+
+
+def adjacency_posterior(scores: Sequence[float]) -> list[float]:
+    """P(b | a, S) = exp(score(b | a, S)) / sum_b' exp(score(b' | a, S)) (eq. 4's softmax
+    over the adjacency scores)."""
+    return softmax(scores)
+
+
+def restricted_distribution(dist: Sequence[float], keep: Sequence[bool]) -> list[float]:
+    """P restricted to the labels kept and renormalised: P(b) / sum_{b' kept} P(b') for kept b,
+    0 for the others (an evaluation over fewer room types than the service's list)."""
+    arr = np.asarray(dist, dtype=np.float64) * np.asarray(keep, dtype=np.float64)
+    total = arr.sum()
+    if not total > 0:
+        raise ValueError("no probability left on the kept labels")
+    return [float(x) for x in arr / total]

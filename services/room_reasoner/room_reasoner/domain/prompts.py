@@ -24,6 +24,11 @@ TARGET_ROOM_TEMPLATE = "A {target} is usually found in the {room}."
 CONTENT_FREE_OBJECTS = "things"
 # Content-free target of the M(target) prompt in the calibrated mode.
 CONTENT_FREE_TARGET = "thing"
+# The room-adjacency prompt (/room-adjacency): what lies through a door of room {a}.
+ADJACENCY_TEMPLATE = "In a house, a door from the {a} leads to the {b}."
+# Content-free from-room of the adjacency prompt: its row is the LM's prior over the names b
+# after the same words, divided out of each from-room's row (equations.adjacency_scores).
+CONTENT_FREE_ROOM = "room"
 
 
 @dataclass(frozen=True)
@@ -87,6 +92,18 @@ def target_room_prompt(target: str, room: str) -> Prompt:
 def target_room_prompt_content_free(room: str) -> Prompt:
     prefix, cont = _split(TARGET_ROOM_TEMPLATE, "room", target=CONTENT_FREE_TARGET, room=room)
     return Prompt(prefix, cont)
+
+
+def adjacency_prompt(a: str, b: str) -> Prompt:
+    """The adjacency prompt of rooms (a, b): prefix "In a house, a door from the {a} leads
+    to the", continuation " {b}." (the scored part)."""
+    prefix, cont = _split(ADJACENCY_TEMPLATE, "b", a=a, b=b)
+    return Prompt(prefix, cont)
+
+
+def adjacency_prompt_content_free(b: str) -> Prompt:
+    """The adjacency prompt with the content-free from-room "room"."""
+    return adjacency_prompt(CONTENT_FREE_ROOM, b)
 
 
 @dataclass(frozen=True)

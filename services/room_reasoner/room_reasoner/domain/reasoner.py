@@ -1,5 +1,6 @@
 """The reasoner: room distributions P(r | O), target rooms M(target) and frontier affinities,
-over any `RoomClassifier` (domain.classifier), with the formulas of `domain.equations`.
+over any `RoomClassifier` (domain.classifier), with the formulas of `domain.equations`; and
+room adjacency over its `domain.adjacency.RoomAdjacency`.
 
 Every P(label | subject) of the service comes from `Reasoner.posteriors`: subjects without
 objects get the no-evidence posterior, the others eq. 4 of the classifier's scores, cached
@@ -15,6 +16,7 @@ from typing import Any, Literal, Protocol, TypeVar
 
 from room_reasoner.config import DEFAULT_GOALS, DEFAULT_ROOMS
 from room_reasoner.domain import equations
+from room_reasoner.domain.adjacency import RoomAdjacency
 from room_reasoner.domain.classifier import Query, RoomClassifier, Subject
 from room_reasoner.domain.knowledge_base import KnowledgeBase
 from room_reasoner.domain.labels import CanonicalObjects, canonical_objects, normalize_label
@@ -22,9 +24,12 @@ from room_reasoner.domain.schemas import (
     AffinityRequest,
     AffinityResponse,
     Frontier,
+    RoomAdjacencyRequest,
+    RoomAdjacencyResponse,
     RoomDistributionRequest,
     RoomDistributionResponse,
 )
+from room_reasoner.errors import NotReady
 
 log = logging.getLogger(__name__)
 
@@ -76,8 +81,10 @@ class Reasoner:
         posteriors: Memo[tuple[float, ...]],
         lm_target_rooms: Memo[tuple[str, ...]],
         count_lookup: LookupCounter = ignore_lookup,
+        adjacency: RoomAdjacency | None = None,
     ) -> None:
         self.classifier = classifier
+        self.adjacency = adjacency
         self.kb = kb
         self._posteriors = posteriors
         self._lm_target_rooms = lm_target_rooms
@@ -204,5 +211,13 @@ class Reasoner:
             **self._described(canon),
         )
 
+    def room_adjacency(self, req: RoomAdjacencyRequest) -> RoomAdjacencyResponse:
+        """P(room through a door | from room, seen rooms) (domain.adjacency)."""
+        if self.adjacency is None:
+            raise NotReady("this reasoner was built without a room-adjacency scorer")
+        return self.adjacency.answer(req)
+
     def close(self) -> None:
         self.classifier.close()
+        if self.adjacency is not None:
+            self.adjacency.close()

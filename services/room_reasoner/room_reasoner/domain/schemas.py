@@ -16,6 +16,7 @@ from pydantic import (
 )
 from pydantic.json_schema import JsonDict
 
+from room_reasoner.config import DEFAULT_ROOMS
 from room_reasoner.domain.labels import MAX_PROMPT_OBJECTS, normalize_label
 
 API_VERSION = "1.0"
@@ -29,6 +30,10 @@ MAX_LABEL_CHARS = 64
 # Most candidate rooms / goal categories in an override list.
 MAX_ROOMS = 16
 MAX_GOALS = 16
+# Most from-rooms and seen rooms in one /room-adjacency request (the agent asks about each
+# region of its map: a few to a few dozen).
+MAX_FROM_ROOMS = 64
+MAX_SEEN_ROOMS = 64
 # Largest accepted request body (bytes); larger bodies get 413.
 MAX_BODY_BYTES = 512 * 1024
 # Optional request header: the longest (milliseconds) this request may wait in the scoring
@@ -177,6 +182,47 @@ class RoomDistributionRequest(_Strict):
     rooms: RoomList = None
 
 
+ROOM_OF_LIST_RULE = (
+    "Each entry must be a room of the room list (`rooms`, or the defaults of /v1/info rooms) "
+    "after normalisation (else 422 naming the entry). " + NORMALISATION_RULE
+)
+
+
+def _unknown_rooms(name: str, values: list[str], rooms: tuple[str, ...]) -> list[str]:
+    """The entries of `values` (field `name`) that are not among `rooms` once normalised."""
+    return [
+        f"{name}[{i}] {value!r}"
+        for i, value in enumerate(values)
+        if normalize_label(value) not in rooms
+    ]
+
+
+class RoomAdjacencyRequest(_Strict):
+    from_rooms: list[Label] = Field(
+        min_length=1,
+        max_length=MAX_FROM_ROOMS,
+        description="The rooms to look through a door or opening of: one distribution each "
+        "(duplicates ok). " + ROOM_OF_LIST_RULE,
+    )
+    rooms: RoomList = None
+    seen_rooms: list[Label] | None = Field(
+        default=None,
+        max_length=MAX_SEEN_ROOMS,
+        description="Room types the house has already shown (duplicates ok; null: none). Each "
+        "one's probability is multiplied by the seen-room weight (0.5) before the "
+        "distribution is renormalised: a house seldom has a second kitchen. " + ROOM_OF_LIST_RULE,
+    )
+
+    @model_validator(mode="after")
+    def _rooms_of_the_list(self) -> RoomAdjacencyRequest:
+        rooms = tuple(normalize_label(r) for r in self.rooms) if self.rooms else DEFAULT_ROOMS
+        unknown = _unknown_rooms("from_rooms", self.from_rooms, rooms)
+        unknown += _unknown_rooms("seen_rooms", self.seen_rooms or [], rooms)
+        if unknown:
+            raise ValueError(f"{'; '.join(unknown)}: not a room of the room list {list(rooms)}")
+        return self
+
+
 # The override that does not fit the method is refused (422): said in the schema too.
 OVERRIDE_FITS_METHOD: JsonDict = {
     "if": {"properties": {"method": {"const": "object"}}, "required": ["method"]},
@@ -242,6 +288,19 @@ class AffinityResponse(_Served):
     evidence: list[bool]
     objects: list[list[str]] = Field(description=OBJECTS_USED_DOC)
     dropped: list[list[str]] = Field(description=OBJECTS_DROPPED_DOC)
+
+
+class RoomAdjacencyResponse(_Served):
+    rooms: list[str] = Field(description="What each distribution is over (normalised).")
+    from_rooms: list[str] = Field(description="The request's from_rooms, normalised.")
+    seen_rooms: list[str] = Field(
+        description="The distinct seen rooms the answer down-weighted, normalised, in room-list "
+        "order."
+    )
+    distributions: list[list[float]] = Field(
+        description="One per from room: P(room on the other side of a door or opening | from "
+        "room, seen rooms) over `rooms`."
+    )
 
 
 class ErrorDetail(BaseModel):

@@ -19,11 +19,11 @@ from room_reasoner.runtime.service import ReasonerService
 
 TITLE = "HRO room reasoner"
 DESCRIPTION = (
-    "LM-scored room-type distributions of frontiers and target affinities for "
-    "zero-shot object-goal navigation (HRO).\n\n"
+    "LM-scored room-type distributions of frontiers, target affinities and room adjacency "
+    "(the room through a door) for zero-shot object-goal navigation (HRO).\n\n"
     "Paths: the API is versioned under /v1; the unversioned paths /room-distribution, "
-    "/affinity and /info are kept as aliases of /v1/room-distribution, /v1/affinity and "
-    "/v1/info (same behaviour, not listed here). The probes (/healthz, /readyz) and /metrics "
+    "/affinity, /room-adjacency and /info are kept as aliases of their /v1 paths "
+    "(same behaviour, not listed here). The probes (/healthz, /readyz) and /metrics "
     "are operational endpoints outside the API version.\n\n"
     "Errors: every 4xx/5xx uses one envelope, "
     '{"error": {"status", "code", "message", "details"}}; 429 and 503 carry Retry-After. '

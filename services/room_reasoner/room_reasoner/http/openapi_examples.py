@@ -16,7 +16,15 @@ AFFINITY_REQUEST: dict[str, Any] = {
     "frontiers": [{"objects": ["sink", "towel"]}, {"objects": ["sofa", "tv"]}],
     "method": "room",
 }
-REQUESTS = {"room_distribution": ROOM_DISTRIBUTION_REQUEST, "affinity": AFFINITY_REQUEST}
+ROOM_ADJACENCY_REQUEST: dict[str, Any] = {
+    "from_rooms": ["kitchen", "hallway"],
+    "seen_rooms": ["kitchen"],
+}
+REQUESTS = {
+    "room_distribution": ROOM_DISTRIBUTION_REQUEST,
+    "affinity": AFFINITY_REQUEST,
+    "room_adjacency": ROOM_ADJACENCY_REQUEST,
+}
 _SERVED = {
     "model": "all-mpnet-base-v2",
     "backend": "embedding",
@@ -50,6 +58,21 @@ RESPONSES: dict[str, Any] = {
         "objects": [["sink", "towel"], ["sofa", "tv"]],
         "dropped": [[], []],
     },
+    # Room adjacency of the default service: its backend has no LM, so the packaged SmolLM2
+    # answers (loaded on the first such request).
+    "room_adjacency": {
+        "model": "SmolLM2-135M-Instruct",
+        "backend": "packaged",
+        "scoring": "door-prompt-debiased",
+        "api_version": "1.0",
+        "rooms": ROOMS,
+        "from_rooms": ["kitchen", "hallway"],
+        "seen_rooms": ["kitchen"],
+        "distributions": [
+            [0.1387, 0.0639, 0.2248, 0.0284, 0.3489, 0.166, 0.0293],
+            [0.0662, 0.0691, 0.0566, 0.0432, 0.1744, 0.2045, 0.3861],
+        ],
+    },
     "info": {
         "api_version": "1.0",
         "backend": "embedding",
@@ -79,6 +102,8 @@ RESPONSES: dict[str, Any] = {
             "max_label_chars": 64,
             "max_rooms": 16,
             "max_goals": 16,
+            "max_from_rooms": 64,
+            "max_seen_rooms": 64,
             "max_body_bytes": 524288,
             "max_queue": 64,
             "max_queue_wait_ms": 2000,

@@ -1,5 +1,5 @@
-"""The endpoints: /v1/room-distribution, /v1/affinity, /v1/info (each also at its unversioned
-alias), /healthz, /readyz, /metrics.
+"""The endpoints: /v1/room-distribution, /v1/affinity, /v1/room-adjacency, /v1/info (each also
+at its unversioned alias), /healthz, /readyz, /metrics.
 
 The scoring endpoints receive the request FastAPI validated (the one validation) and hand it,
 typed, to the app's ReasonerService. (The endpoint functions have no docstrings: FastAPI would
@@ -24,6 +24,8 @@ from room_reasoner.domain.schemas import (
     HealthResponse,
     InfoResponse,
     ReadyResponse,
+    RoomAdjacencyRequest,
+    RoomAdjacencyResponse,
     RoomDistributionRequest,
     RoomDistributionResponse,
 )
@@ -88,6 +90,12 @@ def affinity(
     return observed(svc, "affinity", lambda: svc.affinity(body, deadline_ms))
 
 
+def room_adjacency(
+    svc: Service, body: Annotated[RoomAdjacencyRequest, Body()], deadline_ms: Deadline = None
+) -> RoomAdjacencyResponse:
+    return observed(svc, "room-adjacency", lambda: svc.room_adjacency(body, deadline_ms))
+
+
 def healthz() -> HealthResponse:
     return HealthResponse()
 
@@ -110,10 +118,11 @@ def metrics(svc: Service) -> Response:
 # Prometheus look for them, outside the API version. Each versioned path is also served at
 # its unversioned alias (the paths before versioning), left out of the spec.
 API_PREFIX = "/v1"
-VERSIONED = ("/room-distribution", "/affinity", "/info")
+POSTED = ("/room-distribution", "/affinity", "/room-adjacency")
+VERSIONED = (*POSTED, "/info")
 ALIASES = {path: API_PREFIX + path for path in VERSIONED}
 # The POST paths (JSON bodies only: anything else is 415).
-JSON_PATHS = frozenset(p for path in VERSIONED[:2] for p in (path, API_PREFIX + path))
+JSON_PATHS = frozenset(p for path in POSTED for p in (path, API_PREFIX + path))
 
 
 def install_routes(app: FastAPI) -> None:
@@ -156,6 +165,18 @@ def _api_routes() -> list[tuple[str, Callable[..., Any], dict[str, Any]]]:
                 "responses": SCORING_ERRORS,
                 "summary": "Target affinity of each frontier (HRO room method or L3MVN object "
                 "baseline)",
+            },
+        ),
+        (
+            "/room-adjacency",
+            room_adjacency,
+            {
+                "methods": ["POST"],
+                "operation_id": "room_adjacency",
+                "tags": ["scoring"],
+                "response_model": RoomAdjacencyResponse,
+                "responses": SCORING_ERRORS,
+                "summary": "P(room through a door or opening | from room, rooms seen)",
             },
         ),
         (

@@ -15,14 +15,18 @@ from room_reasoner.domain.reasoner import Reasoner
 from room_reasoner.domain.schemas import (
     API_VERSION,
     MAX_BODY_BYTES,
+    MAX_FROM_ROOMS,
     MAX_FRONTIERS,
     MAX_GOALS,
     MAX_LABEL_CHARS,
     MAX_OBJECTS_PER_FRONTIER,
     MAX_ROOMS,
+    MAX_SEEN_ROOMS,
     AffinityRequest,
     AffinityResponse,
     Frontier,
+    RoomAdjacencyRequest,
+    RoomAdjacencyResponse,
     RoomDistributionRequest,
     RoomDistributionResponse,
 )
@@ -146,6 +150,14 @@ class ReasonerService:
         with request_deadline(deadline):
             return reasoner.affinity(req)
 
+    def room_adjacency(
+        self, req: RoomAdjacencyRequest, deadline_ms: int | None = None
+    ) -> RoomAdjacencyResponse:
+        deadline = self.queue_deadline(deadline_ms)
+        reasoner = self.require_reasoner()
+        with request_deadline(deadline):
+            return reasoner.room_adjacency(req)
+
     def info(self) -> dict[str, Any]:
         backend = self._backend
         extra = backend.info() if backend is not None and self.ready else {}
@@ -171,6 +183,8 @@ class ReasonerService:
                 "max_label_chars": MAX_LABEL_CHARS,
                 "max_rooms": MAX_ROOMS,
                 "max_goals": MAX_GOALS,
+                "max_from_rooms": MAX_FROM_ROOMS,
+                "max_seen_rooms": MAX_SEEN_ROOMS,
                 "max_body_bytes": MAX_BODY_BYTES,
                 "max_queue": self.settings.max_queue,
                 "max_queue_wait_ms": int(self.settings.max_queue_wait_ms),
