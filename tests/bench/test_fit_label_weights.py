@@ -40,7 +40,7 @@ def test_folds_keep_each_building_together() -> None:
     rooms = tuple(LabelledRoom(frozenset({"office"}), ("book",), f"b{i % 12}") for i in range(48))
     folds = building_folds(RoomSet("real-tuning", "tuning", rooms, ""))
     for b in {r.where for r in rooms}:
-        assert len({int(k) for r, k in zip(rooms, folds) if r.where == b}) == 1
+        assert len({int(k) for r, k in zip(rooms, folds, strict=True) if r.where == b}) == 1
     assert set(folds.tolist()) == set(range(5))
 
 
