@@ -1,5 +1,6 @@
 """One example request and 200 response per operation of the spec. The responses are what
-the default service (embedding backend, all-mpnet-base-v2, scoring object_nb) answered to the
+the default service (embedding backend, all-mpnet-base-v2 with its label weights, scoring
+object_nb) answered to the
 requests on 2026-12-22 (numbers rounded to 4 decimals); test_openapi_examples checks each
 request is accepted and each response matches its schema."""
 
@@ -16,7 +17,15 @@ AFFINITY_REQUEST: dict[str, Any] = {
     "frontiers": [{"objects": ["sink", "towel"]}, {"objects": ["sofa", "tv"]}],
     "method": "room",
 }
-REQUESTS = {"room_distribution": ROOM_DISTRIBUTION_REQUEST, "affinity": AFFINITY_REQUEST}
+ROOM_ADJACENCY_REQUEST: dict[str, Any] = {
+    "from_rooms": ["kitchen", "hallway"],
+    "seen_rooms": ["kitchen"],
+}
+REQUESTS = {
+    "room_distribution": ROOM_DISTRIBUTION_REQUEST,
+    "affinity": AFFINITY_REQUEST,
+    "room_adjacency": ROOM_ADJACENCY_REQUEST,
+}
 _SERVED = {
     "model": "all-mpnet-base-v2",
     "backend": "embedding",
@@ -28,7 +37,7 @@ RESPONSES: dict[str, Any] = {
     "room_distribution": {
         **_SERVED,
         "rooms": ["bedroom", "kitchen", "bathroom"],
-        "distributions": [[0.9995, 0.0001, 0.0004], [0.3333, 0.3333, 0.3333]],
+        "distributions": [[0.9989, 0.0002, 0.0009], [0.3333, 0.3333, 0.3333]],
         "evidence": [True, False],
         "objects": [["bed", "lamp", "nightstand"], []],
         "dropped": [[], []],
@@ -40,15 +49,30 @@ RESPONSES: dict[str, Any] = {
         "target_rooms": ["bathroom"],
         "target_rooms_source": "knowledge_base",
         "labels": ROOMS,
-        "affinities": [0.6724, 0.0036],
-        "normalized": [1.0, 0.0054],
+        "affinities": [0.8439, 0.0167],
+        "normalized": [1.0, 0.0198],
         "distributions": [
-            [0.0032, 0.0396, 0.6724, 0.0174, 0.0002, 0.0106, 0.2567],
-            [0.6817, 0.1817, 0.0036, 0.0064, 0.0116, 0.0556, 0.0594],
+            [0.0022, 0.0148, 0.8439, 0.0437, 0.0009, 0.0042, 0.0904],
+            [0.5481, 0.1335, 0.0167, 0.0233, 0.0851, 0.0339, 0.1593],
         ],
         "evidence": [True, True],
         "objects": [["sink", "towel"], ["sofa", "tv"]],
         "dropped": [[], []],
+    },
+    # Room adjacency of the default service: its backend has no LM, so the packaged SmolLM2
+    # answers (loaded on the first such request).
+    "room_adjacency": {
+        "model": "SmolLM2-135M-Instruct",
+        "backend": "packaged",
+        "scoring": "door-prompt-debiased",
+        "api_version": "1.0",
+        "rooms": ROOMS,
+        "from_rooms": ["kitchen", "hallway"],
+        "seen_rooms": ["kitchen"],
+        "distributions": [
+            [0.1387, 0.0639, 0.2248, 0.0284, 0.3489, 0.166, 0.0293],
+            [0.0662, 0.0691, 0.0566, 0.0432, 0.1744, 0.2045, 0.3861],
+        ],
     },
     "info": {
         "api_version": "1.0",
@@ -71,6 +95,7 @@ RESPONSES: dict[str, Any] = {
         "rooms": ROOMS,
         "goals": ["chair", "sofa", "potted plant", "bed", "toilet", "tv"],
         "knowledge_base": True,
+        "label_weights": True,
         "ready": True,
         "load_error": None,
         "limits": {
@@ -79,6 +104,8 @@ RESPONSES: dict[str, Any] = {
             "max_label_chars": 64,
             "max_rooms": 16,
             "max_goals": 16,
+            "max_from_rooms": 64,
+            "max_seen_rooms": 64,
             "max_body_bytes": 524288,
             "max_queue": 64,
             "max_queue_wait_ms": 2000,
