@@ -41,7 +41,7 @@ import numpy as np
 from nav_agent.contracts import RoomAdjacencyClient
 from nav_agent.mapping.frontier_rooms import FrontierRoom
 from nav_agent.mapping.room_graph import RoomGraph
-from nav_agent.reasoner_client import ReasonerResponseError
+from nav_agent.reasoner_client import ReasonerResponseError, check_adjacency_response
 from nav_agent.region_rooms import RegionRoomClassifier, RoomBelief
 
 BEYOND_M = (1.0, 1.25, 1.5, 1.75, 2.0)  # the area beyond a frontier: points this far past it
@@ -98,7 +98,8 @@ def expected_value(probs: Sequence[float], values: np.ndarray) -> float:
 
 
 def adjacency_matrix(response: dict[str, Any], rooms: Sequence[str]) -> np.ndarray:
-    """P_adj[i, j] = P(rooms[j] beyond | rooms[i]) from a /room-adjacency answer, checked."""
+    """P_adj[i, j] = P(rooms[j] beyond | rooms[i]) from a /room-adjacency answer (asked with
+    `from_rooms` = `rooms`), checked and reordered to `rooms`."""
     labels, dists = response.get("rooms"), response.get("distributions")
     if not isinstance(labels, list) or not isinstance(dists, list) or len(dists) != len(rooms):
         raise ReasonerResponseError(
@@ -198,7 +199,9 @@ class RoomBeyondEstimator:
             if self.adjacency is None:
                 raise ReasonerResponseError("the reasoner client has no room_adjacency")
             body = {"from_rooms": list(rooms), "rooms": list(rooms), "seen_rooms": list(seen)}
-            self._adjacency[key] = adjacency_matrix(self.adjacency.room_adjacency(body), rooms)
+            response = self.adjacency.room_adjacency(body)
+            check_adjacency_response(body, response)
+            self._adjacency[key] = adjacency_matrix(response, rooms)
         return self._adjacency[key]
 
 
