@@ -1,6 +1,6 @@
 #!/bin/bash
 # The room-beyond policies on the held-out protocol (docs/EVALUATION.md), from the repository root:
-#   bash docs/results/2026-12-22-rooms-policy/run.sh check|tune|held SET POLICY|gibson|collect
+#   bash docs/results/2026-12-22-rooms-policy/run.sh check|tune|held SET POLICY|gibson|collect|record
 # (OUT=runs/rooms-policy by default). The episode lists are those of the held-out record
 # (docs/results/2026-12-22-heldout-navigation: tune/, dev/, apache/ episodes_spec.json and the
 # gibson/episodes folder), so every policy sees the same episodes. At most two processes at a
@@ -45,4 +45,12 @@ collect) # the record's nearest / oracle runs beside the new ones, then the pair
   $BIN/python -m nav_agent.eval.compare $OUT/dev hro-rooms oracle-beyond hro nearest oracle-room oracle-objects
   $BIN/python -m nav_agent.eval.compare $OUT/apache hro-rooms oracle-beyond hro nearest oracle-room oracle-objects
   [ -d $OUT/gibson/hro-rooms ] && $BIN/python -m nav_agent.eval.compare $OUT/gibson hro-rooms nearest ;;
+record) # the new runs' files into the record (the reused runs stay in the held-out record)
+  D=docs/results/2026-12-22-rooms-policy/runs
+  for run in $OUT/tune/hro-rooms_t* $OUT/*/hro-rooms $OUT/*/oracle-beyond $OUT/*/hro $OUT/*/nearest_first20; do
+    [ -f $run/episodes.jsonl ] || continue
+    dest=$D/$(basename $(dirname $run))/$(basename $run); mkdir -p $dest
+    cp $run/episodes.jsonl $run/run.json $dest/; cp $run/summary.* $dest/ 2>/dev/null || true
+  done
+  cp $OUT/nearest_check.json docs/results/2026-12-22-rooms-policy/ ;;
 esac
