@@ -1,5 +1,5 @@
-"""Room adjacency: its equations (exact numbers worked by hand), the door prompt, and the
-domain's RoomAdjacency over a fake scorer (caches, seen-room rule, normalisation)."""
+"""Room adjacency: its equations (exact numbers worked by hand), the adjacency prompt, and the
+domain's RoomAdjacency over a fake scorer (caches, pooling, seen-room rule, normalisation)."""
 
 from __future__ import annotations
 
@@ -31,8 +31,22 @@ def test_adjacency_scores_subtract_the_content_free_row_then_log_softmax() -> No
         [-2 * lse, 2 - 2 * lse, -4 - 2 * lse]
     )
     # a room the content-free prompt favours as much as the from-room's is not preferred
-    flat = equations.adjacency_scores([-1.0, -5.0], [-1.0, -5.0])
+    flat = equations.adjacency_scores([-1.0, -5.0], [-1.0, -5.0], scale=1.0)
     assert flat == pytest.approx([math.log(0.5)] * 2)
+
+
+def test_symmetric_adjacency_averages_the_two_directions() -> None:
+    out = equations.symmetric_adjacency([[1.0, 2.0, 0.0], [4.0, 3.0, -2.0], [6.0, 0.0, 5.0]])
+    assert out == [[1.0, 3.0, 3.0], [3.0, 3.0, -1.0], [3.0, -1.0, 5.0]]
+    with pytest.raises(ValueError, match="square"):
+        equations.symmetric_adjacency([[1.0, 2.0]])
+
+
+def test_default_scale_is_the_fitted_one() -> None:
+    assert equations.ADJACENCY_SCALE == 0.55
+    row, free = [-1.0, -2.0], [-1.5, -1.5]
+    expected = [0.55 * x for x in equations.debiased_row(row, free)]
+    assert equations.adjacency_scores(row, free) == pytest.approx(expected)
 
 
 def test_seen_room_scores_add_log_weight_to_seen_rooms_only() -> None:
@@ -64,12 +78,14 @@ def test_restricted_distribution_renormalises_over_the_kept_labels() -> None:
         equations.restricted_distribution([0.0, 1.0], [True, False])
 
 
-def test_door_prompt_splits_before_the_to_room() -> None:
+def test_adjacency_prompt_splits_before_the_to_room() -> None:
     p = adjacency_prompt("kitchen", "dining room")
-    assert p.prefix == "In a house, a door from the kitchen leads to the"
+    assert p.prefix == "In a floor plan, the kitchen is connected to the"
     assert p.continuation == " dining room."
     free = adjacency_prompt_content_free("hallway")
-    assert free.text == "In a house, a door from the room leads to the hallway."
+    assert free.text == "In a floor plan, the room is connected to the hallway."
+    other = adjacency_prompt("a", "b", "From the {a} to the {b}.")
+    assert (other.prefix, other.continuation) == ("From the a to the", " b.")
 
 
 class FakeScorer:
@@ -80,7 +96,7 @@ class FakeScorer:
 
     @property
     def served_by(self) -> ServedBy:
-        return ServedBy("fake", "fake-lm", "door-prompt-debiased")
+        return ServedBy("fake", "fake-lm", "lm-prompt-debiased-symmetric")
 
     def adjacency_scores(
         self, from_rooms: Sequence[str], rooms: Sequence[str]
@@ -110,15 +126,21 @@ def test_answer_is_the_softmax_of_the_scorer_row_with_the_seen_rule() -> None:
     out = adj.answer(req)
     assert out.rooms == ["kitchen", "living room", "hallway"]
     assert out.from_rooms == ["kitchen", "living room"] and out.seen_rooms == []
-    rows = scorer.adjacency_scores(["kitchen", "living room"], out.rooms)
+    pooled = equations.symmetric_adjacency(scorer.adjacency_scores(out.rooms, out.rooms))
+    rows = [pooled[0], pooled[1]]
     for dist, row in zip(out.distributions, rows, strict=True):
         assert dist == pytest.approx(equations.softmax(row))
+    assert pooled[0] != scorer.adjacency_scores(["kitchen"], out.rooms)[0]  # pooling matters
     seen = adj.answer(req.model_copy(update={"seen_rooms": ["HALLWAY", "hallway"]}))
     assert seen.seen_rooms == ["hallway"]
     expected = equations.softmax(equations.seen_room_scores(rows[0], [False, False, True]))
     assert seen.distributions[0] == pytest.approx(expected)
     assert seen.distributions[0][2] < out.distributions[0][2]
-    assert (out.model, out.backend, out.scoring) == ("fake-lm", "fake", "door-prompt-debiased")
+    assert (out.model, out.backend, out.scoring) == (
+        "fake-lm",
+        "fake",
+        "lm-prompt-debiased-symmetric",
+    )
 
 
 def test_defaults_and_the_two_caches() -> None:
@@ -126,16 +148,17 @@ def test_defaults_and_the_two_caches() -> None:
     first = adj.answer(RoomAdjacencyRequest(from_rooms=["kitchen", "bedroom", "kitchen"]))
     assert first.rooms == list(DEFAULT_ROOMS)
     assert first.distributions[0] == first.distributions[2]
-    assert scorer.calls == [(["kitchen", "bedroom"], DEFAULT_ROOMS)]  # distinct, one call
-    again = adj.answer(RoomAdjacencyRequest(from_rooms=["bedroom"]))
-    assert again.distributions == [first.distributions[1]] and len(scorer.calls) == 1
-    assert lookups[-1] == ("adjacency", True)
+    assert scorer.calls == [(list(DEFAULT_ROOMS), DEFAULT_ROOMS)]  # the whole list, one call
+    again = adj.answer(RoomAdjacencyRequest(from_rooms=["bedroom", "office"]))
+    assert again.distributions[0] == first.distributions[1] and len(scorer.calls) == 1
+    # bedroom's distribution is cached; office's is new, from the cached pooled scores
+    assert lookups[-2:] == [("adjacency", True), ("adjacency", False)]
     # another seen set: a new distribution, but the LM scores come from the cache
     adj.answer(RoomAdjacencyRequest(from_rooms=["bedroom"], seen_rooms=["kitchen"]))
     assert len(scorer.calls) == 1 and lookups[-1] == ("adjacency", False)
     # another room list: scored again
     adj.answer(RoomAdjacencyRequest(from_rooms=["bedroom"], rooms=["bedroom", "kitchen"]))
-    assert scorer.calls[-1] == (["bedroom"], ("bedroom", "kitchen"))
+    assert scorer.calls[-1] == (["bedroom", "kitchen"], ("bedroom", "kitchen"))
 
 
 @pytest.mark.parametrize(

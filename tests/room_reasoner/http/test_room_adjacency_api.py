@@ -1,5 +1,5 @@
 """POST /v1/room-adjacency over HTTP (tiny GPT-2 backend injected): the answer, its numbers
-against the door prompt's scores, validation (422 naming the entry, limits, 413), the error
+against the adjacency prompt's scores, validation (422 naming the entry, limits, 413), the error
 envelope, the API key, the cache, the alias; the LM scorer's lazy load for a service without
 an LM; and the nav_agent clients (HTTP and in-process give the same answer)."""
 
@@ -76,20 +76,22 @@ def test_answer_shape_and_what_served_it(client) -> None:
     check_adjacency_response(BODY, data)
 
 
-def test_numbers_are_the_debiased_door_prompt_with_the_seen_rule(client, tiny_backend) -> None:
+def test_numbers_are_the_pooled_debiased_prompt_with_the_seen_rule(client, tiny_backend) -> None:
     data = client.post(PATH, json=BODY).json()
     rooms = data["rooms"]
     free = [
         s.cont_logprob
         for s in tiny_backend.score([adjacency_prompt_content_free(b) for b in rooms])
     ]
-    for a, dist in zip(data["from_rooms"], data["distributions"], strict=True):
+    matrix = []
+    for a in rooms:
         row = [s.cont_logprob for s in tiny_backend.score([adjacency_prompt(a, b) for b in rooms])]
-        scores = equations.adjacency_scores(row, free)
-        seen = [b == "kitchen" for b in rooms]
-        assert dist == pytest.approx(
-            equations.softmax(equations.seen_room_scores(scores, seen)), abs=1e-6
-        )
+        matrix.append(equations.adjacency_scores(row, free))
+    pooled = equations.symmetric_adjacency(matrix)
+    seen = [b == "kitchen" for b in rooms]
+    for a, dist in zip(data["from_rooms"], data["distributions"], strict=True):
+        scores = equations.seen_room_scores(pooled[rooms.index(a)], seen)
+        assert dist == pytest.approx(equations.softmax(scores), abs=1e-6)
 
 
 def test_second_call_is_a_cache_hit_and_the_alias_answers_alike(client, tiny_backend) -> None:

@@ -2,11 +2,13 @@
 door or opening of a room of type a, given the types S the house has already shown.
 
 An `AdjacencyScorer` gives score(b | a) in log space for each from-room a over the room list
-(the runtime's LM scorer: `equations.adjacency_scores` of the door prompt,
-`prompts.adjacency_prompt`); `RoomAdjacency` adds the seen-room rule
-(`equations.seen_room_scores`), takes eq. 4's softmax (`equations.adjacency_posterior`) and
-caches both the scores per (scorer, from room, room list) and the distributions per
-(scorer, from room, room list, seen set), so a warm request is a table lookup.
+(the runtime's LM scorer: `equations.adjacency_scores` of the adjacency prompt,
+`prompts.adjacency_prompt`). `RoomAdjacency` asks it for every room of the list as a from
+room at once (|rooms|^2 prompts, once per room list), pools both directions of each pair
+(`equations.symmetric_adjacency`), adds the seen-room rule (`equations.seen_room_scores`),
+takes the softmax (`equations.adjacency_posterior`) and caches the pooled scores per
+(scorer, from room, room list) and the distributions per (scorer, from room, room list, seen
+set), so a warm request is a table lookup.
 """
 
 from __future__ import annotations
@@ -70,15 +72,16 @@ class RoomAdjacency:
         return (served.backend, served.model, served.scoring, *parts)
 
     def scores(self, from_rooms: Sequence[str], rooms: tuple[str, ...]) -> list[list[float]]:
-        """score(b | a) per from room (normalised labels), the missing ones in one call."""
+        """The pooled score_sym(a, b) per from room (normalised labels, of `rooms`): cached,
+        else the whole room list's matrix in one scorer call."""
         found: dict[str, tuple[float, ...]] = {}
         for a in dict.fromkeys(from_rooms):
             cached = self._memo.get(self._key("scores", a, rooms))
             if cached is not None:
                 found[a] = cached
-        todo = [a for a in dict.fromkeys(from_rooms) if a not in found]
-        if todo:
-            for a, row in zip(todo, self.scorer.adjacency_scores(todo, rooms), strict=True):
+        if len(found) < len(set(from_rooms)):
+            matrix = self.scorer.adjacency_scores(list(rooms), rooms)
+            for a, row in zip(rooms, equations.symmetric_adjacency(matrix), strict=True):
                 found[a] = tuple(row)
                 self._memo.put(self._key("scores", a, rooms), found[a])
         return [list(found[a]) for a in from_rooms]

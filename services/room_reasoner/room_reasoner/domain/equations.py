@@ -18,8 +18,9 @@ its continuation " {r}." (the room name and the full stop).
   `target_rooms_from_lm`.
 - eq. 7: `room_affinity`; the object baseline's `object_affinity`.
 - the affinity term of eq. 8: `normalized_affinities`.
-- room adjacency (not in the paper; /room-adjacency): `adjacency_scores`, `seen_room_scores`,
-  `adjacency_posterior`, and `restricted_distribution` for evaluations over fewer types.
+- room adjacency (not in the paper; /room-adjacency): `adjacency_scores`,
+  `symmetric_adjacency`, `seen_room_scores`, `adjacency_posterior`, and
+  `restricted_distribution` for evaluations over fewer types.
 """
 
 from __future__ import annotations
@@ -272,9 +273,11 @@ def normalized_affinities(affinities: Sequence[float]) -> list[float]:
 
 
 # -- room adjacency (/room-adjacency): P(b | a), the room through a door of room a -----------
-# Inverse temperature of `adjacency_scores` (1: the debiased LM row as it is). The door-graph
-# check (bench/eval_room_adjacency.py) fits it on the tuning houses and reports it.
-ADJACENCY_SCALE = 1.0
+# Inverse temperature k of `adjacency_scores`, fitted (with the prompt phrasing and the
+# symmetric form, one grid) by the NLL of the true neighbour type on the tuning houses' door
+# graphs only (procthor-dev train + procthor-large train; bench/eval_room_adjacency.py,
+# docs/results/2026-12-22-room-adjacency/results.json, "chosen").
+ADJACENCY_SCALE = 0.55
 # Weight of a room type the house has already shown (`seen_room_scores`): a chosen prior, not
 # fitted. A house seldom has a second kitchen or living room; bedrooms, bathrooms and hallways
 # repeat often, which is why the weight halves a seen type's odds rather than removing it.
@@ -285,11 +288,21 @@ def adjacency_scores(
     row: Sequence[float], content_free: Sequence[float], scale: float = ADJACENCY_SCALE
 ) -> list[float]:
     """score(b | a) = k * log softmax_b (s(a, b) - s(room, b)), with s(a, b) = log P(" {b}." |
-    "In a house, a door from the {a} leads to the") (`prompts.adjacency_prompt`), s(room, b)
+    "In a floor plan, the {a} is connected to the") (`prompts.adjacency_prompt`), s(room, b)
     the same for the content-free from-room "room" (`prompts.CONTENT_FREE_ROOM`: the LM's
     prior over the names b after these words, divided out as in `debiased_row`) and k =
     ADJACENCY_SCALE. b = a is a candidate like any other (a hallway opens onto a hallway)."""
     return [float(scale * x) for x in debiased_row(row, content_free)]
+
+
+def symmetric_adjacency(scores: Sequence[Sequence[float]]) -> list[list[float]]:
+    """score_sym(a, b) = (score(a, b) + score(b, a)) / 2 over a square matrix (row a, column
+    b, one room list for both): a door joins two rooms whichever side one stands on, so the
+    evidence of both directions is pooled (the row of a is then softmaxed over b)."""
+    arr = np.asarray(scores, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[0] != arr.shape[1]:
+        raise ValueError(f"symmetric_adjacency needs a square matrix, got shape {arr.shape}")
+    return [[float(x) for x in row] for row in 0.5 * (arr + arr.T)]
 
 
 def seen_room_scores(

@@ -24,8 +24,11 @@ TARGET_ROOM_TEMPLATE = "A {target} is usually found in the {room}."
 CONTENT_FREE_OBJECTS = "things"
 # Content-free target of the M(target) prompt in the calibrated mode.
 CONTENT_FREE_TARGET = "thing"
-# The room-adjacency prompt (/room-adjacency): what lies through a door of room {a}.
-ADJACENCY_TEMPLATE = "In a house, a door from the {a} leads to the {b}."
+# The room-adjacency prompt (/room-adjacency): which room type b a room of type a connects to.
+# Chosen among 6 phrasings (the first was "In a house, a door from the {a} leads to the
+# {b}.") by the NLL of the true neighbour type on the tuning houses' door graphs
+# (bench/eval_room_adjacency.py, docs/results/2026-12-22-room-adjacency).
+ADJACENCY_TEMPLATE = "In a floor plan, the {a} is connected to the {b}."
 # Content-free from-room of the adjacency prompt: its row is the LM's prior over the names b
 # after the same words, divided out of each from-room's row (equations.adjacency_scores).
 CONTENT_FREE_ROOM = "room"
@@ -94,16 +97,17 @@ def target_room_prompt_content_free(room: str) -> Prompt:
     return Prompt(prefix, cont)
 
 
-def adjacency_prompt(a: str, b: str) -> Prompt:
-    """The adjacency prompt of rooms (a, b): prefix "In a house, a door from the {a} leads
-    to the", continuation " {b}." (the scored part)."""
-    prefix, cont = _split(ADJACENCY_TEMPLATE, "b", a=a, b=b)
+def adjacency_prompt(a: str, b: str, template: str = ADJACENCY_TEMPLATE) -> Prompt:
+    """The adjacency prompt of rooms (a, b): prefix "In a floor plan, the {a} is connected to
+    the", continuation " {b}." (the scored part); `template` another phrasing with slots
+    {a} and {b}, {b} last."""
+    prefix, cont = _split(template, "b", a=a, b=b)
     return Prompt(prefix, cont)
 
 
-def adjacency_prompt_content_free(b: str) -> Prompt:
+def adjacency_prompt_content_free(b: str, template: str = ADJACENCY_TEMPLATE) -> Prompt:
     """The adjacency prompt with the content-free from-room "room"."""
-    return adjacency_prompt(CONTENT_FREE_ROOM, b)
+    return adjacency_prompt(CONTENT_FREE_ROOM, b, template)
 
 
 @dataclass(frozen=True)

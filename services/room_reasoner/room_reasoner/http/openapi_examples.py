@@ -63,14 +63,14 @@ RESPONSES: dict[str, Any] = {
     "room_adjacency": {
         "model": "SmolLM2-135M-Instruct",
         "backend": "packaged",
-        "scoring": "door-prompt-debiased",
+        "scoring": "lm-prompt-debiased-symmetric",
         "api_version": "1.0",
         "rooms": ROOMS,
         "from_rooms": ["kitchen", "hallway"],
         "seen_rooms": ["kitchen"],
         "distributions": [
-            [0.1387, 0.0639, 0.2248, 0.0284, 0.3489, 0.166, 0.0293],
-            [0.0662, 0.0691, 0.0566, 0.0432, 0.1744, 0.2045, 0.3861],
+            [0.2303, 0.0847, 0.1813, 0.0564, 0.3265, 0.0939, 0.027],
+            [0.1316, 0.1477, 0.1207, 0.0353, 0.1478, 0.277, 0.14],
         ],
     },
     "info": {

@@ -1,6 +1,7 @@
 """The LM room-adjacency scorer (/room-adjacency): a `domain.adjacency.AdjacencyScorer` whose
-score(b | a) is the door prompt's continuation log-likelihood, debiased by the content-free
-from-room (`equations.adjacency_scores` over `prompts.adjacency_prompt`).
+score(b | a) is the adjacency prompt's continuation log-likelihood, debiased by the
+content-free from-room and scaled (`equations.adjacency_scores` over
+`prompts.adjacency_prompt`).
 
 - `LMAdjacencyScorer` scores through a causal-LM backend's micro-batcher: the service's own
   backend when it is an LM (hf, packaged, openai), sharing its batcher (one thread calls the
@@ -33,10 +34,10 @@ from room_reasoner.runtime.backends.base import ScoringBackend
 
 log = logging.getLogger(__name__)
 
-# The `scoring` an adjacency answer names: the door prompt, debiased by the content-free
-# from-room; with "-first-token" when the backend reads only each name's first token (scoring
-# mode object_nb_prefix sets that path on the shared backend).
-ADJACENCY_SCORING = "door-prompt-debiased"
+# The `scoring` an adjacency answer names: the adjacency prompt, debiased by the content-free
+# from-room, both directions pooled; with "-first-token" when the backend reads only each
+# name's first token (scoring mode object_nb_prefix sets that path on the shared backend).
+ADJACENCY_SCORING = "lm-prompt-debiased-symmetric"
 FIRST_TOKEN_SUFFIX = "-first-token"
 
 Submit = Callable[[Sequence[Prompt]], list[PromptScore]]
