@@ -77,6 +77,17 @@ DEFAULT_MODE = [
     ("bad_override", "/affinity", {"target": "bed", "frontiers": FRONTIERS, "goals": ["a", "b"]}),
     ("bad_rooms", "/room-distribution", {"frontiers": FRONTIERS, "rooms": ["kitchen", "Kitchen"]}),
     ("not_an_object", "/affinity", [1, 2]),
+    (
+        "adjacency",
+        "/room-adjacency",
+        {"from_rooms": ["kitchen", "Hallway", "kitchen"], "seen_rooms": ["kitchen"]},
+    ),
+    (
+        "adjacency_override",
+        "/room-adjacency",
+        {"from_rooms": ["Attic"], "rooms": ["attic", "garage", "living_room"]},
+    ),
+    ("adjacency_unknown_room", "/room-adjacency", {"from_rooms": ["kitchen", "garage"]}),
 ]
 
 
@@ -95,7 +106,8 @@ def cases() -> list[tuple[str, str, str, Any]]:
 
 
 def _in_process(reasoner: InProcessReasoner, path: str, body: Any) -> dict[str, Any]:
-    method = reasoner.room_distribution if path == "/room-distribution" else reasoner.affinity
+    methods = {"/room-distribution": reasoner.room_distribution, "/affinity": reasoner.affinity}
+    method = methods.get(path, reasoner.room_adjacency)
     try:
         return {"status": 200, "body": method(body)}
     except ReasonerError as exc:
