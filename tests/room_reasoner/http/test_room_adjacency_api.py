@@ -30,6 +30,7 @@ from room_reasoner.inprocess import InProcessReasoner
 from room_reasoner.runtime.assemble import build_adjacency
 from room_reasoner.runtime.lm_adjacency import (
     ADJACENCY_SCORING,
+    FIRST_TOKEN_SUFFIX,
     LazyLMAdjacencyScorer,
     LMAdjacencyScorer,
 )
@@ -158,6 +159,15 @@ def test_api_key_is_required_when_set(tiny_backend) -> None:
 def test_info_names_the_limits(client) -> None:
     limits = client.get("/v1/info").json()["limits"]
     assert limits["max_from_rooms"] == MAX_FROM_ROOMS and limits["max_seen_rooms"] == 64
+
+
+def test_prefix_only_mode_names_the_first_token_path(tiny_backend) -> None:
+    """object_nb_prefix sets the shared backend to read each name's first token only; the
+    adjacency answer says so (and is not cached under the full path's name)."""
+    with make_client(tiny_backend, scoring="object_nb_prefix") as c:
+        data = c.post(PATH, json=BODY).json()
+    assert data["scoring"] == ADJACENCY_SCORING + FIRST_TOKEN_SUFFIX
+    check_adjacency_response(BODY, data)
 
 
 def test_a_service_without_an_lm_loads_the_packaged_lm_lazily() -> None:
