@@ -15,7 +15,7 @@ from nav_agent.eval.run_spec import (
     DEFAULT_RESOLUTION,
 )
 from nav_agent.eval.targets import DEFAULT_EPISODES_PER_TARGET, TargetError, parse_targets
-from nav_agent.policies import ORACLE_POLICIES, RULE_POLICIES
+from nav_agent.policies import ORACLE_POLICIES, RULE_POLICIES, SERVICE_POLICIES
 
 POLICIES = POLICY_NAMES  # config.PolicyName
 DEFAULT_COMPARE_POLICIES = ("hro", "object", "rt", "nearest", "random")  # run anywhere
@@ -157,7 +157,15 @@ def eval_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     _add_common(parser)
-    parser.add_argument("--policy", choices=POLICIES, default="hro")
+    parser.add_argument(
+        "--policy",
+        choices=POLICIES,
+        default="hro",
+        help="frontier-selection policy (nav_agent.policies): hro scores the objects near a "
+        "frontier, hro-rooms the room beyond it (room graph + /room-adjacency; "
+        "--set policy.beyond_spread_threshold=T), oracle-room / oracle-objects / "
+        "oracle-beyond the true rooms (ProcTHOR only)",
+    )
     return parser
 
 
@@ -268,7 +276,7 @@ def validate(args: argparse.Namespace) -> None:
             "--reasoner-url with `hro-reasoner serve --no-knowledge-base` instead"
         )
     parse_overrides(args.set)
-    lm_policies = {"hro", "object", "rt"}
+    lm_policies = set(SERVICE_POLICIES)
     wanted = {getattr(args, "policy", None), *str(getattr(args, "policies", "")).split(",")}
     oracles = sorted(str(p) for p in wanted & set(ORACLE_POLICIES))
     if oracles and has_gibson:
