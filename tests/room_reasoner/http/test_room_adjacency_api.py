@@ -1,5 +1,5 @@
 """POST /v1/room-adjacency over HTTP (tiny GPT-2 backend injected): the answer, its numbers
-against the door prompt's scores, validation (422 naming the entry, limits, 413), the error
+against the adjacency prompt's scores, validation (422 naming the entry, limits, 413), the error
 envelope, the API key, the cache, the alias; the LM scorer's lazy load for a service without
 an LM; and the nav_agent clients (HTTP and in-process give the same answer)."""
 
@@ -30,6 +30,7 @@ from room_reasoner.inprocess import InProcessReasoner
 from room_reasoner.runtime.assemble import build_adjacency
 from room_reasoner.runtime.lm_adjacency import (
     ADJACENCY_SCORING,
+    FIRST_TOKEN_SUFFIX,
     LazyLMAdjacencyScorer,
     LMAdjacencyScorer,
 )
@@ -76,20 +77,22 @@ def test_answer_shape_and_what_served_it(client) -> None:
     check_adjacency_response(BODY, data)
 
 
-def test_numbers_are_the_debiased_door_prompt_with_the_seen_rule(client, tiny_backend) -> None:
+def test_numbers_are_the_pooled_debiased_prompt_with_the_seen_rule(client, tiny_backend) -> None:
     data = client.post(PATH, json=BODY).json()
     rooms = data["rooms"]
     free = [
         s.cont_logprob
         for s in tiny_backend.score([adjacency_prompt_content_free(b) for b in rooms])
     ]
-    for a, dist in zip(data["from_rooms"], data["distributions"], strict=True):
+    matrix = []
+    for a in rooms:
         row = [s.cont_logprob for s in tiny_backend.score([adjacency_prompt(a, b) for b in rooms])]
-        scores = equations.adjacency_scores(row, free)
-        seen = [b == "kitchen" for b in rooms]
-        assert dist == pytest.approx(
-            equations.softmax(equations.seen_room_scores(scores, seen)), abs=1e-6
-        )
+        matrix.append(equations.adjacency_scores(row, free))
+    pooled = equations.symmetric_adjacency(matrix)
+    seen = [b == "kitchen" for b in rooms]
+    for a, dist in zip(data["from_rooms"], data["distributions"], strict=True):
+        scores = equations.seen_room_scores(pooled[rooms.index(a)], seen)
+        assert dist == pytest.approx(equations.softmax(scores), abs=1e-6)
 
 
 def test_second_call_is_a_cache_hit_and_the_alias_answers_alike(client, tiny_backend) -> None:
@@ -156,6 +159,15 @@ def test_api_key_is_required_when_set(tiny_backend) -> None:
 def test_info_names_the_limits(client) -> None:
     limits = client.get("/v1/info").json()["limits"]
     assert limits["max_from_rooms"] == MAX_FROM_ROOMS and limits["max_seen_rooms"] == 64
+
+
+def test_prefix_only_mode_names_the_first_token_path(tiny_backend) -> None:
+    """object_nb_prefix sets the shared backend to read each name's first token only; the
+    adjacency answer says so (and is not cached under the full path's name)."""
+    with make_client(tiny_backend, scoring="object_nb_prefix") as c:
+        data = c.post(PATH, json=BODY).json()
+    assert data["scoring"] == ADJACENCY_SCORING + FIRST_TOKEN_SUFFIX
+    check_adjacency_response(BODY, data)
 
 
 def test_a_service_without_an_lm_loads_the_packaged_lm_lazily() -> None:
