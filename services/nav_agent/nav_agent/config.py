@@ -158,8 +158,8 @@ class PolicyConfig:
     # Policies hro-rooms and oracle-beyond (nav_agent.room_beyond, nav_agent.beyond_policy):
     # when the candidates' values (the expected M(target) of the room beyond each frontier)
     # spread (max - min) less than this, the decision keeps the nearest (mixed-criteria)
-    # ordering instead of amplifying noise. 0.1: the best of 0.02 / 0.05 / 0.1 by mean SPL on
-    # the tuning set (69.0 / 71.1 / 72.0 %, 60 episodes; docs/results/2026-12-22-rooms-policy).
+    # ordering instead of amplifying noise. 0.1: the better of 0.05 / 0.1 by mean SPL on the
+    # tuning set (69.0 / 69.9 %, 60 episodes, nearest 74.8; docs/results/2026-12-22-rooms-policy).
     beyond_spread_threshold: float = 0.1
     # A room type already found and fully explored without the target keeps this share of its
     # value (a region with objects whose boundary touches unexplored space on at most
