@@ -62,6 +62,24 @@ def wall(out: Path, set_name: str, runs: dict[str, dict[Any, Any]]) -> dict[str,
     return out_d
 
 
+def timing(out: Path) -> dict[str, Any] | None:
+    """nearest then hro-rooms on the first 20 dev episodes, run one after the other."""
+    near, rooms = load(out, "dev", "timing_nearest"), load(out, "dev", "timing_hro-rooms")
+    keys = [k for k in near if k in rooms]
+    if not keys:
+        return None
+    res: dict[str, Any] = {"episodes": len(keys)}
+    for name, recs in (("nearest", near), ("hro-rooms", rooms)):
+        w = sum(recs[k].wall_s for k in keys)
+        res[name] = {
+            "s_per_episode": w / len(keys),
+            "ms_per_step": 1000 * w / sum(recs[k].steps for k in keys),
+        }
+    res["ratio_episode"] = res["hro-rooms"]["s_per_episode"] / res["nearest"]["s_per_episode"]
+    res["ratio_step"] = res["hro-rooms"]["ms_per_step"] / res["nearest"]["ms_per_step"]
+    return res
+
+
 def analyse_set(out: Path, set_name: str) -> dict[str, Any]:
     runs = {p: load(out, set_name, p) for p in POLICIES}
     runs = {p: r for p, r in runs.items() if r}
@@ -177,7 +195,17 @@ def main(out: Path, dest: Path) -> int:
     for name, v in tuning.items():
         diff = fmt(v["spl_minus_nearest"]) if v["spl_minus_nearest"] else ""
         text += f"| {name} ({v['episodes']}) | {v['sr']:.1f} | {v['spl']:.1f} | {diff} |\n"
-    payload = {"held_out": results, "tuning": tuning}
+    timed = timing(out)
+    if timed:
+        text += (
+            f"\nTiming (nearest, then hro-rooms, first {timed['episodes']} dev episodes): "
+            f"{timed['hro-rooms']['s_per_episode']:.2f} s / "
+            f"{timed['nearest']['s_per_episode']:.2f} s "
+            f"per episode = {timed['ratio_episode']:.2f}x; per step "
+            f"{timed['hro-rooms']['ms_per_step']:.1f} / {timed['nearest']['ms_per_step']:.1f} ms = "
+            f"{timed['ratio_step']:.2f}x\n"
+        )
+    payload = {"held_out": results, "tuning": tuning, "timing": timed}
     (dest / "results.json").write_text(json.dumps(payload, indent=1) + "\n")
     (dest / "table.md").write_text(text)
     plot(results, dest / "paired.png")

@@ -1,6 +1,6 @@
 #!/bin/bash
 # The room-beyond policies on the held-out protocol (docs/EVALUATION.md), from the repository root:
-#   bash docs/results/2026-12-22-rooms-policy/run.sh check|tune|held SET POLICY|gibson|collect|record
+#   bash docs/results/2026-12-22-rooms-policy/run.sh check|tune|held SET POLICY|gibson|timing|collect|record
 # (OUT=runs/rooms-policy by default). The episode lists are those of the held-out record
 # (docs/results/2026-12-22-heldout-navigation: tune/, dev/, apache/ episodes_spec.json and the
 # gibson/episodes folder), so every policy sees the same episodes. At most two processes at a
@@ -34,6 +34,9 @@ held) # one run: held SET POLICY (hro-rooms and oracle-beyond with the chosen th
   run $2 $3 $3 $(chosen) ;;
 gibson)
   run gibson hro-rooms hro-rooms $(chosen) ;;
+timing) # wall time: nearest, then hro-rooms, on the first 20 dev episodes, one after the other
+  run dev timing_nearest nearest --max-episodes 20
+  run dev timing_hro-rooms hro-rooms --max-episodes 20 $(chosen) ;;
 collect) # the record's nearest / oracle runs beside the new ones, then the paired tables
   for set in dev apache gibson; do
     for p in nearest oracle-room oracle-objects; do
