@@ -45,7 +45,8 @@ def pair(a: dict[Any, Any], b: dict[Any, Any], metric: str, na: str, nb: str) ->
 
 
 def wall(out: Path, set_name: str, runs: dict[str, dict[Any, Any]]) -> dict[str, Any] | None:
-    """Wall time per episode on the episodes today's nearest rerun (first 20) shares."""
+    """Wall time per episode on the episodes today's nearest rerun (first 20) shares (in
+    results.json only: those runs were made at other times, under other load)."""
     near = load(out, set_name, "nearest_first20")
     rooms = runs.get("hro-rooms", {})
     keys = [k for k in near if k in rooms]
@@ -143,13 +144,6 @@ def markdown(results: dict[str, Any]) -> str:
             lines.append(
                 f"- {s}: hro-rooms keeps {100 * res['margin_kept']:.0f} % of oracle-room's SPL "
                 "margin over nearest"
-            )
-        w = res.get("wall")
-        if w:
-            lines.append(
-                f"- {s}: wall time on {w['episodes']} episodes, hro-rooms / nearest = "
-                f"{w['ratio_episode']:.2f} per episode ({w['hro-rooms']['s_per_episode']:.1f} s / "
-                f"{w['nearest']['s_per_episode']:.1f} s), {w['ratio_step']:.2f} per step"
             )
     return "\n".join(lines) + "\n"
 

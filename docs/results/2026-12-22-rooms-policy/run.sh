@@ -50,7 +50,7 @@ collect) # the record's nearest / oracle runs beside the new ones, then the pair
   [ -d $OUT/gibson/hro-rooms ] && $BIN/python -m nav_agent.eval.compare $OUT/gibson hro-rooms nearest ;;
 record) # the new runs' files into the record (the reused runs stay in the held-out record)
   D=docs/results/2026-12-22-rooms-policy/runs
-  for run in $OUT/tune/hro-rooms_t* $OUT/*/hro-rooms $OUT/*/oracle-beyond $OUT/*/hro $OUT/*/nearest_first20; do
+  for run in $OUT/tune/hro-rooms_t* $OUT/*/hro-rooms $OUT/*/oracle-beyond $OUT/*/hro $OUT/*/nearest_first20 $OUT/dev/timing_*; do
     [ -f $run/episodes.jsonl ] || continue
     dest=$D/$(basename $(dirname $run))/$(basename $run); mkdir -p $dest
     cp $run/episodes.jsonl $run/run.json $dest/; cp $run/summary.* $dest/ 2>/dev/null || true
