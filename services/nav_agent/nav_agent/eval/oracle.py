@@ -129,6 +129,12 @@ class OracleRoomReasoner:
         xs, zs = start_frame_to_world(self._episode, fwd, left)
         pts = np.stack([xs, zs], axis=1)
         free = np.ones(len(pts), dtype=bool) if objects is None else self._on_objects(pts, objects)
+        return self._count_rooms(pts, free)
+
+    def _count_rooms(self, pts: np.ndarray, free: np.ndarray) -> dict[str, int]:
+        """Room type -> how many of the world (x, z) points `pts` (those `free` marks) lie in
+        a room of that type; a point counts once, for the first polygon that holds it."""
+        free = free.copy()
         counts: dict[str, int] = {}
         for label, path in self._paths:
             inside = path.contains_points(pts) & free

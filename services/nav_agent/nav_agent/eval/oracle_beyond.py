@@ -54,14 +54,7 @@ class OracleBeyondReasoner(OracleRoomReasoner):
             )
         xs, zs = start_frame_to_world(self._episode, pts_m[:, 0], pts_m[:, 1])
         pts = np.stack([xs, zs], axis=1)
-        free = np.ones(len(pts), dtype=bool)
-        counts: dict[str, int] = {}
-        for label, path in self._paths:
-            inside = path.contains_points(pts) & free
-            if inside.any():
-                counts[label] = counts.get(label, 0) + int(inside.sum())
-                free &= ~inside
-        return counts
+        return self._count_rooms(pts, np.ones(len(pts), dtype=bool))
 
     def room_beyond(self, body: dict[str, Any]) -> dict[str, Any]:
         frontiers = body.get("frontiers")
