@@ -11,6 +11,7 @@ import unicodedata
 import jsonschema
 import pytest
 from fastapi.testclient import TestClient
+from reasoner_http import make_client
 
 from room_reasoner.config import Settings
 from room_reasoner.domain.labels import normalize_label
@@ -34,11 +35,6 @@ OPERATIONS = {
     ("/metrics", "get"): ("metrics", "operations"),
 }
 KEY = "contract-key"
-
-
-def make_client(backend, **settings) -> TestClient:
-    app = create_app(Settings(backend="hf", **settings), backend=backend, load_in_background=False)
-    return TestClient(app)
 
 
 @pytest.fixture

@@ -7,6 +7,7 @@ import threading
 
 import pytest
 from fastapi.testclient import TestClient
+from reasoner_http import assert_envelope
 
 from room_reasoner.config import DEFAULT_ROOMS, DEFAULT_SCORING, Settings
 from room_reasoner.domain.schemas import MAX_BODY_BYTES, MAX_FRONTIERS, MAX_LABEL_CHARS
@@ -21,15 +22,6 @@ def client(tiny_backend):
     app = create_app(Settings(backend="hf"), backend=tiny_backend, load_in_background=False)
     with TestClient(app) as c:
         yield c
-
-
-def assert_envelope(resp, status: int, code: str | None = None) -> dict:
-    assert resp.status_code == status, resp.text
-    err = resp.json()["error"]
-    assert err["status"] == status and isinstance(err["message"], str) and err["message"]
-    if code:
-        assert err["code"] == code
-    return err
 
 
 def test_room_distribution_contract(client) -> None:

@@ -10,6 +10,7 @@ import math
 import httpx
 import pytest
 from fastapi.testclient import TestClient
+from reasoner_http import assert_envelope, make_client
 
 from nav_agent.config import ReasonerClientConfig
 from nav_agent.reasoner_client import (
@@ -25,7 +26,6 @@ from room_reasoner.domain.classifier import ServedBy
 from room_reasoner.domain.prompts import adjacency_prompt, adjacency_prompt_content_free
 from room_reasoner.domain.schemas import MAX_BODY_BYTES, MAX_FROM_ROOMS
 from room_reasoner.errors import BackendUnavailable
-from room_reasoner.http import create_app
 from room_reasoner.inprocess import InProcessReasoner
 from room_reasoner.runtime.assemble import build_adjacency
 from room_reasoner.runtime.lm_adjacency import (
@@ -41,22 +41,10 @@ BODY = {"from_rooms": ["kitchen", "Hallway"], "seen_rooms": ["kitchen"]}
 KEY = "adjacency-key"
 
 
-def make_client(backend, **settings) -> TestClient:
-    app = create_app(Settings(backend="hf", **settings), backend=backend, load_in_background=False)
-    return TestClient(app)
-
-
 @pytest.fixture
 def client(tiny_backend):
     with make_client(tiny_backend, rate_limit_rps=0) as c:
         yield c
-
-
-def assert_envelope(resp, status: int, code: str) -> dict:
-    assert resp.status_code == status, resp.text
-    err = resp.json()["error"]
-    assert err["status"] == status and err["code"] == code and err["message"]
-    return err
 
 
 def test_answer_shape_and_what_served_it(client) -> None:
