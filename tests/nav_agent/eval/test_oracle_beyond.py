@@ -4,29 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
+from oracle_scenes import episode, house
 
 from nav_agent.eval.harness import make_reasoner_client
 from nav_agent.eval.oracle import ORACLE_SMOOTHING
 from nav_agent.eval.oracle_beyond import OracleBeyondReasoner
 from nav_agent.eval.run_spec import OutputSettings, RunSpec
 from nav_agent.reasoner_client import ReasonerRequestError, check_affinity_response
-from nav_agent.sim import Episode, Scene
-
-
-def square(x0: float, z0: float, x1: float, z1: float) -> np.ndarray:
-    return np.array([[x0, z0], [x1, z0], [x1, z1], [x0, z1]], dtype=float)
-
-
-def house() -> Scene:
-    # heading 0 looks along -z: forward f -> z = -f; the bedroom lies 4-10 m ahead
-    rooms = [("Bedroom", square(-5, -10, 5, -4)), ("Kitchen", square(-5, -4, 5, 4))]
-    return Scene("h", "procthor", "test", build=lambda: None, rooms=rooms)  # type: ignore[arg-type,return-value]
-
-
-def episode() -> Episode:
-    return Episode("e", "h", goal=3, start_position=(0.0, 0.0, 0.0), start_heading=0.0)
 
 
 def test_points_past_a_frontier_give_the_room_there():
