@@ -5,21 +5,15 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from reasoner_paths import RECORDS
 
 from room_reasoner.config import DEFAULT_ROOMS
 from room_reasoner.domain import calibration, equations
 
-RECORD = (
-    Path(__file__).resolve().parents[3]
-    / "docs"
-    / "results"
-    / "2026-12-22-real-room-scoring"
-    / "results.json"
-)
+RECORD = RECORDS / "2026-12-22-real-room-scoring" / "results.json"
 
 
 def lsm(x: list[float]) -> np.ndarray:

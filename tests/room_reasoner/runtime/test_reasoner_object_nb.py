@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 from reasoner_fakes import CountingBackend
+from reasoner_paths import RECORDS
 
 from room_reasoner.config import DEFAULT_ROOMS, DEFAULT_SCORING, Settings
 from room_reasoner.domain import equations
@@ -21,13 +22,7 @@ from room_reasoner.runtime.batcher import MicroBatcher
 from room_reasoner.runtime.object_nb import ObjectNBClassifier
 from room_reasoner.runtime.score_table import ScoreTable, table_key
 
-STUDY = (
-    Path(__file__).resolve().parents[3]
-    / "docs"
-    / "results"
-    / "2026-12-16-room-classifier-study"
-    / "results.json"
-)
+STUDY = RECORDS / "2026-12-16-room-classifier-study" / "results.json"
 
 
 class RevisionedBackend(CountingBackend):

@@ -17,6 +17,7 @@ import torch
 from fastapi.testclient import TestClient
 from fp32_tolerance import model_tolerance
 from reasoner_fakes import CountingBackend
+from reasoner_paths import RECORDS
 
 from room_reasoner.config import DEFAULT_GOALS, DEFAULT_ROOMS, Settings, SettingsError
 from room_reasoner.domain import equations
@@ -40,13 +41,7 @@ from room_reasoner.runtime.object_nb import (
 )
 from room_reasoner.runtime.score_table import table_key
 
-RESULTS = (
-    Path(__file__).resolve().parents[3]
-    / "docs"
-    / "results"
-    / "2026-12-22-prefix-only-scoring"
-    / "results.json"
-)
+RESULTS = RECORDS / "2026-12-22-prefix-only-scoring" / "results.json"
 OBJECTS = ("bed", "potted plant", "toilet", "coffee machine")
 # The tiny GPT-2's scores are exact up to float rounding of other matrix shapes (~1e-6).
 TINY_TOLERANCE = 1e-5
