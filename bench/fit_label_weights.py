@@ -33,6 +33,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from eval_real_rooms import subject
 from real_rooms import SPLIT_SEED, real_room_sets
 from room_sets import MissingData, RoomSet, load_room_sets
 from scipy.optimize import minimize
@@ -41,7 +42,6 @@ from scipy.special import log_softmax, logsumexp
 from nav_agent.eval.paired import paired_difference
 from room_reasoner.config import DEFAULT_ROOMS, Settings
 from room_reasoner.domain.calibration import LABEL_WEIGHTS_DIR
-from room_reasoner.domain.labels import canonical_objects
 from room_reasoner.inprocess import InProcessReasoner
 
 REPO = Path(__file__).resolve().parents[1]
@@ -62,10 +62,6 @@ class Features:
     E: np.ndarray
     B: np.ndarray
     M: np.ndarray
-
-
-def subject(objects: Sequence[str]) -> list[str]:
-    return list(canonical_objects(list(objects)).kept)
 
 
 def features(room_set: RoomSet, cos: dict[str, np.ndarray], vocab: list[str]) -> Features:

@@ -158,7 +158,8 @@ def embedding_object_score(cosines: Sequence[Sequence[float]], scale: float) -> 
 # favours short, frequent names: on real rooms the uncorrected rows never pick living room,
 # dining room, office or hallway). Each correction below is one candidate of the real-room
 # study (bench/eval_real_rooms.py); the service applies `per_token_row` and
-# `with_room_offsets` (LM backends) and `with_room_offsets` (embedding backend).
+# `with_room_offsets` (LM backends) and `with_room_offsets` plus `with_label_weights`
+# (embedding backend).
 def debiased_row(row: Sequence[float], content_free: Sequence[float]) -> list[float]:
     """Content-free subtraction: log softmax_r (s(o, r) - s(thing, r)), with s(thing, r) the
     same prompt's number for the content-free object "thing"
