@@ -103,3 +103,31 @@ def test_packaged_mpnet_end_to_end_with_and_without_label_weights() -> None:
     assert [rooms[int(np.argmax(d))] for d in out[True]] == ["office", "living room"]
     assert not np.allclose(out[True], out[False])
     assert abs(sum(out[True][0]) - 1.0) < 1e-9
+
+
+def test_a_model_without_a_label_weighted_fit_keeps_its_own_numbers() -> None:
+    """MiniLM has no label weights shipped: with the setting on it still gets its own
+    zero-shot fit, not the default model's label-weighted one; a local folder gets the
+    default model's numbers."""
+    assert "all-MiniLM-L6-v2" not in calibration.LABEL_WEIGHTED
+    mini = HashedVectors()
+    mini.model_id = "all-MiniLM-L6-v2"  # type: ignore[misc]
+    clf = EmbeddingClassifier(mini, label_weights=True)  # type: ignore[arg-type]
+    assert clf.calibration is calibration.EMBEDDING["all-MiniLM-L6-v2"]
+    folder = HashedVectors()
+    folder.model_id = "my-model"  # type: ignore[misc]
+    for on, fits in ((True, calibration.LABEL_WEIGHTED), (False, calibration.EMBEDDING)):
+        got = EmbeddingClassifier(folder, label_weights=on).calibration  # type: ignore[arg-type]
+        assert got is fits[MODEL]
+
+
+def test_info_says_whether_label_weights_are_served() -> None:
+    from room_reasoner.runtime.service import ReasonerService
+
+    def served(**kw: Any) -> bool:
+        return ReasonerService(Settings(**kw)).label_weights_served()
+
+    assert served() is True
+    assert served(label_weights=False) is False
+    assert served(backend="embedding", model="all-MiniLM-L6-v2") is False
+    assert served(backend="packaged") is False

@@ -118,3 +118,14 @@ EMBEDDING: dict[str, RoomCalibration] = {
 LABEL_WEIGHTED: dict[str, RoomCalibration] = {
     m: c for m in EMBEDDING if (c := load_label_weighted(m)) is not None
 }
+
+
+def room_calibration(model: str, label_weights: bool, default_model: str) -> RoomCalibration:
+    """The numbers the embedding classifier serves for `model`: its label-weighted fit when
+    `label_weights` is on and one is shipped, else its zero-shot fit; a model with neither (a
+    local folder) gets `default_model`'s numbers by the same rule."""
+    if model not in EMBEDDING and model not in LABEL_WEIGHTED:
+        model = default_model
+    if label_weights and model in LABEL_WEIGHTED:
+        return LABEL_WEIGHTED[model]
+    return EMBEDDING[model]

@@ -20,7 +20,7 @@ import numpy as np
 
 from room_reasoner.config import DEFAULT_EMBEDDING_MODEL
 from room_reasoner.domain import equations
-from room_reasoner.domain.calibration import EMBEDDING, LABEL_WEIGHTED, RoomCalibration
+from room_reasoner.domain.calibration import RoomCalibration, room_calibration
 from room_reasoner.domain.classifier import Query, ServedBy, Subject
 from room_reasoner.runtime.backends.embedding import EmbeddingBackend
 
@@ -43,11 +43,8 @@ class EmbeddingClassifier:
 
     def __init__(self, backend: EmbeddingBackend, label_weights: bool = True) -> None:
         self.backend = backend
-        fits = LABEL_WEIGHTED if label_weights else EMBEDDING
-        # A model without its own fit (a local folder) gets the default model's numbers.
-        self.calibration: RoomCalibration = fits.get(
-            backend.model_id,
-            fits.get(DEFAULT_EMBEDDING_MODEL, EMBEDDING[DEFAULT_EMBEDDING_MODEL]),
+        self.calibration: RoomCalibration = room_calibration(
+            backend.model_id, label_weights, DEFAULT_EMBEDDING_MODEL
         )
 
     @property

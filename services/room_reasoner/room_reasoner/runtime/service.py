@@ -9,7 +9,14 @@ import threading
 import time
 from typing import Any
 
-from room_reasoner.config import DEFAULT_GOALS, DEFAULT_ROOMS, SCORING_MODES, Settings
+from room_reasoner.config import (
+    DEFAULT_EMBEDDING_MODEL,
+    DEFAULT_GOALS,
+    DEFAULT_ROOMS,
+    SCORING_MODES,
+    Settings,
+)
+from room_reasoner.domain.calibration import room_calibration
 from room_reasoner.domain.prompts import OBJECT_TEMPLATE, ROOM_TEMPLATE
 from room_reasoner.domain.reasoner import Reasoner
 from room_reasoner.domain.schemas import (
@@ -158,6 +165,16 @@ class ReasonerService:
         with request_deadline(deadline):
             return reasoner.room_adjacency(req)
 
+    def label_weights_served(self) -> bool:
+        """Whether room queries get fitted label weights: setting label_weights on, the
+        embedding backend, and a fit for its model (domain.calibration.room_calibration)."""
+        if not (self.settings.label_weights and self.settings.backend_name == "embedding"):
+            return False
+        backend = self._backend
+        model = backend.model_id if backend is not None else self.settings.model
+        fit = room_calibration(model or DEFAULT_EMBEDDING_MODEL, True, DEFAULT_EMBEDDING_MODEL)
+        return bool(fit.label_weights)
+
     def info(self) -> dict[str, Any]:
         backend = self._backend
         extra = backend.info() if backend is not None and self.ready else {}
@@ -175,9 +192,7 @@ class ReasonerService:
             "rooms": list(DEFAULT_ROOMS),
             "goals": list(DEFAULT_GOALS),
             "knowledge_base": self.settings.knowledge_base,
-            # in effect: the embedding backend only (LM backends have no label weights)
-            "label_weights": self.settings.label_weights
-            and self.settings.backend_name == "embedding",
+            "label_weights": self.label_weights_served(),
             "ready": self.ready,
             "load_error": self.load_error,
             "limits": {
