@@ -1,5 +1,6 @@
-"""Policies hro-rooms and oracle-beyond: the value of the room beyond each frontier through
-eq. 8, the spread fallback to the nearest ordering, degraded decisions (fake clients)."""
+"""Policies hro-rooms, oracle-beyond and the stage oracles: the value of the room beyond each
+frontier through eq. 8, the spread fallback to the nearest ordering, the truth replacing one
+stage at a time, degraded decisions (fake clients)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from nav_agent.mapping.room_graph import Region, RoomGraph
 from nav_agent.policies import FrontierSelector
 from nav_agent.reasoner_client import ReasonerUnavailable
 from nav_agent.scoring import mix_scores, prior_affinity_term
+from nav_agent.stage_oracles import region_points_m
 
 ROOMS = ["bedroom", "kitchen", "bathroom"]
 ADJ = [[0.1, 0.2, 0.7], [0.6, 0.2, 0.2], [0.5, 0.3, 0.2]]
@@ -199,3 +201,92 @@ def test_a_fully_explored_type_loses_half_its_value():
     d = sel.choose(frontiers(), "bed", RoomContext(closed, (5, 5)))
     by_point = {f.point[0]: f.affinity for f in d.candidates}
     assert by_point[1] == pytest.approx(0.4)  # P(bedroom) 0.8, bedroom explored: value 0.5
+
+
+class FakeTruth(FakeReasoner):
+    """The stage oracles' truth: region 1 (with the fridge) is really a bedroom, region 2 a
+    kitchen (polygons 0 and 1); past f0 lies polygon 1, past f1 polygon 1, past f2 polygon 0."""
+
+    def region_rooms(self, body: dict[str, Any]) -> dict[str, Any]:
+        bedroom, kitchen = [0.98, 0.01, 0.01], [0.01, 0.98, 0.01]
+        regions = body["regions"]
+        first = [entry["points_m"] == [[0.0, 0.0]] for entry in regions]
+        return {
+            "rooms": ROOMS,
+            "distributions": [bedroom if f else kitchen for f in first],
+            "evidence": [True] * len(regions),
+            "room_ids": [0 if f else 1 for f in first],
+        }
+
+    def room_beyond(self, body: dict[str, Any]) -> dict[str, Any]:
+        ids = {0.0: 1, 1.0: 1, 2.0: 0}  # by the beyond point's forward coordinate
+        return {
+            "rooms": ROOMS,
+            "distributions": [[1 / 3] * 3 for _ in body["frontiers"]],
+            "room_ids": [ids[entry["points_m"][0][0]] for entry in body["frontiers"]],
+        }
+
+
+def truth_context() -> RoomContext:
+    return RoomContext(graph(), (5, 5), {1: [(0.0, 0.0)], 2: [(0.0, 1.0)]})
+
+
+def stage(client: Any, name: str, fronts: list[Frontier] | None = None) -> Any:
+    policy = PolicyConfig(name=name, affinity_weight=0.6, decision_rule="prior")  # type: ignore[arg-type]
+    sel = FrontierSelector(policy, FrontierConfig(num_candidates=4), client)
+    return sel.choose(fronts or frontiers(), "bed", truth_context())
+
+
+def test_oracle_region_rooms_replaces_the_region_classes_only():
+    d = stage(FakeTruth(), "oracle-region-rooms")
+    assert not d.degraded
+    by_point = {f.point[0]: f.affinity for f in d.candidates}
+    door = float(np.dot([0.98, 0.01, 0.01], np.array(ADJ))[0])  # agent's new-room call kept
+    assert by_point == pytest.approx({0: 0.98, 1: 0.01, 2: door})
+    assert d.candidates[d.chosen].point[0] == 0
+
+
+def test_oracle_openings_also_replaces_the_same_room_call():
+    d = stage(FakeTruth(), "oracle-openings")
+    assert not d.degraded
+    by_point = {f.point[0]: f.affinity for f in d.candidates}
+    door = float(np.dot([0.98, 0.01, 0.01], np.array(ADJ))[0])
+    # f0: its region's polygon 0, polygon 1 past it -> new room; f1 stays in polygon 1; f2's
+    # doorway (the agent's new-room call) leads back into polygon 0 -> same room
+    assert by_point == pytest.approx({0: door, 1: 0.01, 2: 0.98})
+    fronts = frontiers()
+    fronts[2].region = 0  # borders no region: judged against the agent's region 1
+    d = stage(FakeTruth(), "oracle-openings", fronts)
+    assert {f.point[0]: f.affinity for f in d.candidates}[2] == pytest.approx(0.98)
+
+
+def test_a_stage_oracle_without_the_truth_degrades_and_unknown_polygons_keep_the_call():
+    d = stage(FakeReasoner(), "oracle-region-rooms")
+    assert d.degraded and "region_rooms" in (d.error or "")
+
+    class Unknown(FakeTruth):
+        def room_beyond(self, body: dict[str, Any]) -> dict[str, Any]:
+            out = super().room_beyond(body)
+            return {**out, "room_ids": [None] * len(body["frontiers"])}
+
+    d = stage(Unknown(), "oracle-openings")
+    regions_only = stage(FakeTruth(), "oracle-region-rooms")
+    assert [f.affinity for f in d.candidates] == [f.affinity for f in regions_only.candidates]
+
+    class Malformed(FakeTruth):
+        def region_rooms(self, body: dict[str, Any]) -> dict[str, Any]:
+            return {**super().region_rooms(body), "room_ids": [-1, 1]}
+
+    d = stage(Malformed(), "oracle-region-rooms")
+    assert d.degraded and "room_ids" in (d.error or "")
+
+
+def test_region_sample_points_cover_every_region():
+    labels = np.zeros((10, 20), dtype=np.int32)
+    labels[:, :10], labels[:, 10:19], labels[3, 19] = 1, 2, 3  # region 3: one off-grid cell
+    regions = tuple(Region(k, 1.0, (0, 0), (), (), 1, 0) for k in (1, 2, 3))
+    g = RoomGraph(regions, (), labels, (100, 200))
+    points = region_points_m(g, lambda r, c: (r * 1.0, c * 1.0))
+    assert points[1] == [(100.0, 200.0), (100.0, 205.0), (105.0, 200.0), (105.0, 205.0)]
+    assert points[2] == [(100.0, 210.0), (100.0, 215.0), (105.0, 210.0), (105.0, 215.0)]
+    assert points[3] == [(103.0, 219.0)]  # off the sample grid: all of its cells

@@ -11,6 +11,8 @@ the room beyond each candidate frontier (nav_agent.room_beyond).
   polygons under each frontier's `beyond_m` points (the harness builds that client,
   `nav_agent.eval.oracle_beyond`); no region beliefs, hence no explored-type discount;
   everything else (M(target), the spread fallback, eq. 8) as in `hro-rooms`.
+- `oracle-region-rooms`, `oracle-openings`: `hro-rooms` with the true room of each region,
+  and also the true same-room / new-room call (nav_agent.stage_oracles).
 
 The value of frontier f is sum_r P(r beyond f) * value(r). The selector
 (`nav_agent.policies`) mixes the values through eq. 8 with the configured decision rule, or
@@ -19,7 +21,7 @@ keeps the nearest ordering when they spread less than `PolicyConfig.beyond_sprea
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, cast
 
@@ -37,8 +39,9 @@ from nav_agent.room_beyond import (
     explored_room_types,
     target_values,
 )
+from nav_agent.stage_oracles import STAGE_ORACLES, Points, true_openings, true_regions
 
-ROOM_POLICIES = ("hro-rooms", "oracle-beyond")
+ROOM_POLICIES = ("hro-rooms", "oracle-beyond", *STAGE_ORACLES)
 
 
 @dataclass(frozen=True)
@@ -47,6 +50,7 @@ class RoomContext:
 
     graph: RoomGraph | None  # None: nothing segmented yet
     agent_cell: tuple[int, int]
+    region_points_m: Mapping[int, Points] | None = None  # the stage oracles' region samples
 
 
 @dataclass(frozen=True)
@@ -111,7 +115,15 @@ class BeyondScorer:
                 FrontierRoom(f.region, "same-room" if f.opening == "same-room" else "new-room", 0.0)
                 for f in cands
             ]
-            beliefs = self.estimator.estimate(context.graph, calls, context.agent_cell)
+            truth = None
+            if self.policy.name in STAGE_ORACLES:
+                truth = true_regions(self.client, context.graph, context.region_points_m or {})
+                if self.policy.name == "oracle-openings":
+                    here = context.graph.region_at(context.agent_cell)
+                    calls = true_openings(self.client, cands, calls, truth, here)
+            beliefs = self.estimator.estimate(
+                context.graph, calls, context.agent_cell, truth.beliefs if truth else None
+            )
             explored = explored_room_types(
                 context.graph, self.estimator.beliefs, self.policy.beyond_explored_share
             )

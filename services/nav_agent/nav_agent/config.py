@@ -23,6 +23,8 @@ PolicyName = Literal[
     "oracle-objects",
     "hro-rooms",
     "oracle-beyond",
+    "oracle-region-rooms",
+    "oracle-openings",
 ]
 POLICY_NAMES: tuple[str, ...] = get_args(PolicyName)
 # Decision rules of nav_agent.scoring (the formulas are there).
@@ -155,7 +157,8 @@ class PolicyConfig:
     decision_interval_steps: int = 10  # k: decide again every k steps (or on reaching the goal)
     initial_spin_turns: int = 12  # turn_left x 12 = a full look around before the first decision
     seed: int = 0  # seed of the random policy
-    # Policies hro-rooms and oracle-beyond (nav_agent.room_beyond, nav_agent.beyond_policy):
+    # Policies hro-rooms, oracle-beyond and the stage oracles (nav_agent.room_beyond,
+    # nav_agent.beyond_policy, nav_agent.stage_oracles):
     # when the candidates' values (the expected M(target) of the room beyond each frontier)
     # spread (max - min) less than this, the decision keeps the nearest (mixed-criteria)
     # ordering instead of amplifying noise. 0.1: the better of 0.05 / 0.1 by mean SPL on the

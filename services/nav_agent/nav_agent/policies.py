@@ -28,6 +28,9 @@ except `random`, which draws uniformly among all reachable frontiers (seeded).
   (max - min) less than `PolicyConfig.beyond_spread_threshold`, the nearest ordering is kept.
 - `oracle-beyond`: the same with the true room type of the area 1-2 m past each frontier
   (the harness's oracle, `nav_agent.eval.oracle_beyond`).
+- `oracle-region-rooms`, `oracle-openings`: `hro-rooms` with the true room of each region,
+  then also the true same-room / new-room call (`nav_agent.stage_oracles`); the door prior
+  and M(target) still come from the service.
 
 `object` uses rule `paper` whatever the configuration (the L3MVN-style baseline as published);
 `hro`, `oracle-room` and `oracle-objects` use the configured rule.
@@ -55,14 +58,16 @@ from nav_agent.reasoner_client import (
     distribution_labels,
 )
 from nav_agent.scoring import affinity_term, expected_affinity, mix_scores, mixed_criteria
+from nav_agent.stage_oracles import STAGE_ORACLES
 
 ORACLE_POLICY = "oracle-room"
 # answered from the scene, never an LM
 ORACLE_POLICIES = (ORACLE_POLICY, "oracle-objects", "oracle-beyond")
 # the policies that ask the room reasoner service
-SERVICE_POLICIES = ("hro", "object", "rt", "hro-rooms")
+SERVICE_POLICIES = ("hro", "object", "rt", "hro-rooms", *STAGE_ORACLES)
 LM_POLICIES = (*SERVICE_POLICIES, *ORACLE_POLICIES)  # the policies with a reasoner client
-RULE_POLICIES = ("hro", "hro-rooms", *ORACLE_POLICIES)  # those that use decision_rule
+RULE_POLICIES = ("hro", "hro-rooms", *STAGE_ORACLES, *ORACLE_POLICIES)  # use decision_rule
+TRUTH_POLICIES = (*ORACLE_POLICIES, *STAGE_ORACLES)  # need the scene's room polygons
 
 
 @dataclass

@@ -162,10 +162,17 @@ class RoomBeyondEstimator:
         self.beliefs = {}
 
     def estimate(
-        self, graph: RoomGraph, calls: Sequence[FrontierRoom], agent_cell: tuple[int, int]
+        self,
+        graph: RoomGraph,
+        calls: Sequence[FrontierRoom],
+        agent_cell: tuple[int, int],
+        region_beliefs: Mapping[int, RoomBelief | None] | None = None,
     ) -> list[BeyondBelief]:
+        """One belief per call; `region_beliefs` replace the classifier's (a stage oracle)."""
         failures = self.classifier.failures
-        self.beliefs = beliefs = self.classifier.classify(graph)
+        if region_beliefs is None:
+            region_beliefs = self.classifier.classify(graph)
+        self.beliefs = beliefs = dict(region_beliefs)
         known = [b for b in beliefs.values() if b is not None]
         if not known:
             why = "the region classifier failed" if self.classifier.failures > failures else ""

@@ -62,7 +62,9 @@ def args(*argv: str) -> argparse.Namespace:
     return compare_parser().parse_args([*argv, "--out", "/tmp/unused-r10-compare"])
 
 
-@pytest.mark.parametrize("policy", ["oracle-room", "oracle-objects", "oracle-beyond"])
+@pytest.mark.parametrize(
+    "policy", ["oracle-room", "oracle-objects", "oracle-beyond", "oracle-region-rooms"]
+)
 def test_oracle_room_on_gibson_is_a_usage_error(tmp_path, policy):
     maps = tmp_path / "m.pbz2"
     maps.write_bytes(b"")
@@ -143,6 +145,29 @@ def test_oracle_room_runs_through_the_harness(tmp_path, policy):
     )
     summary = run_evaluation(spec)
     assert summary["backend"] == "oracle" and summary["episodes"] == 1
+    (rec,) = read_records(tmp_path / "run" / "episodes.jsonl")
+    assert rec.reasoner_calls > 0 and not rec.degraded
+
+
+@pytest.mark.slow
+def test_a_stage_oracle_runs_through_the_harness_with_the_real_service(tmp_path):
+    """oracle-openings: the truth from the house, M(target) and the door prior from the
+    in-process reasoner (today's default backend)."""
+    from nav_agent.eval.harness import run_evaluation
+    from nav_agent.eval.results_file import read_records
+
+    spec = RunSpec(
+        policy="oracle-openings",
+        source=SourceSettings(
+            houses=HOUSES / "house_100.json",
+            episodes_per_house=1,
+            max_episodes=1,
+            min_geodesic_m=5.0,
+        ),
+        outputs=OutputSettings(out_dir=tmp_path / "run", quiet=True),
+    )
+    summary = run_evaluation(spec)
+    assert summary["backend"] not in ("oracle", "none") and summary["episodes"] == 1
     (rec,) = read_records(tmp_path / "run" / "episodes.jsonl")
     assert rec.reasoner_calls > 0 and not rec.degraded
 

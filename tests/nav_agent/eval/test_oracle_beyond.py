@@ -1,4 +1,5 @@
-"""The oracle-beyond reasoner: the true room type at the points past each frontier."""
+"""The oracle-beyond reasoner (the true room type at the points past each frontier, and under
+each region) and the stage oracles' client (that truth beside the service)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from oracle_scenes import episode, house
 from nav_agent.eval.harness import make_reasoner_client
 from nav_agent.eval.oracle import ORACLE_SMOOTHING
 from nav_agent.eval.oracle_beyond import OracleBeyondReasoner
+from nav_agent.eval.oracle_stages import StageOracleClient
 from nav_agent.eval.run_spec import OutputSettings, RunSpec
 from nav_agent.reasoner_client import ReasonerRequestError, check_affinity_response
 
@@ -52,3 +54,41 @@ def test_target_rooms_without_windows_and_the_harness_builds_it():
     spec = RunSpec(OutputSettings(Path("unused")), policy="oracle-beyond")
     client = make_reasoner_client(spec)
     assert isinstance(client, OracleBeyondReasoner)
+
+
+def test_region_rooms_and_the_majority_polygon_of_each_entry():
+    oracle = OracleBeyondReasoner()
+    oracle.begin_episode(house(), episode())  # polygon 0: the bedroom, 1: the kitchen
+    body = {
+        "regions": [
+            {"points_m": [[5.0, 0.0], [6.0, 1.0], [3.0, 0.0]]},  # two bedroom points, one kitchen
+            {"points_m": [[0.0, 0.0]]},
+            {"points_m": [[40.0, 0.0]]},
+        ]
+    }
+    out = oracle.region_rooms(body)
+    bed = out["rooms"].index("bedroom")
+    assert out["room_ids"] == [0, 1, None] and out["evidence"] == [True, True, False]
+    n = len(out["rooms"])
+    assert out["distributions"][0][bed] == pytest.approx(
+        (1 - ORACLE_SMOOTHING) * 2 / 3 + ORACLE_SMOOTHING / n
+    )
+    beyond = oracle.room_beyond({"frontiers": [{"points_m": [[3.0, 0.0]]}, {"points_m": []}]})
+    assert beyond["room_ids"] == [1, None]
+    with pytest.raises(ReasonerRequestError, match="regions"):
+        oracle.region_rooms({"regions": "all"})
+
+
+def test_the_stage_oracles_pair_the_truth_with_the_service():
+    class Service:
+        def affinity(self, body):
+            return {"from": "service"}
+
+    spec = RunSpec(OutputSettings(Path("unused")), policy="oracle-openings")
+    client = make_reasoner_client(spec)
+    assert isinstance(client, StageOracleClient)
+    assert hasattr(client, "room_adjacency") and hasattr(client, "room_distribution")
+    paired = StageOracleClient(Service())  # type: ignore[arg-type]
+    paired.begin_episode(house(), episode())
+    assert paired.affinity({}) == {"from": "service"}
+    assert paired.region_rooms({"regions": [{"points_m": [[0.0, 0.0]]}]})["room_ids"] == [1]

@@ -5,7 +5,8 @@ frontier-selection policy (which asks the reasoner for the LM policies).
 For `oracle-beyond` each reachable frontier also gets the points of the area beyond it
 (`nav_agent.room_beyond.beyond_cells`, in start-frame metres); for `hro-rooms` the map's room
 graph is built (`map_room_graph`) and each frontier gets the region it borders and its
-same-room / new-room call (`frontier_rooms`)."""
+same-room / new-room call (`frontier_rooms`); the stage oracles (`nav_agent.stage_oracles`)
+get both, and each region's sample points."""
 
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from nav_agent.mapping.room_graph import map_room_graph
 from nav_agent.planning.goal_planner import GoalPlanner
 from nav_agent.policies import Decision, FrontierSelector
 from nav_agent.room_beyond import beyond_cells
+from nav_agent.stage_oracles import STAGE_ORACLES, region_points_m
 
 
 class FrontierDecider:
@@ -72,16 +74,13 @@ class FrontierDecider:
             return self.selector.choose(reachable, target, context)
 
     def room_context(self, frontiers: list[Frontier], agent: tuple[int, int]) -> RoomContext:
-        """oracle-beyond: each frontier's beyond points; hro-rooms: the room graph and calls."""
+        """oracle-beyond: each frontier's beyond points; hro-rooms: the room graph and calls;
+        the stage oracles: both, and each region's sample points."""
         m = self.map
-        res = m.config.cell_size_m
-        if self.selector.policy.name == "oracle-beyond":
-            explored = m.explored_mask((0, m.cells, 0, m.cells))
-            for f in frontiers:
-                cells = beyond_cells(explored, f.point, res)
-                if cells is not None:
-                    fwd, left = m.to_metres(cells[:, 0], cells[:, 1])
-                    f.beyond_m = [(float(a), float(b)) for a, b in zip(fwd, left, strict=True)]
+        name = self.selector.policy.name
+        if name in ("oracle-beyond", "oracle-openings"):
+            self._attach_beyond(frontiers)
+        if name == "oracle-beyond":
             return RoomContext(None, agent)
         graph = map_room_graph(m, self.rooms, self.category_names)
         if graph is None:
@@ -89,7 +88,18 @@ class FrontierDecider:
         h, w = graph.labels.shape
         r0, c0 = graph.origin
         walls = m.obstacle_mask((r0, r0 + h, c0, c0 + w), with_blocked=True)
-        calls = frontier_rooms(graph, walls, [f.cells for f in frontiers], res)
+        calls = frontier_rooms(graph, walls, [f.cells for f in frontiers], m.config.cell_size_m)
         for f, call in zip(frontiers, calls, strict=True):
             f.region, f.opening = call.region, call.opening
-        return RoomContext(graph, agent)
+        points = region_points_m(graph, m.to_metres) if name in STAGE_ORACLES else None
+        return RoomContext(graph, agent, points)
+
+    def _attach_beyond(self, frontiers: list[Frontier]) -> None:
+        """Each frontier's beyond points (`room_beyond.beyond_cells`) in start-frame metres."""
+        m = self.map
+        explored = m.explored_mask((0, m.cells, 0, m.cells))
+        for f in frontiers:
+            cells = beyond_cells(explored, f.point, m.config.cell_size_m)
+            if cells is not None:
+                fwd, left = m.to_metres(cells[:, 0], cells[:, 1])
+                f.beyond_m = [(float(a), float(b)) for a, b in zip(fwd, left, strict=True)]

@@ -15,7 +15,7 @@ from nav_agent.eval.run_spec import (
     DEFAULT_RESOLUTION,
 )
 from nav_agent.eval.targets import DEFAULT_EPISODES_PER_TARGET, TargetError, parse_targets
-from nav_agent.policies import ORACLE_POLICIES, RULE_POLICIES, SERVICE_POLICIES
+from nav_agent.policies import RULE_POLICIES, SERVICE_POLICIES, TRUTH_POLICIES
 
 POLICIES = POLICY_NAMES  # config.PolicyName
 DEFAULT_COMPARE_POLICIES = ("hro", "object", "rt", "nearest", "random")  # run anywhere
@@ -164,7 +164,8 @@ def eval_parser() -> argparse.ArgumentParser:
         help="frontier-selection policy (nav_agent.policies): hro scores the objects near a "
         "frontier, hro-rooms the room beyond it (room graph + /room-adjacency; "
         "--set policy.beyond_spread_threshold=T), oracle-room / oracle-objects / "
-        "oracle-beyond the true rooms (ProcTHOR only)",
+        "oracle-beyond the true rooms, oracle-region-rooms / oracle-openings hro-rooms with "
+        "one more stage told the truth (ProcTHOR only)",
     )
     return parser
 
@@ -181,7 +182,7 @@ def compare_parser() -> argparse.ArgumentParser:
         "--policies",
         default=",".join(DEFAULT_COMPARE_POLICIES),
         help=f"comma-separated list of {', '.join(POLICIES)} "
-        f"({'/'.join(ORACLE_POLICIES)}: ProcTHOR only)",
+        f"({'/'.join(TRUTH_POLICIES)}: ProcTHOR only)",
     )
     return parser
 
@@ -278,7 +279,7 @@ def validate(args: argparse.Namespace) -> None:
     parse_overrides(args.set)
     lm_policies = set(SERVICE_POLICIES)
     wanted = {getattr(args, "policy", None), *str(getattr(args, "policies", "")).split(",")}
-    oracles = sorted(str(p) for p in wanted & set(ORACLE_POLICIES))
+    oracles = sorted(str(p) for p in wanted & set(TRUTH_POLICIES))
     if oracles and has_gibson:
         raise UsageError(
             f"policy {oracles[0]} needs ProcTHOR room polygons (--houses); Gibson maps have none"

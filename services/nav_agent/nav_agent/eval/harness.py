@@ -25,6 +25,7 @@ from nav_agent.eval.episode_loop import run_episode
 from nav_agent.eval.executors import Executor, ProcessExecutor, SerialExecutor
 from nav_agent.eval.oracle import ORACLE_INFO, OracleRoomReasoner, OracleUnavailable
 from nav_agent.eval.oracle_beyond import BEYOND_INFO, OracleBeyondReasoner
+from nav_agent.eval.oracle_stages import StageOracleClient
 from nav_agent.eval.records import EpisodeKey, EpisodeRecord, episode_key
 from nav_agent.eval.results_file import ResultsWriter, read_records
 from nav_agent.eval.run_settings import check_and_store
@@ -55,6 +56,7 @@ from nav_agent.sim import (
     select_per_scene,
 )
 from nav_agent.sim.procthor import HOUSE_SUFFIXES, house_files
+from nav_agent.stage_oracles import STAGE_ORACLES
 
 __all__ = [
     "API_KEY_ENV",
@@ -220,6 +222,13 @@ def make_reasoner_client(spec: RunSpec) -> ReasonerClient | None:
         return OracleBeyondReasoner()
     if spec.policy in ORACLE_POLICIES:  # true room types from the scene, never the service
         return OracleRoomReasoner("objects" if spec.policy == "oracle-objects" else "window")
+    if spec.policy in STAGE_ORACLES:  # the truth for one stage, the service for the rest
+        return StageOracleClient(service_client(spec))
+    return service_client(spec)
+
+
+def service_client(spec: RunSpec) -> ReasonerClient:
+    """A client of the room reasoner: the service at the URL, else the LM in this process."""
     r = spec.reasoner
     if r.url is not None:
         return HTTPReasonerClient(ReasonerClientConfig(base_url=r.url, api_key=r.api_key))

@@ -131,16 +131,28 @@ class OracleRoomReasoner:
         free = np.ones(len(pts), dtype=bool) if objects is None else self._on_objects(pts, objects)
         return self._count_rooms(pts, free)
 
-    def _count_rooms(self, pts: np.ndarray, free: np.ndarray) -> dict[str, int]:
-        """Room type -> how many of the world (x, z) points `pts` (those `free` marks) lie in
-        a room of that type; a point counts once, for the first polygon that holds it."""
+    def _polygon_counts(self, pts: np.ndarray, free: np.ndarray) -> np.ndarray:
+        """Per room polygon of the scene (in its order), how many of the world (x, z) points
+        `pts` (those `free` marks) it holds; a point counts once, for the first that holds it."""
         free = free.copy()
-        counts: dict[str, int] = {}
-        for label, path in self._paths:
+        counts = np.zeros(len(self._paths), dtype=np.int64)
+        for k, (_, path) in enumerate(self._paths):
             inside = path.contains_points(pts) & free
-            if inside.any():
-                counts[label] = counts.get(label, 0) + int(inside.sum())
-                free &= ~inside
+            counts[k] = int(inside.sum())
+            free &= ~inside
+        return counts
+
+    def _count_rooms(self, pts: np.ndarray, free: np.ndarray) -> dict[str, int]:
+        """Room type -> how many of the points `pts` (those `free` marks) lie in a room of that
+        type (`_polygon_counts` summed by type)."""
+        return self._by_type(self._polygon_counts(pts, free))
+
+    def _by_type(self, polygon_counts: np.ndarray) -> dict[str, int]:
+        """Room type -> the summed counts of its polygons (types with a count only)."""
+        counts: dict[str, int] = {}
+        for (label, _), n in zip(self._paths, polygon_counts, strict=True):
+            if n:
+                counts[label] = counts.get(label, 0) + int(n)
         return counts
 
     def _on_objects(self, pts: np.ndarray, objects: Sequence[str]) -> np.ndarray:

@@ -10,8 +10,11 @@ outward direction, or past the outer wall) has no evidence (uniform).
 
 `affinity` answers M(target) from the service's knowledge base as `OracleRoomReasoner` does;
 a frontier sent without a window (the policy asks for M(target) only) gets the uniform
-distribution without evidence. The harness builds it and calls `begin_episode` before each
-episode; the agent core never sees the simulator.
+distribution without evidence. `region_rooms(body)` answers the same for each entry of
+`regions` (a region's sample points, for the stage oracles of `nav_agent.stage_oracles`); both
+answers also carry `room_ids`, the index of the polygon holding most of an entry's points (ties:
+the first; None when no point lies in a room). The harness builds it and calls
+`begin_episode` before each episode; the agent core never sees the simulator.
 """
 
 from __future__ import annotations
@@ -41,12 +44,12 @@ class OracleBeyondReasoner(OracleRoomReasoner):
             return {}
         return super()._frontier_counts(k, frontier)
 
-    def point_rooms(self, points_m: list[Any]) -> dict[str, int]:
-        """Points per room type among start-frame (forward, left) points."""
+    def point_polygons(self, points_m: list[Any]) -> np.ndarray:
+        """Points per room polygon of the scene among start-frame (forward, left) points."""
         if self._episode is None:
             raise ReasonerRequestError(409, "oracle: begin_episode was not called")
         if not points_m:
-            return {}
+            return np.zeros(len(self._paths), dtype=np.int64)
         pts_m = np.asarray(points_m, dtype=np.float64)
         if pts_m.ndim != 2 or pts_m.shape[1] != 2:
             raise ReasonerRequestError(
@@ -54,17 +57,31 @@ class OracleBeyondReasoner(OracleRoomReasoner):
             )
         xs, zs = start_frame_to_world(self._episode, pts_m[:, 0], pts_m[:, 1])
         pts = np.stack([xs, zs], axis=1)
-        return self._count_rooms(pts, np.ones(len(pts), dtype=bool))
+        return self._polygon_counts(pts, np.ones(len(pts), dtype=bool))
 
-    def room_beyond(self, body: dict[str, Any]) -> dict[str, Any]:
-        frontiers = body.get("frontiers")
-        if not isinstance(frontiers, list):
-            raise ReasonerRequestError(422, "oracle: room_beyond needs a list of frontiers")
-        counts = [self.point_rooms(list(f.get("points_m") or [])) for f in frontiers]
+    def point_rooms(self, points_m: list[Any]) -> dict[str, int]:
+        """Points per room type among start-frame (forward, left) points."""
+        return self._by_type(self.point_polygons(points_m))
+
+    def _answer(self, entries: Any, what: str) -> dict[str, Any]:
+        """Distributions, evidence and majority polygons of entries with `points_m`."""
+        if not isinstance(entries, list):
+            raise ReasonerRequestError(422, f"oracle: {what} needs a list")
+        per_polygon = [self.point_polygons(list(e.get("points_m") or [])) for e in entries]
+        counts = [self._by_type(c) for c in per_polygon]
         self.calls += 1
         return {
             "rooms": list(self.labels),
             "distributions": [room_distribution(c, self.labels) for c in counts],
             "evidence": [bool(c) for c in counts],
+            "room_ids": [int(np.argmax(c)) if c.sum() > 0 else None for c in per_polygon],
             **BEYOND_INFO,
         }
+
+    def room_beyond(self, body: dict[str, Any]) -> dict[str, Any]:
+        """The room past each of `frontiers` (their `points_m`)."""
+        return self._answer(body.get("frontiers"), "room_beyond's frontiers")
+
+    def region_rooms(self, body: dict[str, Any]) -> dict[str, Any]:
+        """The room under each of `regions` (their sample `points_m`), for the stage oracles."""
+        return self._answer(body.get("regions"), "region_rooms' regions")

@@ -1,0 +1,127 @@
+"""Stage oracles of `hro-rooms`: the same policy with one more of its estimates told the truth,
+so that the SPL between two of them is what that estimate loses.
+
+`hro-rooms` estimates the room beyond each frontier in four stages: it segments the map into
+regions, classifies each region from its objects (/room-distribution), calls each frontier
+same-room or new-room, and looks past a new-room frontier with the door prior
+(/room-adjacency). The stage oracles keep the agent's own segmentation and replace, in order:
+
+- `oracle-region-rooms`: each region's room belief is the true room type under the region
+  (the share of its sample points in each room polygon, smoothed as the other oracles do)
+  instead of P(room | region's objects); the calls and the door prior are the agent's.
+- `oracle-openings`: also the true same-room / new-room call: a frontier continues its region
+  when the room polygon holding most of its beyond points (`room_beyond.beyond_cells`) is the
+  one holding most of the region's points, and opens into a new room otherwise; where either
+  polygon is unknown (points outside every room) the agent's own call stays.
+
+Between `oracle-openings` and `oracle-beyond` (the true room past every frontier) only the door
+prior's guess of the room past a new-room frontier and the regions' impurity remain.
+
+The agent asks the truth the way `oracle-beyond` does, through its reasoner client, in
+start-frame metres, never through the simulator: `region_rooms` with each region's sample
+points (every `REGION_SAMPLE_CELLS`-th cell of the region along both axes) and `room_beyond`
+with each frontier's beyond points; both answers carry `room_ids` (the index of the majority
+polygon, None where no point lies in a room). The evaluation harness builds that client
+(`nav_agent.eval.oracle_stages`): the truth from the scene, everything else from the service.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from nav_agent.frontiers import Frontier
+from nav_agent.mapping.frontier_rooms import FrontierRoom, Opening
+from nav_agent.mapping.room_graph import RoomGraph
+from nav_agent.reasoner_client import ReasonerResponseError
+from nav_agent.region_rooms import RoomBelief, check_distribution_response, region_objects
+
+STAGE_ORACLES = ("oracle-region-rooms", "oracle-openings")
+REGION_SAMPLE_CELLS = 5  # a region's sample points: every 5th cell (0.25 m at 5 cm cells)
+
+Points = list[tuple[float, float]]
+ToMetres = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class TrueRegions:
+    """The truth under the regions of one room graph."""
+
+    beliefs: dict[int, RoomBelief | None]
+    room_ids: dict[int, int | None]  # region id -> index of its majority room polygon
+
+
+def region_points_m(graph: RoomGraph, to_metres: ToMetres) -> dict[int, Points]:
+    """Per region id, its sample points in start-frame (forward, left) metres: the region's
+    cells on every `REGION_SAMPLE_CELLS`-th row and column, or all of its cells when that grid
+    misses a small region."""
+    out: dict[int, Points] = {}
+    labels = graph.labels
+    step = REGION_SAMPLE_CELLS
+    grid = np.zeros(labels.shape, dtype=bool)
+    grid[::step, ::step] = True
+    for region in graph.regions:
+        mask = labels == region.id
+        rows, cols = np.nonzero(mask & grid)
+        if rows.size == 0:
+            rows, cols = np.nonzero(mask)
+        fwd, left = to_metres(rows + graph.origin[0], cols + graph.origin[1])
+        out[region.id] = [(float(a), float(b)) for a, b in zip(fwd, left, strict=True)]
+    return out
+
+
+def _room_ids(response: dict[str, Any], n: int) -> list[int | None]:
+    ids = response.get("room_ids")
+    if not isinstance(ids, list) or len(ids) != n:
+        raise ReasonerResponseError(f"expected {n} room_ids, got {response!r:.200}")
+    if not all(i is None or (isinstance(i, int) and i >= 0) for i in ids):
+        raise ReasonerResponseError(f"room_ids must be polygon indices or null, got {ids!r:.200}")
+    return list(ids)
+
+
+def true_regions(client: Any, graph: RoomGraph, points: Mapping[int, Points]) -> TrueRegions:
+    """The client's `region_rooms` answer for every region of the graph."""
+    ask = getattr(client, "region_rooms", None)
+    if ask is None:
+        raise ReasonerResponseError("a stage oracle needs a client with region_rooms")
+    regions = list(graph.regions)
+    body = {"regions": [{"points_m": [list(p) for p in points.get(r.id, [])]} for r in regions]}
+    response = ask(body)
+    rooms, dists = check_distribution_response(len(regions), response)
+    evidence = response.get("evidence") or [True] * len(regions)
+    ids = _room_ids(response, len(regions))
+    beliefs: dict[int, RoomBelief | None] = {
+        r.id: RoomBelief(tuple(rooms), tuple(d), bool(e), region_objects(r))
+        for r, d, e in zip(regions, dists, evidence, strict=True)
+    }
+    return TrueRegions(beliefs, {r.id: i for r, i in zip(regions, ids, strict=True)})
+
+
+def true_openings(
+    client: Any,
+    cands: Sequence[Frontier],
+    calls: Sequence[FrontierRoom],
+    truth: TrueRegions,
+    here: int,
+) -> list[FrontierRoom]:
+    """The calls with the true same-room / new-room answer where the truth knows it (module
+    docstring); a frontier bordering no region is judged against the region the agent is in
+    (`here`), as the estimator looks past it from there."""
+    ask = getattr(client, "room_beyond", None)
+    if ask is None:
+        raise ReasonerResponseError("oracle-openings needs a client with room_beyond")
+    body = {"frontiers": [{"points_m": [list(p) for p in f.beyond_m or []]} for f in cands]}
+    beyond = _room_ids(ask(body), len(cands))
+    out = []
+    for call, past in zip(calls, beyond, strict=True):
+        region = call.region or here
+        own = truth.room_ids.get(region) if region else None
+        if own is None or past is None:
+            out.append(call)
+            continue
+        opening: Opening = "same-room" if own == past else "new-room"
+        out.append(replace(call, region=region, opening=opening))
+    return out
