@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import logging
 import os
 import sys
@@ -14,7 +13,6 @@ from pathlib import Path
 from typing import Any
 
 from nav_agent.config import ConfigError
-from nav_agent.eval.category_report import per_category_markdown
 from nav_agent.eval.cli_args import (
     UsageError,
     compare_parser,
@@ -24,13 +22,7 @@ from nav_agent.eval.cli_args import (
     parse_resolution,
     validate,
 )
-from nav_agent.eval.compare import (
-    paired_json,
-    paired_markdown,
-    paired_rows,
-    plot_paired,
-    read_policy_records,
-)
+from nav_agent.eval.compare import write_comparison
 from nav_agent.eval.harness import (
     API_KEY_ENV,
     EPISODES_SPEC,
@@ -48,7 +40,6 @@ from nav_agent.eval.run_spec import (
     SensorSettings,
     SourceSettings,
 )
-from nav_agent.eval.summary import plot_per_category
 from nav_agent.eval.targets import parse_targets
 from nav_agent.policies import SERVICE_POLICIES
 from nav_agent.sim import SceneError
@@ -169,57 +160,6 @@ def run_compare(base: RunSpec, policies: list[str]) -> int:
     by_category = base.source.targets is not None  # open vocabulary: one row per category
     print(write_comparison(base.out_dir, summaries, base.sensor.semantic, by_category))
     return 0
-
-
-def write_comparison(
-    out_dir: Path, summaries: dict[str, dict[str, Any]], semantic: str, by_category: bool = False
-) -> str:
-    """comparison.{json,md} (summaries and the paired table), per_category.png and paired.png
-    (the paired differences with their intervals) of the runs
-    in out_dir/{name}/ for each name of `summaries`; returns the markdown. `by_category`
-    (open-vocabulary runs) adds a table with one row per category."""
-    names = list(summaries)
-    rows = paired_rows(read_policy_records(out_dir, names), names)
-    doc: dict[str, Any] = {**summaries, "paired": paired_json(rows)}
-    (out_dir / "comparison.json").write_text(json.dumps(doc, indent=2) + "\n")
-    table = comparison_markdown(summaries, semantic=semantic)
-    if by_category:
-        table += "\nPer category:\n\n" + per_category_markdown(summaries)
-    if rows:
-        table += "\n" + paired_markdown(rows)
-        plot_paired(rows, out_dir / "paired.png")
-    (out_dir / "comparison.md").write_text(table)
-    plot_per_category(summaries, out_dir / "per_category.png")
-    return table
-
-
-def comparison_markdown(summaries: dict[str, dict[str, Any]], semantic: str) -> str:
-    cats = sorted({c for s in summaries.values() for c in s["per_category"]})
-    lm = next(
-        (f"{s['model']} ({s['backend']})" for s in summaries.values() if s["backend"] != "none"),
-        "none",
-    )
-    source = "ground truth" if semantic == "gt" else "noisy detector"
-    lines = [
-        f"LM: {lm}; semantic labels: {source}",
-        "",
-        "| policy | episodes | SR (%) | SPL (%) | DTS (m) | "
-        + " | ".join(f"{c} SR/SPL" for c in cats)
-        + " |",
-        "|---|---:|---:|---:|---:|" + "---:|" * len(cats),
-    ]
-    for policy, s in summaries.items():
-        cells = []
-        for c in cats:
-            row = s["per_category"].get(c)
-            cells.append(
-                f"{100 * row['sr']:.0f}/{100 * row['spl']:.0f} (n={row['n']})" if row else "-"
-            )
-        lines.append(
-            f"| {policy} | {s['episodes']} | {100 * s['sr']:.1f} | {100 * s['spl']:.1f} | "
-            f"{s['dts']:.2f} | " + " | ".join(cells) + " |"
-        )
-    return "\n".join(lines) + "\n"
 
 
 def eval_main(argv: list[str] | None = None) -> int:

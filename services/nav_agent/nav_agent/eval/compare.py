@@ -5,7 +5,7 @@ For each pair of policies (A before B in the ``--policies`` order) and each of S
 `nav_agent.eval.paired.paired_difference` gives mean(A - B) over the episodes both finished
 and its 95 % percentile-bootstrap interval. ``hro-compare`` prints the table, appends it to
 ``comparison.md`` and stores the rows under the key ``"paired"`` of ``comparison.json``
-(beside the per-policy summaries).
+(beside the per-policy summaries); `write_comparison` writes both files and the plots.
 
 ``python -m nav_agent.eval.compare DIR NAME [NAME ...]`` rebuilds those files from finished
 runs in ``DIR/NAME/`` (runs made separately, e.g. `hro` with the tuned flags beside
@@ -22,9 +22,11 @@ from itertools import combinations
 from pathlib import Path
 from typing import Any
 
+from nav_agent.eval.category_report import per_category_markdown
 from nav_agent.eval.paired import PairedDifference, paired_difference
 from nav_agent.eval.records import EpisodeKey, EpisodeRecord
 from nav_agent.eval.results_file import read_records
+from nav_agent.eval.summary import plot_per_category
 
 PAIRED_METRICS = ("sr", "spl")
 
@@ -105,6 +107,57 @@ def paired_json(rows: Sequence[PairedDifference]) -> list[dict[str, Any]]:
     return [r.to_json() for r in rows]
 
 
+def write_comparison(
+    out_dir: Path, summaries: dict[str, dict[str, Any]], semantic: str, by_category: bool = False
+) -> str:
+    """comparison.{json,md} (summaries and the paired table), per_category.png and paired.png
+    (the paired differences with their intervals) of the runs
+    in out_dir/{name}/ for each name of `summaries`; returns the markdown. `by_category`
+    (open-vocabulary runs) adds a table with one row per category."""
+    names = list(summaries)
+    rows = paired_rows(read_policy_records(out_dir, names), names)
+    doc: dict[str, Any] = {**summaries, "paired": paired_json(rows)}
+    (out_dir / "comparison.json").write_text(json.dumps(doc, indent=2) + "\n")
+    table = comparison_markdown(summaries, semantic=semantic)
+    if by_category:
+        table += "\nPer category:\n\n" + per_category_markdown(summaries)
+    if rows:
+        table += "\n" + paired_markdown(rows)
+        plot_paired(rows, out_dir / "paired.png")
+    (out_dir / "comparison.md").write_text(table)
+    plot_per_category(summaries, out_dir / "per_category.png")
+    return table
+
+
+def comparison_markdown(summaries: dict[str, dict[str, Any]], semantic: str) -> str:
+    cats = sorted({c for s in summaries.values() for c in s["per_category"]})
+    lm = next(
+        (f"{s['model']} ({s['backend']})" for s in summaries.values() if s["backend"] != "none"),
+        "none",
+    )
+    source = "ground truth" if semantic == "gt" else "noisy detector"
+    lines = [
+        f"LM: {lm}; semantic labels: {source}",
+        "",
+        "| policy | episodes | SR (%) | SPL (%) | DTS (m) | "
+        + " | ".join(f"{c} SR/SPL" for c in cats)
+        + " |",
+        "|---|---:|---:|---:|---:|" + "---:|" * len(cats),
+    ]
+    for policy, s in summaries.items():
+        cells = []
+        for c in cats:
+            row = s["per_category"].get(c)
+            cells.append(
+                f"{100 * row['sr']:.0f}/{100 * row['spl']:.0f} (n={row['n']})" if row else "-"
+            )
+        lines.append(
+            f"| {policy} | {s['episodes']} | {100 * s['sr']:.1f} | {100 * s['spl']:.1f} | "
+            f"{s['dts']:.2f} | " + " | ".join(cells) + " |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m nav_agent.eval.compare",
@@ -122,8 +175,6 @@ def main(argv: list[str] | None = None) -> int:
     semantics = {s.get("semantic", "gt") for s in summaries.values()}
     if len(semantics) != 1:
         parser.error(f"the runs mix semantic settings {sorted(semantics)}")
-    from nav_agent.eval.cli import write_comparison
-
     print(write_comparison(args.dir, summaries, semantics.pop()))
     return 0
 
