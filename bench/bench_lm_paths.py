@@ -136,9 +136,7 @@ def object_nb_decisions(
     and the best `rate_sample()` (GFLOP/s) taken after each round. The backend's scoring
     flags are restored afterwards."""
     from room_reasoner.config import Settings
-    from room_reasoner.inprocess import InProcessReasoner
     from room_reasoner.runtime.backends import hf
-    from room_reasoner.runtime.score_table import ScoreTable
 
     settings = Settings(backend="hf", cache_size=1, score_tables=False)
     flags = (backend.need_totals, backend.first_token_only)
@@ -163,17 +161,7 @@ def object_nb_decisions(
             body = new_body()
             order = list(NB_PATHS) if r % 2 else list(NB_PATHS)[::-1]
             for name in order:
-                mode = NB_PATHS[name]
-                with InProcessReasoner(
-                    settings.with_overrides(scoring=mode), backend=backend
-                ) as svc:
-                    clf = svc.service.reasoner.classifier  # type: ignore[union-attr]
-                    # every object new: fresh in-memory tables (start-up scored "bed")
-                    clf.tables = {k: ScoreTable(t.identity) for k, t in clf.tables.items()}
-                    seen.clear()
-                    start = time.perf_counter()
-                    svc.room_distribution(body)
-                    elapsed = time.perf_counter() - start
+                elapsed = _cold_decision(backend, settings, NB_PATHS[name], body, seen)
                 if r:
                     times[name].append(elapsed)
                     counts = token_counts(seen, backend.tokenizer)
@@ -189,6 +177,25 @@ def object_nb_decisions(
         "tokens": {k: statistics.fmean(v) for k, v in tokens.items()},
         "gflops": max(rates),
     }
+
+
+def _cold_decision(
+    backend: Any, settings: Any, mode: str, body: dict[str, Any], seen: list[Any]
+) -> float:
+    """Seconds of one decision on `body` in scoring `mode`, every object new to the score
+    tables; `seen` (the recorder's prompts) is emptied after the service's start-up."""
+    from room_reasoner.inprocess import InProcessReasoner
+    from room_reasoner.runtime.score_table import ScoreTable
+
+    with InProcessReasoner(settings.with_overrides(scoring=mode), backend=backend) as svc:
+        clf = svc.service.reasoner.classifier  # type: ignore[union-attr]
+        # every object new: fresh in-memory tables (start-up scored "bed")
+        clf.tables = {k: ScoreTable(t.identity) for k, t in clf.tables.items()}
+        seen.clear()
+        start = time.perf_counter()
+        svc.room_distribution(body)
+        elapsed = time.perf_counter() - start
+    return elapsed
 
 
 def matmul_share(model: Any, tok: Any, prompts: Sequence[Prompt], reps: int = 3) -> float:
@@ -232,7 +239,7 @@ def main() -> int:
         return bench_reasoner.prompts_of(reqs.body())
 
     if args.object_nb:
-        from run_all import matmul_gflops
+        from bench_machine import matmul_gflops
 
         torch.set_num_threads(1)
         nb = object_nb_decisions(backend, reqs.body, args.rounds, lambda: matmul_gflops(reps=3))
