@@ -39,7 +39,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import room_classifiers as rc
-from eval_room_classifiers import prepare
+from classifier_features import prepare
 from eval_service_scoring import evaluate
 from room_sets import RoomSet, load_room_sets_or_report
 
@@ -159,6 +159,24 @@ def markdown(sets: list[RoomSet], acc: dict[str, Any], diffs: dict[str, Any], me
     return "\n".join(lines) + "\n"
 
 
+def served_scales_match(fitted: dict[str, float]) -> bool:
+    """Prints each path's fitted scale; False (with what to change, on stderr) when the
+    prefix-only path's served constant differs from its fit (the full path's is not refitted
+    here)."""
+    for path in PATHS:
+        print(f"fitted {path} scale on the tuning rooms: {fitted[path]:.6f}")
+        if abs(fitted[path] - CONSTANTS[path]) > SCALE_MATCH and path == "full":
+            print(f"  (served {CONSTANT_NAMES[path]} = {CONSTANTS[path]}: not refitted here)")
+        elif abs(fitted[path] - CONSTANTS[path]) > SCALE_MATCH:
+            print(
+                f"equations.{CONSTANT_NAMES[path]} = {CONSTANTS[path]} differs from the fit "
+                f"{fitted[path]:.6f}; set it to {fitted[path]:.4g} and rerun",
+                file=sys.stderr,
+            )
+            return False
+    return True
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=None, help="shared data folder")
@@ -176,17 +194,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"{len(objects)} objects; row cache {cache}", flush=True)
     rows = object_rows(backend, objects, cache)
     fitted = {path: fit(rows[path], subjects, data) for path in PATHS}
-    for path in PATHS:
-        print(f"fitted {path} scale on the tuning rooms: {fitted[path]:.6f}")
-        if abs(fitted[path] - CONSTANTS[path]) > SCALE_MATCH and path == "full":
-            print(f"  (served {CONSTANT_NAMES[path]} = {CONSTANTS[path]}: not refitted here)")
-        elif abs(fitted[path] - CONSTANTS[path]) > SCALE_MATCH:
-            print(
-                f"equations.{CONSTANT_NAMES[path]} = {CONSTANTS[path]} differs from the fit "
-                f"{fitted[path]:.6f}; set it to {fitted[path]:.4g} and rerun",
-                file=sys.stderr,
-            )
-            return 2
+    if not served_scales_match(fitted):
+        return 2
     acc = through_service(backend, sets)
     diffs = paired(acc, sets)
     held = [s.name for s in sets if s.split == "held-out"]
