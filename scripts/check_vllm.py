@@ -35,30 +35,46 @@ affinity a/max(a) into at most 2 * (E/2) / max(a). n is counted with the model's
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 import os
 import signal
-import socket
-import subprocess
 import sys
 import time
-from collections.abc import Iterator
-from dataclasses import dataclass, field
 from pathlib import Path, PurePath
-from typing import Any
 
 import httpx
 
-from room_reasoner.config import (
-    DEFAULT_GOALS,
-    DEFAULT_ROOMS,
-    PREFIX_ONLY_SCORING_MODES,
-    SCORING_MODES,
-    Settings,
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+# The check's parts beside this script (scripts/ is not a package). Their names are this
+# module's too: tests/reliability and tests/deploy read and patch them here ("as" keeps the
+# ones this file does not use).
+from check_vllm_cases import CASES, LM_TARGET_CASES, case_labels
+from check_vllm_cases import Case as Case
+from check_vllm_compare import MODE_SCORE_FACTOR as MODE_SCORE_FACTOR
+from check_vllm_compare import (
+    OPENAI_SCORING_MODES,
+    TOKEN_LOGPROB_TOL,
+    Row,
+    compare,
+    label_tokens,
+    print_table,
+    prob_tolerance,
 )
-from room_reasoner.domain.calibration import LM_OBJECT_NB
-from room_reasoner.domain.labels import MAX_PROMPT_OBJECTS
+from check_vllm_servers import (
+    LOOPBACK,
+    Server,
+    SetupError,
+    free_port,
+    running,
+    start_server,
+    wait_ready,
+)
+from check_vllm_servers import STOP_GRACE_S as STOP_GRACE_S
+
+from room_reasoner.config import SCORING_MODES as SCORING_MODES
+from room_reasoner.config import Settings
+from room_reasoner.domain.calibration import LM_OBJECT_NB as LM_OBJECT_NB
 from room_reasoner.inprocess import InProcessReasoner
 
 REPO = Path(__file__).resolve().parents[1]
@@ -92,7 +108,6 @@ VLLM_ENV = {
     "HF_HUB_OFFLINE": "1",
     "TRANSFORMERS_OFFLINE": "1",
 }
-LOOPBACK = "127.0.0.1"
 # Whole check, seconds: environment already built; the first vLLM start on a loaded 2-core
 # machine took minutes (imports, weight loading, CPU kernel warm-up).
 DEFAULT_TIMEOUT_S = 1800.0
@@ -104,127 +119,6 @@ REASONER_START_TIMEOUT_S = 180.0
 # check's own requests to the reasoner.
 OPENAI_TIMEOUT_S = 300.0
 REQUEST_TIMEOUT_S = 600.0
-# Seconds between readiness polls, and to wait for a server to exit after SIGTERM.
-POLL_S = 1.0
-STOP_GRACE_S = 20.0
-# Lines of a server log shown when it fails.
-LOG_TAIL_LINES = 40
-
-# fp32 rounding bound on one token's log-probability (nats); derivation in the docstring.
-TOKEN_LOGPROB_TOL = 1e-3
-# The modes the openai backend serves (the prefix-only ones need a local next-token
-# distribution; Settings refuses them for backend openai).
-OPENAI_SCORING_MODES = tuple(m for m in SCORING_MODES if m not in PREFIX_ONLY_SCORING_MODES)
-# Score-error multiplier per mode, as a function of n = most continuation tokens of a label.
-MODE_SCORE_FACTOR = {
-    "sentence_mean": lambda n: 1.0,
-    "room_mean": lambda n: 1.0,
-    "room_loglik": lambda n: float(n),
-    "calibrated": lambda n: 2.0 * n,
-    # object_nb: the target query's unscaled row moves by <= 2 n tol (the entry and the
-    # normaliser); a room row divided by its n tokens moves by <= tol an entry, its
-    # log-softmax by <= 2 tol, and the rooms' score sums <= MAX_PROMPT_OBJECTS of them times
-    # LM_OBJECT_NB.scale (the fitted offsets are exact): 2 * 12 * 1.4711 = 35.3 tol.
-    "object_nb": lambda n: max(2.0 * n, 2.0 * MAX_PROMPT_OBJECTS * LM_OBJECT_NB.scale),
-}
-
-# ---------------------------------------------------------------------------- fixed cases
-FOURTEEN = [
-    "bed",
-    "nightstand",
-    "lamp",
-    "dresser",
-    "mirror",
-    "wardrobe",
-    "rug",
-    "curtain",
-    "pillow",
-    "blanket",
-    "alarm clock",
-    "laundry basket",
-    "bookshelf",
-    "desk chair",
-]
-# 14 distinct labels, some repeated (the cap of 12 keeps the most frequent).
-MANY = [*FOURTEEN, "lamp", "pillow", "pillow", "bed"]
-KITCHEN = ["refrigerator", "oven", "sink", "microwave", "dining table", "chair", "chair"]
-BATHROOM = ["toilet", "sink", "bathtub", "towel"]
-LIVING = ["sofa", "tv", "coffee table", "potted plant"]
-OTHER_ROOMS = ["laundry room", "walk-in closet", "home office", "master bedroom", "garage"]
-OTHER_GOALS = ["fire extinguisher", "ironing board", "coffee maker", "washing machine"]
-
-
-@dataclass(frozen=True)
-class Case:
-    name: str
-    endpoint: str  # "/room-distribution" or "/affinity"
-    body: dict[str, Any]
-
-
-def _frontiers(*objects: list[str]) -> list[dict[str, list[str]]]:
-    return [{"objects": list(o)} for o in objects]
-
-
-CASES: tuple[Case, ...] = (
-    Case(
-        "rooms: default",
-        "/room-distribution",
-        {"frontiers": _frontiers([], ["bed"], BATHROOM, LIVING, KITCHEN, MANY)},
-    ),
-    Case(
-        "rooms: multi-token",
-        "/room-distribution",
-        {
-            "frontiers": _frontiers(["washing machine", "dryer"], ["desk", "monitor"], [], MANY),
-            "rooms": OTHER_ROOMS,
-        },
-    ),
-    Case(
-        "affinity: bed (KB)",
-        "/affinity",
-        {"target": "bed", "frontiers": _frontiers(MANY, [], LIVING, BATHROOM)},
-    ),
-    Case(
-        "affinity: treadmill (LM)",
-        "/affinity",
-        {"target": "treadmill", "frontiers": _frontiers(LIVING, KITCHEN, [], MANY)},
-    ),
-    Case(
-        "affinity: ironing board (LM, rooms)",
-        "/affinity",
-        {"target": "ironing board", "frontiers": _frontiers(MANY, KITCHEN), "rooms": OTHER_ROOMS},
-    ),
-    Case(
-        "objects: tv",
-        "/affinity",
-        {"target": "tv", "method": "object", "frontiers": _frontiers(LIVING, [], MANY, KITCHEN)},
-    ),
-    Case(
-        "objects: multi-token goals",
-        "/affinity",
-        {
-            "target": "coffee maker",
-            "method": "object",
-            "goals": OTHER_GOALS,
-            "frontiers": _frontiers(KITCHEN, MANY, []),
-        },
-    ),
-)
-# Fields that must be equal (everything but the probabilities and the served backend).
-EXACT_FIELDS = ("rooms", "labels", "target", "method", "target_rooms", "target_rooms_source")
-EXACT_FIELDS += ("evidence", "objects", "dropped", "scoring")
-# What the cases are there to exercise, checked on the packaged answers.
-LM_TARGET_CASES = ("affinity: treadmill (LM)", "affinity: ironing board (LM, rooms)")
-
-
-def case_labels(case: Case) -> list[str]:
-    """Every label a case scores: rooms (and, for the LM target fallback, the same rooms) or
-    goals (an unlisted target joins them)."""
-    body = case.body
-    if body.get("method") == "object":
-        goals = list(body.get("goals") or DEFAULT_GOALS)
-        return goals if body["target"] in goals else [*goals, body["target"]]
-    return list(body.get("rooms") or DEFAULT_ROOMS)
 
 
 # ---------------------------------------------------------------------------- timing out
@@ -246,210 +140,12 @@ def _on_term(signum: int, _frame: object) -> None:
     raise SystemExit(128 + signum)
 
 
-# ---------------------------------------------------------------------------- processes
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind((LOOPBACK, 0))
-        return int(sock.getsockname()[1])
-
-
-def _die_with_parent() -> None:
-    """Child side of Popen: its own process group (so that stopping it reaches vLLM's engine
-    process too) and SIGKILL when the check itself dies without cleaning up (Linux)."""
-    os.setsid()
-    with contextlib.suppress(Exception):
-        import ctypes
-
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-
-
-@dataclass
-class Server:
-    name: str
-    proc: subprocess.Popen
-    log_path: Path
-    url: str
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    def tail(self) -> str:
-        try:
-            lines = self.log_path.read_text(errors="replace").splitlines()
-        except OSError:
-            return "(no log)"
-        return "\n".join(lines[-LOG_TAIL_LINES:])
-
-    def stop(self) -> None:
-        """SIGTERM to the whole process group, SIGKILL after STOP_GRACE_S."""
-        if self.proc.poll() is not None:
-            self._kill_group(signal.SIGKILL)  # leftovers of an exited leader
-            return
-        self._kill_group(signal.SIGTERM)
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            self.proc.wait(timeout=STOP_GRACE_S)
-        self._kill_group(signal.SIGKILL)
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            self.proc.wait(timeout=STOP_GRACE_S)
-
-    def _kill_group(self, sig: signal.Signals) -> None:
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.killpg(self.proc.pid, sig)
-
-
-def start_server(
-    name: str, cmd: list[str], env: dict[str, str], log_path: Path, url: str
-) -> Server:
-    log_path.parent.mkdir(parents=True, exist_ok=True)
-    with log_path.open("wb") as log:
-        proc = subprocess.Popen(
-            cmd,
-            stdout=log,
-            stderr=subprocess.STDOUT,
-            stdin=subprocess.DEVNULL,
-            env=env,
-            preexec_fn=_die_with_parent,
-        )
-    return Server(name, proc, log_path, url)
-
-
-class SetupError(Exception):
-    pass
-
-
-def wait_ready(server: Server, path: str, timeout_s: float) -> float:
-    """Poll GET url+path until 200; seconds taken. SetupError if the server exits or is slow."""
-    start = time.monotonic()
-    while time.monotonic() - start < timeout_s:
-        if server.proc.poll() is not None:
-            raise SetupError(
-                f"{server.name} exited with code {server.proc.returncode} before it was ready; "
-                f"log {server.log_path}:\n{server.tail()}"
-            )
-        try:
-            if httpx.get(server.url + path, timeout=5).status_code == 200:
-                return time.monotonic() - start
-        except httpx.HTTPError:
-            pass
-        time.sleep(POLL_S)
-    raise SetupError(
-        f"{server.name} not ready after {timeout_s:.0f} s (GET {path}); log {server.log_path}:\n"
-        f"{server.tail()}"
-    )
-
-
-@contextlib.contextmanager
-def running(servers: list[Server], server: Server) -> Iterator[Server]:
-    servers.append(server)
-    try:
-        yield server
-    finally:
-        server.stop()
-        servers.remove(server)
-
-
-# ---------------------------------------------------------------------------- comparison
-@dataclass
-class Row:
-    mode: str
-    case: str
-    frontier: int
-    objects: int
-    top_ref: str
-    top_oa: str
-    p_ref: float
-    p_oa: float
-    max_diff: float
-    tol: float
-    detail: list[tuple[str, float, float]]
-    problems: list[str]
-
-    @property
-    def ok(self) -> bool:
-        return not self.problems
-
-
-def label_tokens(tokenizer: Any, labels: list[str]) -> int:
-    """Most continuation tokens (" <label>.") among the labels."""
-    return max(len(tokenizer(f" {lab}.", add_special_tokens=False)["input_ids"]) for lab in labels)
-
-
 def continuation_tokens(folder: Path) -> dict[str, int]:
     """n of each case: its labels' most continuation tokens, with the model's tokenizer."""
     from transformers import AutoTokenizer
 
     tokenizer = AutoTokenizer.from_pretrained(folder, local_files_only=True)
     return {c.name: label_tokens(tokenizer, case_labels(c)) for c in CASES}
-
-
-def prob_tolerance(mode: str, n_tokens: int) -> float:
-    """Largest allowed |p_packaged - p_openai| for a mode (docstring: E/2)."""
-    return MODE_SCORE_FACTOR[mode](n_tokens) * TOKEN_LOGPROB_TOL / 2
-
-
-def compare(mode: str, case: Case, ref: dict, got: dict, tol: float) -> list[Row]:
-    common = [
-        f"{k}: {ref.get(k)!r} != {got.get(k)!r}" for k in EXACT_FIELDS if ref.get(k) != got.get(k)
-    ]
-    if got.get("backend") != "openai":
-        common.append(f"served by backend {got.get('backend')!r}, not openai")
-    labels = ref.get("labels") or ref["rooms"]
-    rows = []
-    affinity = case.endpoint == "/affinity"
-    top = max(ref["affinities"]) if affinity else 1.0
-    for k, (dr, dg) in enumerate(zip(ref["distributions"], got["distributions"], strict=True)):
-        problems = list(common) if k == 0 else []
-        diffs = [abs(a - b) for a, b in zip(dr, dg, strict=True)]
-        if len(dr) != len(dg) or any(not math.isfinite(x) for x in dg):
-            problems.append(f"distribution {dg} is not comparable with {dr}")
-        worst = max(diffs)
-        if worst > tol:
-            problems.append(f"max |dp| {worst:.2e} > {tol:.2e}")
-        if affinity:
-            da = abs(ref["affinities"][k] - got["affinities"][k])
-            dn = abs(ref["normalized"][k] - got["normalized"][k])
-            worst = max(worst, da)
-            if da > tol:
-                problems.append(f"affinity differs by {da:.2e} > {tol:.2e}")
-            if top > 0 and dn > 2 * tol / top:
-                problems.append(f"normalized differs by {dn:.2e} > {2 * tol / top:.2e}")
-        i_r = max(range(len(dr)), key=dr.__getitem__)
-        i_g = max(range(len(dg)), key=dg.__getitem__)
-        rows.append(
-            Row(
-                mode=mode,
-                case=case.name,
-                frontier=k,
-                objects=len(case.body["frontiers"][k]["objects"]),
-                top_ref=labels[i_r],
-                top_oa=labels[i_g],
-                p_ref=dr[i_r],
-                p_oa=dg[i_r],
-                max_diff=worst,
-                tol=tol,
-                detail=list(zip(labels, dr, dg, strict=True)),
-                problems=problems,
-            )
-        )
-    return rows
-
-
-def print_table(rows: list[Row], details: bool) -> None:
-    head = (
-        f"{'scoring':<13} {'case':<36} {'fr':>2} {'obj':>3}  {'top (packaged)':<16} "
-        f"{'top (openai)':<16} {'p packaged':>10} {'p openai':>10} {'max|dp|':>9} {'tol':>8}  ok"
-    )
-    print(head)
-    print("-" * len(head))
-    for r in rows:
-        print(
-            f"{r.mode:<13} {r.case:<36} {r.frontier:>2} {r.objects:>3}  {r.top_ref:<16.16} "
-            f"{r.top_oa:<16.16} {r.p_ref:>10.6f} {r.p_oa:>10.6f} {r.max_diff:>9.2e} "
-            f"{r.tol:>8.1e}  {'ok' if r.ok else 'FAIL'}"
-        )
-        if details or not r.ok:
-            for lab, a, b in r.detail:
-                print(f"{'':>58}{lab:<20.20} {a:>10.6f} {b:>10.6f} {abs(a - b):>9.2e}")
-            for p in r.problems:
-                print(f"{'':>58}! {p}")
 
 
 # ---------------------------------------------------------------------------- the check
@@ -506,33 +202,18 @@ def run_check(args: argparse.Namespace) -> int:
         print(f"packaged backend: {ref_info['model']} ({ref_info['dtype']}) from {folder}")
 
         n_tokens = continuation_tokens(folder)
-
-        for name in LM_TARGET_CASES:
-            i = next(k for k, c in enumerate(CASES) if c.name == name)
-            source = ref[args.scoring[0]][i]["target_rooms_source"]
-            if source != "language_model":
-                raise SetupError(f"case {name!r} was meant to use the LM fallback, got {source}")
+        require_lm_target_cases(ref[args.scoring[0]])
 
         port = free_port()
         vllm_url = f"http://{LOOPBACK}:{port}"
-        cmd = [str(args.vllm_python), "-m", VLLM_SERVER_MODULE, "--model", str(folder)]
-        cmd += ["--served-model-name", SERVED_MODEL_NAME, "--host", LOOPBACK, "--port", str(port)]
-        cmd += list(VLLM_SERVE_FLAGS)
+        cmd = vllm_command(args.vllm_python, folder, port)
         env = {**os.environ, **VLLM_ENV}
         Phase.now = f"waiting for vLLM on {vllm_url} (log {args.logs / 'vllm.log'})"
         print(f"starting vLLM: {' '.join(cmd)}")
         with running(
             servers, start_server("vLLM", cmd, env, args.logs / "vllm.log", vllm_url)
         ) as vllm:
-            t_vllm = wait_ready(vllm, "/health", min(VLLM_START_TIMEOUT_S, args.timeout))
-            served = httpx.get(vllm_url + "/v1/models", timeout=10).json()
-            ids = [m.get("id") for m in served.get("data", [])]
-            dtype = vllm_dtype(vllm.log_path.read_text(errors="replace"))
-            print(f"vLLM ready in {t_vllm:.0f} s, serves {ids}, dtype {dtype}")
-            if SERVED_MODEL_NAME not in ids:
-                raise SetupError(f"vLLM serves {ids}, not {SERVED_MODEL_NAME}")
-            if dtype != "float32":
-                raise SetupError(f"vLLM runs in {dtype}, expected float32 (see {vllm.log_path})")
+            t_vllm = wait_for_vllm(vllm, min(VLLM_START_TIMEOUT_S, args.timeout))
             rows: list[Row] = []
             t_oa = time.monotonic()
             for mode in args.scoring:
@@ -552,7 +233,51 @@ def run_check(args: argparse.Namespace) -> int:
         signal.alarm(0)
         for server in list(servers):
             server.stop()
+    return report(rows, args, n_tokens, (t_ref, t_vllm, t_oa), t0)
 
+
+def require_lm_target_cases(answers: list[dict]) -> None:
+    """SetupError unless each of LM_TARGET_CASES took its target rooms from the LM."""
+    for name in LM_TARGET_CASES:
+        i = next(k for k, c in enumerate(CASES) if c.name == name)
+        source = answers[i]["target_rooms_source"]
+        if source != "language_model":
+            raise SetupError(f"case {name!r} was meant to use the LM fallback, got {source}")
+
+
+def vllm_command(vllm_python: Path, folder: PurePath, port: int) -> list[str]:
+    """vLLM's OpenAI-compatible server on the converted copy in `folder`, on loopback `port`."""
+    cmd = [str(vllm_python), "-m", VLLM_SERVER_MODULE, "--model", str(folder)]
+    cmd += ["--served-model-name", SERVED_MODEL_NAME, "--host", LOOPBACK, "--port", str(port)]
+    cmd += list(VLLM_SERVE_FLAGS)
+    return cmd
+
+
+def wait_for_vllm(vllm: Server, timeout_s: float) -> float:
+    """Seconds until vLLM answers /health; SetupError unless it serves SERVED_MODEL_NAME in
+    float32 (the dtype read from its log)."""
+    t_vllm = wait_ready(vllm, "/health", timeout_s)
+    served = httpx.get(vllm.url + "/v1/models", timeout=10).json()
+    ids = [m.get("id") for m in served.get("data", [])]
+    dtype = vllm_dtype(vllm.log_path.read_text(errors="replace"))
+    print(f"vLLM ready in {t_vllm:.0f} s, serves {ids}, dtype {dtype}")
+    if SERVED_MODEL_NAME not in ids:
+        raise SetupError(f"vLLM serves {ids}, not {SERVED_MODEL_NAME}")
+    if dtype != "float32":
+        raise SetupError(f"vLLM runs in {dtype}, expected float32 (see {vllm.log_path})")
+    return t_vllm
+
+
+def report(
+    rows: list[Row],
+    args: argparse.Namespace,
+    n_tokens: dict[str, int],
+    times: tuple[float, float, float],
+    t0: float,
+) -> int:
+    """Prints the table, the largest difference, the tolerance and the times (packaged, vLLM
+    start, openai backend; the total since `t0`); exit code 1 when an answer differs."""
+    t_ref, t_vllm, t_oa = times
     print_table(rows, args.details)
     bad = [r for r in rows if not r.ok]
     worst = max(rows, key=lambda r: r.max_diff)
