@@ -250,6 +250,20 @@ def report_metrics(m: dict[str, float]) -> None:
     )
 
 
+def report_rss(rss: list[float | None], max_growth_mib: float) -> bool:
+    """Prints the service's RSS at the start and after each third; False when it grew by more
+    than `max_growth_mib` over the last third (True when unknown: no pid)."""
+    if all(r is not None for r in rss):
+        growth = rss[3] - rss[2]
+        print(
+            "service RSS: start {:.0f} MiB, after warm-up {:.0f}, after 2/3 {:.0f}, end {:.0f} MiB"
+            " (last third {:+.1f} MiB, allowed {:.0f})".format(*rss, growth, max_growth_mib)
+        )
+        return growth <= max_growth_mib
+    print("service RSS: unknown (give --pid with --url)")
+    return True
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--url", help="a running service (default: start one here)")
@@ -301,16 +315,8 @@ def main() -> int:
     report_metrics(metrics)
     bad = {c: n for c, n in codes.items() if c != "200" and c not in SHED_KINDS}
     ok = not bad
-    rss = [rss0, *(r for *_, r in phases)]
-    if all(r is not None for r in rss):
-        growth = rss[3] - rss[2]
-        print(
-            "service RSS: start {:.0f} MiB, after warm-up {:.0f}, after 2/3 {:.0f}, end {:.0f} MiB"
-            " (last third {:+.1f} MiB, allowed {:.0f})".format(*rss, growth, args.max_growth_mib)
-        )
-        ok = ok and growth <= args.max_growth_mib
-    else:
-        print("service RSS: unknown (give --pid with --url)")
+    rss_ok = report_rss([rss0, *(r for *_, r in phases)], args.max_growth_mib)
+    ok = ok and rss_ok
     print(f"responses other than 200/429/503 deadline_exceeded: {sum(bad.values())} {bad or ''}")
     print("PASS" if ok else "FAIL")
     return 0 if ok else 1

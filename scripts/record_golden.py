@@ -18,6 +18,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 TESTS = Path(__file__).resolve().parents[1] / "tests" / "nav_agent"
 
@@ -53,29 +54,42 @@ def main(argv: list[str] | None = None) -> int:
         out = g.load_golden()
     scene_cache: dict[str, dict] = {}
     for group in groups:
-        started = time.process_time()
-        if group.source not in scene_cache:
-            scene_cache[group.source] = {s.key: s for s in g.load_scenes(group.source)}
-        scenes = scene_cache[group.source]
-        episodes = g.select_episodes(group, list(scenes.values()))
-        traces = list(g.run_group(group, scenes, episodes))
-        out["groups"][group.name] = {
-            "source": group.source,
-            "policy": group.policy,
-            "semantic": group.semantic,
-            "max_steps": group.max_steps,
-            "reasoner": group.reasoner,
-            "picks": [list(pick) for pick in group.picks],
-            "episodes": traces,
-        }
-        steps = sum(len(t["actions"]) for t in traces)
-        print(
-            f"{group.name}: {len(traces)} episodes, {steps} steps, "
-            f"{time.process_time() - started:.1f} s CPU"
-        )
-        for t in traces:
-            r = t["record"]
-            print(f"   {t['episode_id']}: {r['steps']} steps {r['failure']} {r['stop_reason']!r}")
+        out["groups"][group.name] = record_group(g, group, scene_cache)
+    write_golden(g, out)
+    return 0
+
+
+def record_group(g: Any, group: Any, scene_cache: dict[str, dict]) -> dict[str, Any]:
+    """One group's episodes (`g` is tests/nav_agent/golden_run), with the settings they ran
+    with; prints each episode's outcome. `scene_cache` keeps each source's scenes."""
+    started = time.process_time()
+    if group.source not in scene_cache:
+        scene_cache[group.source] = {s.key: s for s in g.load_scenes(group.source)}
+    scenes = scene_cache[group.source]
+    episodes = g.select_episodes(group, list(scenes.values()))
+    traces = list(g.run_group(group, scenes, episodes))
+    entry = {
+        "source": group.source,
+        "policy": group.policy,
+        "semantic": group.semantic,
+        "max_steps": group.max_steps,
+        "reasoner": group.reasoner,
+        "picks": [list(pick) for pick in group.picks],
+        "episodes": traces,
+    }
+    steps = sum(len(t["actions"]) for t in traces)
+    print(
+        f"{group.name}: {len(traces)} episodes, {steps} steps, "
+        f"{time.process_time() - started:.1f} s CPU"
+    )
+    for t in traces:
+        r = t["record"]
+        print(f"   {t['episode_id']}: {r['steps']} steps {r['failure']} {r['stop_reason']!r}")
+    return entry
+
+
+def write_golden(g: Any, out: dict[str, Any]) -> None:
+    """The golden file: the recording's settings, then its groups in golden_run's order."""
     out["format"] = g.FORMAT_VERSION
     out["resolution"] = list(g.RESOLUTION)
     out["check_every"] = g.CHECK_EVERY
@@ -86,7 +100,6 @@ def main(argv: list[str] | None = None) -> int:
     ordered["groups"] = {grp.name: recorded[grp.name] for grp in g.GROUPS if grp.name in recorded}
     g.GOLDEN_FILE.write_text(json.dumps(ordered, indent=1) + "\n")
     print(f"wrote {g.GOLDEN_FILE}")
-    return 0
 
 
 if __name__ == "__main__":
