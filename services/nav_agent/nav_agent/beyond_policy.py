@@ -11,8 +11,9 @@ the room beyond each candidate frontier (nav_agent.room_beyond).
   polygons under each frontier's `beyond_m` points (the harness builds that client,
   `nav_agent.eval.oracle_beyond`); no region beliefs, hence no explored-type discount;
   everything else (M(target), the spread fallback, eq. 8) as in `hro-rooms`.
-- `oracle-region-rooms`, `oracle-openings`: `hro-rooms` with the true room of each region,
-  and also the true same-room / new-room call (nav_agent.stage_oracles).
+- `oracle-region-rooms`, `oracle-openings`, `oracle-map-rooms`: `hro-rooms` with the true room
+  of each region, then also the true same-room / new-room call, then also the true
+  segmentation (nav_agent.stage_oracles).
 
 The value of frontier f is sum_r P(r beyond f) * value(r). The selector
 (`nav_agent.policies`) mixes the values through eq. 8 with the configured decision rule, or
@@ -39,7 +40,13 @@ from nav_agent.room_beyond import (
     explored_room_types,
     target_values,
 )
-from nav_agent.stage_oracles import STAGE_ORACLES, Points, true_openings, true_regions
+from nav_agent.stage_oracles import (
+    STAGE_ORACLES,
+    TRUE_CALL_ORACLES,
+    Points,
+    true_openings,
+    true_regions,
+)
 
 ROOM_POLICIES = ("hro-rooms", "oracle-beyond", *STAGE_ORACLES)
 
@@ -51,6 +58,7 @@ class RoomContext:
     graph: RoomGraph | None  # None: nothing segmented yet
     agent_cell: tuple[int, int]
     region_points_m: Mapping[int, Points] | None = None  # the stage oracles' region samples
+    error: str | None = None  # the truth could not be asked (a stage oracle): degraded
 
 
 @dataclass(frozen=True)
@@ -107,6 +115,8 @@ class BeyondScorer:
         if self.oracle:
             beliefs = self._oracle_beliefs(cands)
         else:
+            if context.error is not None:
+                raise ReasonerResponseError(context.error)
             if context.graph is None:
                 return None
             if self.estimator is None:
@@ -118,7 +128,7 @@ class BeyondScorer:
             truth = None
             if self.policy.name in STAGE_ORACLES:
                 truth = true_regions(self.client, context.graph, context.region_points_m or {})
-                if self.policy.name == "oracle-openings":
+                if self.policy.name in TRUE_CALL_ORACLES:
                     here = context.graph.region_at(context.agent_cell)
                     calls = true_openings(self.client, cands, calls, truth, here)
             beliefs = self.estimator.estimate(

@@ -25,6 +25,7 @@ PolicyName = Literal[
     "oracle-beyond",
     "oracle-region-rooms",
     "oracle-openings",
+    "oracle-map-rooms",
 ]
 POLICY_NAMES: tuple[str, ...] = get_args(PolicyName)
 # Decision rules of nav_agent.scoring (the formulas are there).

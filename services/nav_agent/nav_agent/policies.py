@@ -28,9 +28,10 @@ except `random`, which draws uniformly among all reachable frontiers (seeded).
   (max - min) less than `PolicyConfig.beyond_spread_threshold`, the nearest ordering is kept.
 - `oracle-beyond`: the same with the true room type of the area 1-2 m past each frontier
   (the harness's oracle, `nav_agent.eval.oracle_beyond`).
-- `oracle-region-rooms`, `oracle-openings`: `hro-rooms` with the true room of each region,
-  then also the true same-room / new-room call (`nav_agent.stage_oracles`); the door prior
-  and M(target) still come from the service.
+- `oracle-region-rooms`, `oracle-openings`, `oracle-map-rooms`: `hro-rooms` with the true
+  room of each region, then also the true same-room / new-room call, then also the true
+  segmentation (`nav_agent.stage_oracles`); the door prior and M(target) still come from the
+  service.
 
 `object` uses rule `paper` whatever the configuration (the L3MVN-style baseline as published);
 `hro`, `oracle-room` and `oracle-objects` use the configured rule.

@@ -13,16 +13,22 @@ same-room or new-room, and looks past a new-room frontier with the door prior
   when the room polygon holding most of its beyond points (`room_beyond.beyond_cells`) is the
   one holding most of the region's points, and opens into a new room otherwise; where either
   polygon is unknown (points outside every room) the agent's own call stays.
+- `oracle-map-rooms`: also the true segmentation: the regions are the room polygons on the
+  agent's free space (each free cell labelled by the polygon that holds it; cells outside
+  every room belong to no region), so every stage but the door prior is true.
 
-Between `oracle-openings` and `oracle-beyond` (the true room past every frontier) only the door
-prior's guess of the room past a new-room frontier and the regions' impurity remain.
+Between `oracle-map-rooms` and `oracle-beyond` (the true room past every frontier) only the
+door prior's guess of the room past a new-room frontier remains, and between
+`oracle-openings` and `oracle-map-rooms` what the agent's segmentation gets wrong.
 
 The agent asks the truth the way `oracle-beyond` does, through its reasoner client, in
 start-frame metres, never through the simulator: `region_rooms` with each region's sample
 points (every `REGION_SAMPLE_CELLS`-th cell of the region along both axes) and `room_beyond`
 with each frontier's beyond points; both answers carry `room_ids` (the index of the majority
-polygon, None where no point lies in a room). The evaluation harness builds that client
-(`nav_agent.eval.oracle_stages`): the truth from the scene, everything else from the service.
+polygon, None where no point lies in a room). `cell_rooms` answers the polygon index of each
+free cell (-1: none), in process only (an (N, 2) array of points). The evaluation harness
+builds that client (`nav_agent.eval.oracle_stages`): the truth from the scene, everything else
+from the service.
 """
 
 from __future__ import annotations
@@ -34,12 +40,16 @@ from typing import Any
 import numpy as np
 
 from nav_agent.frontiers import Frontier
+from nav_agent.grid import crop
 from nav_agent.mapping.frontier_rooms import FrontierRoom, Opening
-from nav_agent.mapping.room_graph import RoomGraph
+from nav_agent.mapping.room_graph import RoomGraph, build_room_graph
+from nav_agent.mapping.room_segmentation import RoomSegmentation, map_free_space
+from nav_agent.mapping.semantic_map import SemanticMap
 from nav_agent.reasoner_client import ReasonerResponseError
 from nav_agent.region_rooms import RoomBelief, check_distribution_response, region_objects
 
-STAGE_ORACLES = ("oracle-region-rooms", "oracle-openings")
+STAGE_ORACLES = ("oracle-region-rooms", "oracle-openings", "oracle-map-rooms")
+TRUE_CALL_ORACLES = ("oracle-openings", "oracle-map-rooms")  # the same-room call told
 REGION_SAMPLE_CELLS = 5  # a region's sample points: every 5th cell (0.25 m at 5 cm cells)
 
 Points = list[tuple[float, float]]
@@ -125,3 +135,38 @@ def true_openings(
         opening: Opening = "same-room" if own == past else "new-room"
         out.append(replace(call, region=region, opening=opening))
     return out
+
+
+def true_segmentation(client: Any, semantic_map: SemanticMap) -> RoomSegmentation | None:
+    """The room polygons on the map's free space (labels 1..count in the order the polygons
+    first appear in the client's answer; 0 outside every room); None before any update."""
+    found = map_free_space(semantic_map)
+    ask = getattr(client, "cell_rooms", None)
+    if ask is None:
+        raise ReasonerResponseError("oracle-map-rooms needs a client with cell_rooms")
+    if found is None:
+        return None
+    window, free = found
+    rows, cols = np.nonzero(free)
+    fwd, left = semantic_map.to_metres(rows + window[0], cols + window[2])
+    ids = np.asarray(ask({"points_m": np.stack([fwd, left], axis=1)})["room_ids"])
+    if ids.shape != rows.shape:
+        raise ReasonerResponseError(f"cell_rooms: {ids.shape} ids for {rows.size} cells")
+    labels = np.zeros(free.shape, dtype=np.int32)
+    present = [int(i) for i in dict.fromkeys(ids.tolist()) if i >= 0]
+    for k, polygon in enumerate(present, start=1):
+        hit = ids == polygon
+        labels[rows[hit], cols[hit]] = k
+    return RoomSegmentation(labels, len(present), window)
+
+
+def true_room_graph(
+    client: Any, semantic_map: SemanticMap, names: Sequence[str]
+) -> RoomGraph | None:
+    """The room graph of `true_segmentation` (objects, boundaries, doorways as for the agent's)."""
+    seg = true_segmentation(client, semantic_map)
+    if seg is None or seg.window is None or seg.count == 0:
+        return None
+    explored = semantic_map.explored_mask(seg.window)
+    channels = crop(semantic_map.category_channels, seg.window)
+    return build_room_graph(seg, explored, channels, names, semantic_map.config.cell_size_m)

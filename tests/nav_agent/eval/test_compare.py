@@ -151,13 +151,13 @@ def test_oracle_room_runs_through_the_harness(tmp_path, policy):
 
 @pytest.mark.slow
 def test_a_stage_oracle_runs_through_the_harness_with_the_real_service(tmp_path):
-    """oracle-openings: the truth from the house, M(target) and the door prior from the
-    in-process reasoner (today's default backend)."""
+    """oracle-map-rooms (every stage oracle's query: cell_rooms, region_rooms, room_beyond):
+    the truth from the house, M(target) and the door prior from the in-process reasoner."""
     from nav_agent.eval.harness import run_evaluation
     from nav_agent.eval.results_file import read_records
 
     spec = RunSpec(
-        policy="oracle-openings",
+        policy="oracle-map-rooms",
         source=SourceSettings(
             houses=HOUSES / "house_100.json",
             episodes_per_house=1,

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from oracle_scenes import episode, house
 
@@ -75,6 +76,8 @@ def test_region_rooms_and_the_majority_polygon_of_each_entry():
     )
     beyond = oracle.room_beyond({"frontiers": [{"points_m": [[3.0, 0.0]]}, {"points_m": []}]})
     assert beyond["room_ids"] == [1, None]
+    cells = oracle.cell_rooms({"points_m": np.array([[5.0, 0.0], [3.0, 0.0], [40.0, 0.0]])})
+    assert cells["room_ids"].tolist() == [0, 1, -1]
     with pytest.raises(ReasonerRequestError, match="regions"):
         oracle.region_rooms({"regions": "all"})
 

@@ -24,8 +24,14 @@ from nav_agent.mapping.frontier_rooms import frontier_rooms
 from nav_agent.mapping.room_graph import map_room_graph
 from nav_agent.planning.goal_planner import GoalPlanner
 from nav_agent.policies import Decision, FrontierSelector
+from nav_agent.reasoner_client import ReasonerError
 from nav_agent.room_beyond import beyond_cells
-from nav_agent.stage_oracles import STAGE_ORACLES, region_points_m
+from nav_agent.stage_oracles import (
+    STAGE_ORACLES,
+    TRUE_CALL_ORACLES,
+    region_points_m,
+    true_room_graph,
+)
 
 
 class FrontierDecider:
@@ -78,11 +84,17 @@ class FrontierDecider:
         the stage oracles: both, and each region's sample points."""
         m = self.map
         name = self.selector.policy.name
-        if name in ("oracle-beyond", "oracle-openings"):
+        if name == "oracle-beyond" or name in TRUE_CALL_ORACLES:
             self._attach_beyond(frontiers)
         if name == "oracle-beyond":
             return RoomContext(None, agent)
-        graph = map_room_graph(m, self.rooms, self.category_names)
+        if name == "oracle-map-rooms":
+            try:
+                graph = true_room_graph(self.selector.client, m, self.category_names)
+            except ReasonerError as exc:
+                return RoomContext(None, agent, error=str(exc))
+        else:
+            graph = map_room_graph(m, self.rooms, self.category_names)
         if graph is None:
             return RoomContext(None, agent)
         h, w = graph.labels.shape

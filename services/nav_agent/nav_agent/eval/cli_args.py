@@ -164,8 +164,8 @@ def eval_parser() -> argparse.ArgumentParser:
         help="frontier-selection policy (nav_agent.policies): hro scores the objects near a "
         "frontier, hro-rooms the room beyond it (room graph + /room-adjacency; "
         "--set policy.beyond_spread_threshold=T), oracle-room / oracle-objects / "
-        "oracle-beyond the true rooms, oracle-region-rooms / oracle-openings hro-rooms with "
-        "one more stage told the truth (ProcTHOR only)",
+        "oracle-beyond the true rooms, oracle-region-rooms / oracle-openings / "
+        "oracle-map-rooms hro-rooms with one more stage told the truth (ProcTHOR only)",
     )
     return parser
 

@@ -131,16 +131,18 @@ class OracleRoomReasoner:
         free = np.ones(len(pts), dtype=bool) if objects is None else self._on_objects(pts, objects)
         return self._count_rooms(pts, free)
 
-    def _polygon_counts(self, pts: np.ndarray, free: np.ndarray) -> np.ndarray:
-        """Per room polygon of the scene (in its order), how many of the world (x, z) points
-        `pts` (those `free` marks) it holds; a point counts once, for the first that holds it."""
-        free = free.copy()
-        counts = np.zeros(len(self._paths), dtype=np.int64)
+    def _point_polygons(self, pts: np.ndarray) -> np.ndarray:
+        """Per world (x, z) point, the index of the first room polygon that holds it (-1: none)."""
+        index = np.full(len(pts), -1, dtype=np.int64)
         for k, (_, path) in enumerate(self._paths):
-            inside = path.contains_points(pts) & free
-            counts[k] = int(inside.sum())
-            free &= ~inside
-        return counts
+            index[(index < 0) & path.contains_points(pts)] = k
+        return index
+
+    def _polygon_counts(self, pts: np.ndarray, free: np.ndarray) -> np.ndarray:
+        """Per room polygon of the scene (in its order), how many of the points `pts` (those
+        `free` marks) it holds; a point counts once, for the first that holds it."""
+        index = self._point_polygons(pts)[free]
+        return np.bincount(index[index >= 0], minlength=len(self._paths))
 
     def _count_rooms(self, pts: np.ndarray, free: np.ndarray) -> dict[str, int]:
         """Room type -> how many of the points `pts` (those `free` marks) lie in a room of that

@@ -13,7 +13,8 @@ a frontier sent without a window (the policy asks for M(target) only) gets the u
 distribution without evidence. `region_rooms(body)` answers the same for each entry of
 `regions` (a region's sample points, for the stage oracles of `nav_agent.stage_oracles`); both
 answers also carry `room_ids`, the index of the polygon holding most of an entry's points (ties:
-the first; None when no point lies in a room). The harness builds it and calls
+the first; None when no point lies in a room); `cell_rooms` the polygon index of each point
+(oracle-map-rooms' segmentation). The harness builds it and calls
 `begin_episode` before each episode; the agent core never sees the simulator.
 """
 
@@ -44,20 +45,35 @@ class OracleBeyondReasoner(OracleRoomReasoner):
             return {}
         return super()._frontier_counts(k, frontier)
 
-    def point_polygons(self, points_m: list[Any]) -> np.ndarray:
-        """Points per room polygon of the scene among start-frame (forward, left) points."""
+    def _world(self, points_m: Any) -> np.ndarray:
+        """World (x, z) points of start-frame (forward, left) points, checked."""
         if self._episode is None:
             raise ReasonerRequestError(409, "oracle: begin_episode was not called")
-        if not points_m:
-            return np.zeros(len(self._paths), dtype=np.int64)
         pts_m = np.asarray(points_m, dtype=np.float64)
         if pts_m.ndim != 2 or pts_m.shape[1] != 2:
             raise ReasonerRequestError(
                 422, f"oracle: points_m must be [[fwd, left], ...], got {points_m!r:.80}"
             )
         xs, zs = start_frame_to_world(self._episode, pts_m[:, 0], pts_m[:, 1])
-        pts = np.stack([xs, zs], axis=1)
+        return np.stack([xs, zs], axis=1)
+
+    def point_polygons(self, points_m: list[Any]) -> np.ndarray:
+        """Points per room polygon of the scene among start-frame (forward, left) points."""
+        if not points_m:
+            if self._episode is None:
+                raise ReasonerRequestError(409, "oracle: begin_episode was not called")
+            return np.zeros(len(self._paths), dtype=np.int64)
+        pts = self._world(points_m)
         return self._polygon_counts(pts, np.ones(len(pts), dtype=bool))
+
+    def cell_rooms(self, body: dict[str, Any]) -> dict[str, Any]:
+        """The polygon index of each of `points_m` (an (N, 2) array; -1: in no room), for
+        oracle-map-rooms' true segmentation (in process only)."""
+        points = body.get("points_m")
+        if points is None or len(points) == 0:
+            return {"room_ids": np.zeros(0, dtype=np.int64)}
+        self.calls += 1
+        return {"room_ids": self._point_polygons(self._world(points))}
 
     def point_rooms(self, points_m: list[Any]) -> dict[str, int]:
         """Points per room type among start-frame (forward, left) points."""

@@ -1,7 +1,9 @@
 """The reasoner client of the stage oracles (`oracle-region-rooms`, `oracle-openings`,
-`nav_agent.stage_oracles`): the truth from the scene, everything else from the service.
+`oracle-map-rooms`, `nav_agent.stage_oracles`): the truth from the scene, everything else from
+the service.
 
-`StageOracleClient` answers `region_rooms` and `room_beyond` from the true room polygons
+`StageOracleClient` answers `region_rooms`, `room_beyond` and `cell_rooms` from the true room
+polygons
 (`OracleBeyondReasoner`, told the scene and episode by `begin_episode`), and passes every
 other call (POST /affinity for M(target), /room-adjacency for the door prior, /info) to the
 run's own reasoner client: the service at --reasoner-url or the in-process reasoner.
@@ -31,6 +33,9 @@ class StageOracleClient:
 
     def room_beyond(self, body: dict[str, Any]) -> dict[str, Any]:
         return self.oracle.room_beyond(body)
+
+    def cell_rooms(self, body: dict[str, Any]) -> dict[str, Any]:
+        return self.oracle.cell_rooms(body)
 
     def __getattr__(self, name: str) -> Any:  # affinity, room_adjacency, info, close, ...
         return getattr(self.service, name)
