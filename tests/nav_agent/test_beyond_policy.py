@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from nav_agent.beyond_policy import RoomContext, target_rooms_body
+from nav_agent.beyond_policy import BeyondScorer, RoomContext, target_rooms_body
 from nav_agent.config import AgentConfig, ConfigError, FrontierConfig, PolicyConfig
 from nav_agent.frontiers import Frontier
 from nav_agent.mapping.room_graph import Region, RoomGraph
@@ -218,6 +218,9 @@ class FakeTruth(FakeReasoner):
             "room_ids": [0 if f else 1 for f in first],
         }
 
+    def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
+        raise AssertionError("a stage oracle must not classify regions from their objects")
+
     def room_beyond(self, body: dict[str, Any]) -> dict[str, Any]:
         ids = {0.0: 1, 1.0: 1, 2.0: 0}  # by the beyond point's forward coordinate
         return {
@@ -286,7 +289,26 @@ def test_region_sample_points_cover_every_region():
     labels[:, :10], labels[:, 10:19], labels[3, 19] = 1, 2, 3  # region 3: one off-grid cell
     regions = tuple(Region(k, 1.0, (0, 0), (), (), 1, 0) for k in (1, 2, 3))
     g = RoomGraph(regions, (), labels, (100, 200))
-    points = region_points_m(g, lambda r, c: (r * 1.0, c * 1.0))
+    points = region_points_m(g, lambda r, c: (r * 1.0, c * 1.0), 0.05)
     assert points[1] == [(100.0, 200.0), (100.0, 205.0), (105.0, 200.0), (105.0, 205.0)]
     assert points[2] == [(100.0, 210.0), (100.0, 215.0), (105.0, 210.0), (105.0, 215.0)]
     assert points[3] == [(103.0, 219.0)]  # off the sample grid: all of its cells
+
+
+def test_the_truths_evidence_and_an_unknown_region_polygon_are_kept():
+    class Partial(FakeTruth):
+        """Region 2 lies in no polygon: no evidence, no polygon id."""
+
+        def region_rooms(self, body: dict[str, Any]) -> dict[str, Any]:
+            out = super().region_rooms(body)
+            return {**out, "evidence": [True, False], "room_ids": [0, None]}
+
+    policy = PolicyConfig(name="oracle-openings")
+    scorer = BeyondScorer(policy, Partial())
+    scored = scorer.score(frontiers(), "bed", truth_context())
+    assert scored is not None
+    assert scored.evidence == [True, False, True]  # f1 borders region 2
+    # f1: region 2's polygon unknown -> the agent's same-room call stays (region 2's belief);
+    # f0, f2 as with the full truth
+    door = float(np.dot([0.98, 0.01, 0.01], np.array(ADJ))[0])
+    assert scored.values == pytest.approx([door, 0.01, 0.98])

@@ -1,5 +1,6 @@
-"""oracle-map-rooms' true segmentation: the room polygons the client names for each free cell
-become the regions of the room graph (a fake map and a fake client)."""
+"""The stage oracles' side of a decision: oracle-map-rooms' true segmentation (the room polygons
+the client names for each free cell become the regions), and what each stage oracle's room
+context carries (beyond points, region sample points, whose graph)."""
 
 from __future__ import annotations
 
@@ -8,11 +9,18 @@ from typing import Any
 import numpy as np
 import pytest
 
-from nav_agent.config import MapConfig
+from nav_agent.agent.decisions import FrontierDecider
+from nav_agent.config import FrontierConfig, MapConfig, PolicyConfig, RoomSegmentationConfig
+from nav_agent.contracts import SensorSpec
+from nav_agent.frontiers import Frontier
+from nav_agent.mapping import AgentPose, SemanticMap
+from nav_agent.mapping.room_graph import map_room_graph
+from nav_agent.policies import FrontierSelector
 from nav_agent.reasoner_client import ReasonerResponseError
 from nav_agent.stage_oracles import true_room_graph, true_segmentation
 
 NAMES = ["none", "bed", "sofa", "toilet"]
+MAP_NAMES = [*NAMES, "d", "e"]  # the 5 channels of the decision test's map
 WINDOW = (100, 190, 200, 370)  # rows 100-190, columns 200-370 of the agent's map
 
 
@@ -71,3 +79,44 @@ def test_a_client_without_cell_rooms_or_with_a_short_answer_is_an_error():
         true_segmentation(object(), FakeMap())  # type: ignore[arg-type]
     with pytest.raises(ReasonerResponseError, match="ids for"):
         true_segmentation(FakeTruth(short=True), FakeMap())  # type: ignore[arg-type]
+
+
+class TwoPolygons:
+    """Free cells to the agent's left in polygon 4, the others in polygon 2; region_rooms and
+    room_beyond are not asked by the room context."""
+
+    def cell_rooms(self, body: dict[str, Any]) -> dict[str, Any]:
+        left = np.asarray(body["points_m"])[:, 1]
+        return {"room_ids": np.where(left > 0, 4, 2)}
+
+
+@pytest.mark.parametrize(
+    ("policy", "beyond", "graph_from_truth"),
+    [
+        ("hro-rooms", False, False),
+        ("oracle-region-rooms", False, False),
+        ("oracle-openings", True, False),
+        ("oracle-map-rooms", True, True),
+    ],
+)
+def test_each_stage_oracle_gets_what_it_asks_the_truth_with(policy, beyond, graph_from_truth):
+    smap = SemanticMap(MapConfig(map_size_m=12.0), SensorSpec(width=160, height=120), 5)
+    smap.update(np.full((120, 160, 1), 3.0, dtype=np.float32), None, AgentPose(0.0, 0.0, 0.0))
+    selector = FrontierSelector(PolicyConfig(name=policy), FrontierConfig(), TwoPolygons())
+    decider = FrontierDecider(smap, None, None, selector, FrontierConfig(), MAP_NAMES)  # type: ignore[arg-type]
+    agent = smap.pose_cell(AgentPose(0.0, 0.0, 0.0))
+    frontier = Frontier(cells=np.array([agent]), point=agent, area=10, distance_m=1.0)
+    context = decider.room_context([frontier], agent)
+    assert context.graph is not None and context.error is None
+    assert (frontier.beyond_m is not None) == beyond
+    if policy == "hro-rooms":
+        assert context.region_points_m is None
+    else:
+        assert context.region_points_m is not None
+        assert set(context.region_points_m) == {r.id for r in context.graph.regions}
+    own = map_room_graph(smap, RoomSegmentationConfig(), MAP_NAMES)
+    assert own is not None
+    assert len(own.regions) != 2  # the agent's segmentation differs from the truth here
+    expected = 2 if graph_from_truth else len(own.regions)
+    assert len(context.graph.regions) == expected
+    assert graph_from_truth or np.array_equal(context.graph.labels, own.labels)

@@ -127,7 +127,9 @@ class BeyondScorer:
             ]
             truth = None
             if self.policy.name in STAGE_ORACLES:
-                truth = true_regions(self.client, context.graph, context.region_points_m or {})
+                if context.region_points_m is None:
+                    raise ReasonerResponseError(f"{self.policy.name} needs region_points_m")
+                truth = true_regions(self.client, context.graph, context.region_points_m)
                 if self.policy.name in TRUE_CALL_ORACLES:
                     here = context.graph.region_at(context.agent_cell)
                     calls = true_openings(self.client, cands, calls, truth, here)
@@ -153,6 +155,10 @@ class BeyondScorer:
         response = ask(body)
         rooms, dists = check_distribution_response(len(cands), response)
         evidence = response.get("evidence") or [True] * len(cands)
+        if not isinstance(evidence, list) or len(evidence) != len(cands):
+            raise ReasonerResponseError(
+                f"expected {len(cands)} evidence flags, got {evidence!r:.80}"
+            )
         return [
             BeyondBelief(tuple(rooms), tuple(d), bool(e), "oracle")
             for d, e in zip(dists, evidence, strict=True)

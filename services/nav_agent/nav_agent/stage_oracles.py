@@ -4,11 +4,14 @@ so that the SPL between two of them is what that estimate loses.
 `hro-rooms` estimates the room beyond each frontier in four stages: it segments the map into
 regions, classifies each region from its objects (/room-distribution), calls each frontier
 same-room or new-room, and looks past a new-room frontier with the door prior
-(/room-adjacency). The stage oracles keep the agent's own segmentation and replace, in order:
+(/room-adjacency). The stage oracles replace, in order:
 
 - `oracle-region-rooms`: each region's room belief is the true room type under the region
   (the share of its sample points in each room polygon, smoothed as the other oracles do)
-  instead of P(room | region's objects); the calls and the door prior are the agent's.
+  instead of P(room | region's objects). A region without objects is told its room too
+  (evidence: a sample point lies in a room), so the truth also reaches what the regions'
+  beliefs feed: the explored-type discount and the seen rooms sent with /room-adjacency. The
+  segmentation, the calls and the door prior's scoring are the agent's.
 - `oracle-openings`: also the true same-room / new-room call: a frontier continues its region
   when the room polygon holding most of its beyond points (`room_beyond.beyond_cells`) is the
   one holding most of the region's points, and opens into a new room otherwise; where either
@@ -17,13 +20,15 @@ same-room or new-room, and looks past a new-room frontier with the door prior
   agent's free space (each free cell labelled by the polygon that holds it; cells outside
   every room belong to no region), so every stage but the door prior is true.
 
-Between `oracle-map-rooms` and `oracle-beyond` (the true room past every frontier) only the
-door prior's guess of the room past a new-room frontier remains, and between
-`oracle-openings` and `oracle-map-rooms` what the agent's segmentation gets wrong.
+Between `oracle-map-rooms` and `oracle-beyond` (the true room past every frontier) remain the
+door prior's guess of the room past a new-room frontier, the explored-type discount (which
+`oracle-beyond` does not apply) and the frontiers whose truth is unknown (no beyond points, or
+points outside every room: the agent's call stays); between `oracle-openings` and
+`oracle-map-rooms`, what the agent's segmentation gets wrong.
 
 The agent asks the truth the way `oracle-beyond` does, through its reasoner client, in
 start-frame metres, never through the simulator: `region_rooms` with each region's sample
-points (every `REGION_SAMPLE_CELLS`-th cell of the region along both axes) and `room_beyond`
+points (its cells every `REGION_SAMPLE_M` along both axes) and `room_beyond`
 with each frontier's beyond points; both answers carry `room_ids` (the index of the majority
 polygon, None where no point lies in a room). `cell_rooms` answers the polygon index of each
 free cell (-1: none), in process only (an (N, 2) array of points). The evaluation harness
@@ -50,7 +55,7 @@ from nav_agent.region_rooms import RoomBelief, check_distribution_response, regi
 
 STAGE_ORACLES = ("oracle-region-rooms", "oracle-openings", "oracle-map-rooms")
 TRUE_CALL_ORACLES = ("oracle-openings", "oracle-map-rooms")  # the same-room call told
-REGION_SAMPLE_CELLS = 5  # a region's sample points: every 5th cell (0.25 m at 5 cm cells)
+REGION_SAMPLE_M = 0.25  # spacing of a region's sample points (every 5th cell at 5 cm cells)
 
 Points = list[tuple[float, float]]
 ToMetres = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -64,13 +69,13 @@ class TrueRegions:
     room_ids: dict[int, int | None]  # region id -> index of its majority room polygon
 
 
-def region_points_m(graph: RoomGraph, to_metres: ToMetres) -> dict[int, Points]:
+def region_points_m(graph: RoomGraph, to_metres: ToMetres, cell_size_m: float) -> dict[int, Points]:
     """Per region id, its sample points in start-frame (forward, left) metres: the region's
-    cells on every `REGION_SAMPLE_CELLS`-th row and column, or all of its cells when that grid
-    misses a small region."""
+    cells on a grid of `REGION_SAMPLE_M` spacing, or all of its cells when that grid misses a
+    small region."""
     out: dict[int, Points] = {}
     labels = graph.labels
-    step = REGION_SAMPLE_CELLS
+    step = max(1, round(REGION_SAMPLE_M / cell_size_m))
     grid = np.zeros(labels.shape, dtype=bool)
     grid[::step, ::step] = True
     for region in graph.regions:
@@ -102,6 +107,8 @@ def true_regions(client: Any, graph: RoomGraph, points: Mapping[int, Points]) ->
     response = ask(body)
     rooms, dists = check_distribution_response(len(regions), response)
     evidence = response.get("evidence") or [True] * len(regions)
+    if not isinstance(evidence, list) or len(evidence) != len(regions):
+        raise ReasonerResponseError(f"expected {len(regions)} evidence flags, got {evidence!r:.80}")
     ids = _room_ids(response, len(regions))
     beliefs: dict[int, RoomBelief | None] = {
         r.id: RoomBelief(tuple(rooms), tuple(d), bool(e), region_objects(r))

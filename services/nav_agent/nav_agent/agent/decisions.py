@@ -103,7 +103,9 @@ class FrontierDecider:
         calls = frontier_rooms(graph, walls, [f.cells for f in frontiers], m.config.cell_size_m)
         for f, call in zip(frontiers, calls, strict=True):
             f.region, f.opening = call.region, call.opening
-        points = region_points_m(graph, m.to_metres) if name in STAGE_ORACLES else None
+        points = None
+        if name in STAGE_ORACLES:
+            points = region_points_m(graph, m.to_metres, m.config.cell_size_m)
         return RoomContext(graph, agent, points)
 
     def _attach_beyond(self, frontiers: list[Frontier]) -> None:

@@ -107,7 +107,7 @@ class OracleRoomReasoner:
     def begin_episode(self, scene: Scene, episode: Episode) -> None:
         if not scene.rooms:
             raise OracleUnavailable(
-                f"policy oracle-room needs room polygons; scene {scene.name!r} ({scene.kind}) "
+                f"the oracle policies need room polygons; scene {scene.name!r} ({scene.kind}) "
                 "has none (Gibson maps carry no rooms: use ProcTHOR houses)"
             )
         self._paths = [(self._normalize(t), PolygonPath(np.asarray(p))) for t, p in scene.rooms]

@@ -38,4 +38,6 @@ class StageOracleClient:
         return self.oracle.cell_rooms(body)
 
     def __getattr__(self, name: str) -> Any:  # affinity, room_adjacency, info, close, ...
+        if name.startswith("__") or name in ("service", "oracle"):  # copy / unpickle
+            raise AttributeError(name)
         return getattr(self.service, name)
