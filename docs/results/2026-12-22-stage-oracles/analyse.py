@@ -27,7 +27,7 @@ from nav_agent.eval.results_file import read_records
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
 SETS = ("dev", "apache")
-NEW = ("oracle-region-rooms", "oracle-openings")
+NEW = ("oracle-region-rooms", "oracle-openings", "oracle-map-rooms")
 REUSED = {
     "hro-rooms": RESULTS / "2026-12-22-rooms-policy/runs",
     "oracle-beyond": RESULTS / "2026-12-22-rooms-policy/runs",
@@ -39,7 +39,8 @@ POLICIES = ("hro-rooms", *NEW, "oracle-beyond", "nearest", "oracle-room")
 STAGES = (
     ("region classes (objects -> room)", "oracle-region-rooms", "hro-rooms"),
     ("same-room / new-room call", "oracle-openings", "oracle-region-rooms"),
-    ("door prior and region impurity", "oracle-beyond", "oracle-openings"),
+    ("segmentation", "oracle-map-rooms", "oracle-openings"),
+    ("door prior", "oracle-beyond", "oracle-map-rooms"),
 )
 VS_NEAREST = (*NEW, "hro-rooms", "oracle-beyond")
 
@@ -108,7 +109,7 @@ def markdown(result: dict[str, Any]) -> str:
 
 
 def plot(result: dict[str, Any], path: Path) -> None:
-    fig, ax = plt.subplots(figsize=(7.5, 3.4))
+    fig, ax = plt.subplots(figsize=(8.5, 3.4))
     width = 0.38
     for i, s in enumerate(SETS):
         ds = [result[s]["stages"][name]["spl"] for name, _, _ in STAGES]
@@ -124,25 +125,31 @@ def plot(result: dict[str, Any], path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
-def same_as_record(out: Path) -> dict[str, int]:
-    """hro-rooms rerun on the first dev episodes (run.sh check) against the record's run:
+def same_as_record(out: Path) -> dict[str, dict[str, int]]:
+    """Each policy rerun on the first dev episodes (run.sh check) against the run compared:
     episodes whose success, SPL, steps, path length and failure are all equal."""
-    rerun = read_records(out / "dev" / "hro-rooms_first10" / "episodes.jsonl")
-    record = {r.key: r for r in read_records(path_of(out, "dev", "hro-rooms"))}
     fields = ("success", "spl", "steps", "path_length", "failure")
-    same = sum(all(getattr(r, f) == getattr(record[r.key], f) for f in fields) for r in rerun)
-    return {"episodes": len(rerun), "identical": same}
+    found = {}
+    for policy in ("hro-rooms", "oracle-beyond", "oracle-openings"):
+        path = out / "dev" / f"{policy}_first10" / "episodes.jsonl"
+        if not path.exists():
+            continue
+        rerun = read_records(path)
+        runs = {r.key: r for r in read_records(path_of(out, "dev", policy))}
+        same = sum(all(getattr(r, f) == getattr(runs[r.key], f) for f in fields) for r in rerun)
+        found[policy] = {"episodes": len(rerun), "identical": same}
+    return found
 
 
 def main() -> None:
     out = Path(sys.argv[1] if len(sys.argv) > 1 else "runs/stage-oracles")
     result = analyse(out)
-    result["hro_rooms_rerun"] = same_as_record(out)
+    result["reruns"] = same_as_record(out)
     (HERE / "results.json").write_text(json.dumps(result, indent=1) + "\n")
     (HERE / "table.md").write_text(markdown(result))
     plot(result, HERE / "stages.png")
     print(markdown(result))
-    print("hro-rooms rerun on the first dev episodes:", result["hro_rooms_rerun"])
+    print("reruns on the first dev episodes:", result["reruns"])
 
 
 if __name__ == "__main__":
