@@ -263,6 +263,13 @@ def test_oracle_openings_also_replaces_the_same_room_call():
     assert {f.point[0]: f.affinity for f in d.candidates}[2] == pytest.approx(0.98)
 
 
+def test_oracle_segmentation_classifies_the_regions_from_their_objects():
+    d = stage(FakeReasoner(), "oracle-segmentation")  # the graph is the context's (the truth's)
+    _, rooms = select(FakeReasoner(), weight=0.6)
+    assert not d.degraded
+    assert [f.affinity for f in d.candidates] == [f.affinity for f in rooms.candidates]
+
+
 def test_a_stage_oracle_without_the_truth_degrades_and_unknown_polygons_keep_the_call():
     d = stage(FakeReasoner(), "oracle-region-rooms")
     assert d.degraded and "region_rooms" in (d.error or "")

@@ -91,15 +91,18 @@ class TwoPolygons:
 
 
 @pytest.mark.parametrize(
-    ("policy", "beyond", "graph_from_truth"),
+    ("policy", "beyond", "points", "graph_from_truth"),
     [
-        ("hro-rooms", False, False),
-        ("oracle-region-rooms", False, False),
-        ("oracle-openings", True, False),
-        ("oracle-map-rooms", True, True),
+        ("hro-rooms", False, False, False),
+        ("oracle-region-rooms", False, True, False),
+        ("oracle-openings", True, True, False),
+        ("oracle-map-rooms", True, True, True),
+        ("oracle-segmentation", False, False, True),
     ],
 )
-def test_each_stage_oracle_gets_what_it_asks_the_truth_with(policy, beyond, graph_from_truth):
+def test_each_stage_oracle_gets_what_it_asks_the_truth_with(
+    policy, beyond, points, graph_from_truth
+):
     smap = SemanticMap(MapConfig(map_size_m=12.0), SensorSpec(width=160, height=120), 5)
     smap.update(np.full((120, 160, 1), 3.0, dtype=np.float32), None, AgentPose(0.0, 0.0, 0.0))
     selector = FrontierSelector(PolicyConfig(name=policy), FrontierConfig(), TwoPolygons())
@@ -109,7 +112,7 @@ def test_each_stage_oracle_gets_what_it_asks_the_truth_with(policy, beyond, grap
     context = decider.room_context([frontier], agent)
     assert context.graph is not None and context.error is None
     assert (frontier.beyond_m is not None) == beyond
-    if policy == "hro-rooms":
+    if not points:
         assert context.region_points_m is None
     else:
         assert context.region_points_m is not None

@@ -13,7 +13,8 @@ the room beyond each candidate frontier (nav_agent.room_beyond).
   everything else (M(target), the spread fallback, eq. 8) as in `hro-rooms`.
 - `oracle-region-rooms`, `oracle-openings`, `oracle-map-rooms`: `hro-rooms` with the true room
   of each region, then also the true same-room / new-room call, then also the true
-  segmentation (nav_agent.stage_oracles).
+  segmentation; `oracle-segmentation`: `hro-rooms` on the true segmentation only
+  (nav_agent.stage_oracles).
 
 The value of frontier f is sum_r P(r beyond f) * value(r). The selector
 (`nav_agent.policies`) mixes the values through eq. 8 with the configured decision rule, or
@@ -43,6 +44,7 @@ from nav_agent.room_beyond import (
 from nav_agent.stage_oracles import (
     STAGE_ORACLES,
     TRUE_CALL_ORACLES,
+    TRUE_REGION_ORACLES,
     Points,
     true_openings,
     true_regions,
@@ -126,7 +128,7 @@ class BeyondScorer:
                 for f in cands
             ]
             truth = None
-            if self.policy.name in STAGE_ORACLES:
+            if self.policy.name in TRUE_REGION_ORACLES:
                 if context.region_points_m is None:
                     raise ReasonerResponseError(f"{self.policy.name} needs region_points_m")
                 truth = true_regions(self.client, context.graph, context.region_points_m)

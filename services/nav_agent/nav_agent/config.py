@@ -26,6 +26,7 @@ PolicyName = Literal[
     "oracle-region-rooms",
     "oracle-openings",
     "oracle-map-rooms",
+    "oracle-segmentation",
 ]
 POLICY_NAMES: tuple[str, ...] = get_args(PolicyName)
 # Decision rules of nav_agent.scoring (the formulas are there).

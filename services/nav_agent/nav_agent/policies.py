@@ -30,8 +30,8 @@ except `random`, which draws uniformly among all reachable frontiers (seeded).
   (the harness's oracle, `nav_agent.eval.oracle_beyond`).
 - `oracle-region-rooms`, `oracle-openings`, `oracle-map-rooms`: `hro-rooms` with the true
   room of each region, then also the true same-room / new-room call, then also the true
-  segmentation (`nav_agent.stage_oracles`); the door prior and M(target) still come from the
-  service.
+  segmentation (`nav_agent.stage_oracles`); `oracle-segmentation`: `hro-rooms` on the true
+  segmentation only. The door prior and M(target) still come from the service.
 
 `object` uses rule `paper` whatever the configuration (the L3MVN-style baseline as published);
 `hro`, `oracle-room` and `oracle-objects` use the configured rule.

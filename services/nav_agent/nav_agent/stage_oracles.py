@@ -20,6 +20,10 @@ same-room or new-room, and looks past a new-room frontier with the door prior
   agent's free space (each free cell labelled by the polygon that holds it; cells outside
   every room belong to no region), so every stage but the door prior is true.
 
+Beside the chain, `oracle-segmentation` is `hro-rooms` on the true segmentation only (the
+regions classified from their objects, the agent's calls): what a perfect segmentation alone
+would buy.
+
 Between `oracle-map-rooms` and `oracle-beyond` (the true room past every frontier) remain the
 door prior's guess of the room past a new-room frontier, the explored-type discount (which
 `oracle-beyond` does not apply) and the frontiers whose truth is unknown (no beyond points, or
@@ -53,8 +57,15 @@ from nav_agent.mapping.semantic_map import SemanticMap
 from nav_agent.reasoner_client import ReasonerResponseError
 from nav_agent.region_rooms import RoomBelief, check_distribution_response, region_objects
 
-STAGE_ORACLES = ("oracle-region-rooms", "oracle-openings", "oracle-map-rooms")
+STAGE_ORACLES = (
+    "oracle-region-rooms",
+    "oracle-openings",
+    "oracle-map-rooms",
+    "oracle-segmentation",
+)
+TRUE_REGION_ORACLES = ("oracle-region-rooms", "oracle-openings", "oracle-map-rooms")
 TRUE_CALL_ORACLES = ("oracle-openings", "oracle-map-rooms")  # the same-room call told
+TRUE_SEGMENTATION_ORACLES = ("oracle-map-rooms", "oracle-segmentation")
 REGION_SAMPLE_M = 0.25  # spacing of a region's sample points (every 5th cell at 5 cm cells)
 
 Points = list[tuple[float, float]]
@@ -150,7 +161,7 @@ def true_segmentation(client: Any, semantic_map: SemanticMap) -> RoomSegmentatio
     found = map_free_space(semantic_map)
     ask = getattr(client, "cell_rooms", None)
     if ask is None:
-        raise ReasonerResponseError("oracle-map-rooms needs a client with cell_rooms")
+        raise ReasonerResponseError("the true segmentation needs a client with cell_rooms")
     if found is None:
         return None
     window, free = found

@@ -27,8 +27,9 @@ from nav_agent.policies import Decision, FrontierSelector
 from nav_agent.reasoner_client import ReasonerError
 from nav_agent.room_beyond import beyond_cells
 from nav_agent.stage_oracles import (
-    STAGE_ORACLES,
     TRUE_CALL_ORACLES,
+    TRUE_REGION_ORACLES,
+    TRUE_SEGMENTATION_ORACLES,
     region_points_m,
     true_room_graph,
 )
@@ -88,7 +89,7 @@ class FrontierDecider:
             self._attach_beyond(frontiers)
         if name == "oracle-beyond":
             return RoomContext(None, agent)
-        if name == "oracle-map-rooms":
+        if name in TRUE_SEGMENTATION_ORACLES:
             try:
                 graph = true_room_graph(self.selector.client, m, self.category_names)
             except ReasonerError as exc:
@@ -104,7 +105,7 @@ class FrontierDecider:
         for f, call in zip(frontiers, calls, strict=True):
             f.region, f.opening = call.region, call.opening
         points = None
-        if name in STAGE_ORACLES:
+        if name in TRUE_REGION_ORACLES:
             points = region_points_m(graph, m.to_metres, m.config.cell_size_m)
         return RoomContext(graph, agent, points)
 

@@ -165,7 +165,8 @@ def eval_parser() -> argparse.ArgumentParser:
         "frontier, hro-rooms the room beyond it (room graph + /room-adjacency; "
         "--set policy.beyond_spread_threshold=T), oracle-room / oracle-objects / "
         "oracle-beyond the true rooms, oracle-region-rooms / oracle-openings / "
-        "oracle-map-rooms hro-rooms with one more stage told the truth (ProcTHOR only)",
+        "oracle-map-rooms hro-rooms with one more stage told the truth, oracle-segmentation "
+        "hro-rooms on the true rooms of the map only (ProcTHOR only)",
     )
     return parser
 
