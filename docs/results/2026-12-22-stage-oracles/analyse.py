@@ -27,7 +27,7 @@ from nav_agent.eval.results_file import read_records
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
 SETS = ("dev", "apache")
-NEW = ("oracle-region-rooms", "oracle-openings", "oracle-map-rooms")
+NEW = ("oracle-region-rooms", "oracle-openings", "oracle-map-rooms", "oracle-segmentation")
 REUSED = {
     "hro-rooms": RESULTS / "2026-12-22-rooms-policy/runs",
     "oracle-beyond": RESULTS / "2026-12-22-rooms-policy/runs",
@@ -42,6 +42,8 @@ STAGES = (
     ("segmentation", "oracle-map-rooms", "oracle-openings"),
     ("door prior", "oracle-beyond", "oracle-map-rooms"),
 )
+# beside the chain: one stage told the truth with the others estimated
+ALONE = (("segmentation alone", "oracle-segmentation", "hro-rooms"),)
 VS_NEAREST = (*NEW, "hro-rooms", "oracle-beyond")
 
 
@@ -80,7 +82,8 @@ def analyse(out: Path) -> dict[str, Any]:
             for p, recs in runs.items()
         }
         stages = {
-            name: {m: pair(runs[a], runs[b], m) for m in ("sr", "spl")} for name, a, b in STAGES
+            name: {m: pair(runs[a], runs[b], m) for m in ("sr", "spl")}
+            for name, a, b in (*STAGES, *ALONE)
         }
         nearest = {
             p: {m: pair(runs[p], runs["nearest"], m) for m in ("sr", "spl")} for p in VS_NEAREST
@@ -97,7 +100,7 @@ def markdown(result: dict[str, Any]) -> str:
             f"{c['sr']:.1f} / {c['spl']:.1f} ({c['episodes']})" for c in cells) + " |")  # fmt: skip
     lines += ["", "| stage told the truth (SPL points gained) | " + " | ".join(SETS) + " |"]
     lines.append("|---|---|---|")
-    for name, a, b in STAGES:
+    for name, a, b in (*STAGES, *ALONE):
         cells = [fmt(result[s]["stages"][name]["spl"]) for s in SETS]
         lines.append(f"| {name}: {a} - {b} | " + " | ".join(cells) + " |")
     lines += ["", "| policy - nearest | " + " | ".join(f"{s} SR | {s} SPL" for s in SETS) + " |"]

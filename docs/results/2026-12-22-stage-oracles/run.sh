@@ -6,6 +6,7 @@
 set -e
 R=docs/results/2026-12-22-rooms-policy; OUT=${OUT:-runs/stage-oracles}; export OUT
 held() { bash $R/run.sh held "$@"; }
+STAGES="oracle-region-rooms oracle-openings oracle-map-rooms oracle-segmentation"
 case $1 in
 check) # hro-rooms, oracle-beyond, oracle-openings on the first 10 dev episodes with today's
   # code: the same per-episode results as the runs compared (analyse.py, reruns)?
@@ -16,12 +17,12 @@ check) # hro-rooms, oracle-beyond, oracle-openings on the first 10 dev episodes 
     nice -n 10 .venv/bin/hro-eval --houses $DV/val.jsonl.gz $DV/test.jsonl.gz --episodes-per-house 4 \
       --min-geodesic 4 --policy $p --quiet --workers 1 --max-episodes 10 --out $OUT/dev/${p}_first10
   done ;;
-lane-dev) held dev oracle-region-rooms; held dev oracle-openings; held dev oracle-map-rooms ;;
-lane-apache) held apache oracle-region-rooms; held apache oracle-openings; held apache oracle-map-rooms ;;
+lane-dev) for p in $STAGES; do held dev $p; done ;;
+lane-apache) for p in $STAGES; do held apache $p; done ;;
 collect) .venv/bin/python docs/results/2026-12-22-stage-oracles/analyse.py $OUT ;;
 record) # the new runs' files into the record
   D=docs/results/2026-12-22-stage-oracles/runs
-  for run in $OUT/*/oracle-region-rooms $OUT/*/oracle-openings $OUT/*/oracle-map-rooms $OUT/dev/*_first10; do
+  for run in $OUT/*/oracle-region-rooms $OUT/*/oracle-openings $OUT/*/oracle-map-rooms $OUT/*/oracle-segmentation $OUT/dev/*_first10; do
     dest=$D/$(basename $(dirname $run))/$(basename $run); mkdir -p $dest
     cp $run/episodes.jsonl $run/run.json $dest/; cp $run/summary.* $dest/ 2>/dev/null || true
   done ;;
