@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -127,9 +128,8 @@ def test_several_house_sources_are_named_apart(tmp_path):
         validate(ns)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("policy", ["oracle-room", "oracle-objects", "oracle-beyond"])
-def test_oracle_room_runs_through_the_harness(tmp_path, policy):
+def one_episode(tmp_path: Path, policy: str) -> tuple[dict[str, Any], EpisodeRecord]:
+    """`policy` through the harness on one shipped-house episode: the summary and its record."""
     from nav_agent.eval.harness import run_evaluation
     from nav_agent.eval.results_file import read_records
 
@@ -144,8 +144,15 @@ def test_oracle_room_runs_through_the_harness(tmp_path, policy):
         outputs=OutputSettings(out_dir=tmp_path / "run", quiet=True),
     )
     summary = run_evaluation(spec)
-    assert summary["backend"] == "oracle" and summary["episodes"] == 1
     (rec,) = read_records(tmp_path / "run" / "episodes.jsonl")
+    return summary, rec
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("policy", ["oracle-room", "oracle-objects", "oracle-beyond"])
+def test_oracle_room_runs_through_the_harness(tmp_path, policy):
+    summary, rec = one_episode(tmp_path, policy)
+    assert summary["backend"] == "oracle" and summary["episodes"] == 1
     assert rec.reasoner_calls > 0 and not rec.degraded
 
 
@@ -153,22 +160,8 @@ def test_oracle_room_runs_through_the_harness(tmp_path, policy):
 def test_a_stage_oracle_runs_through_the_harness_with_the_real_service(tmp_path):
     """oracle-map-rooms (every stage oracle's query: cell_rooms, region_rooms, room_beyond):
     the truth from the house, M(target) and the door prior from the in-process reasoner."""
-    from nav_agent.eval.harness import run_evaluation
-    from nav_agent.eval.results_file import read_records
-
-    spec = RunSpec(
-        policy="oracle-map-rooms",
-        source=SourceSettings(
-            houses=HOUSES / "house_100.json",
-            episodes_per_house=1,
-            max_episodes=1,
-            min_geodesic_m=5.0,
-        ),
-        outputs=OutputSettings(out_dir=tmp_path / "run", quiet=True),
-    )
-    summary = run_evaluation(spec)
+    summary, rec = one_episode(tmp_path, "oracle-map-rooms")
     assert summary["backend"] not in ("oracle", "none") and summary["episodes"] == 1
-    (rec,) = read_records(tmp_path / "run" / "episodes.jsonl")
     assert rec.reasoner_calls > 0 and not rec.degraded
 
 
