@@ -55,18 +55,17 @@ def timed(fn: Callable[[], object]) -> float:
 
 
 def reset(reasoner: InProcessReasoner, cold_vectors: bool) -> None:
-    """Empty the distribution caches (and the embedding vectors or the LM score table); reaches
-    into the service's private caches, as only a benchmark should."""
-    core: Any = reasoner.service.require_reasoner()
-    core._posteriors.clear()
-    core._lm_target_rooms.clear()
+    """Empty the distribution caches (and the embedding vectors or the LM score tables)."""
+    core = reasoner.service.require_reasoner()
+    core.forget_answers()
     if not cold_vectors:
         return
-    clf = core.classifier
-    if hasattr(clf, "backend") and hasattr(clf.backend, "_vectors"):
-        clf.backend._vectors.clear()
+    clf: Any = core.classifier
+    backend = getattr(clf, "backend", None)
+    if hasattr(backend, "forget_vectors"):
+        backend.forget_vectors()
     for table in getattr(clf, "tables", {}).values():
-        table._data.clear()
+        table.forget()
 
 
 def main() -> int:

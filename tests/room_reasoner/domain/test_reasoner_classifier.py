@@ -77,6 +77,9 @@ def test_distributions_are_eq_4_of_the_classifier_scores(setup) -> None:
     assert classifier.calls == [("room", [("dining table", "room divider")], list(DEFAULT_ROOMS))]
     reasoner.room_distribution(req)
     assert len(classifier.calls) == 1  # the second answer came from the cache
+    reasoner.forget_answers()
+    reasoner.room_distribution(req)
+    assert len(classifier.calls) == 2  # asked again once the cache was emptied
 
 
 def test_affinity_uses_the_classifier_for_unknown_targets(setup) -> None:

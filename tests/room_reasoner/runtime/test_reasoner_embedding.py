@@ -103,6 +103,14 @@ def test_encoding_is_mean_pooled_and_normalised(client: TestClient) -> None:
     padded = backend._encode_new(["bed", "a much longer text about a kitchen with an oven"])
     assert np.allclose(np.linalg.norm(padded, axis=1), 1.0, atol=1e-5)
     assert float(alone[0] @ padded[0]) > 1 - 1e-5
+    encoded: list[list[str]] = []
+    real = backend._encode_new
+    backend._encode_new = lambda texts: (encoded.append(list(texts)), real(texts))[1]  # type: ignore[method-assign]
+    backend.encode(["bed"])
+    backend.encode(["bed"])
+    backend.forget_vectors()
+    backend.encode(["bed"])
+    assert encoded == [["bed"], ["bed"]]  # cached once, encoded again after forget_vectors
 
 
 def test_default_backend_follows_the_scoring_mode() -> None:

@@ -74,6 +74,9 @@ def test_score_table_persists_and_rejects_other_files(tmp_path: Path) -> None:
     again = ScoreTable.in_dir(identity, tmp_path)
     assert again.rows(["bed"], ["kitchen", "bedroom"]) == [[-4.0, -1.5]]
     assert again.missing(["bed", "sofa"], ["bedroom"]) == [("sofa", "bedroom")]
+    again.forget()  # a benchmark's cold start: memory emptied, the file kept
+    assert len(again) == 0 and again.get("bed", "kitchen") is None
+    assert ScoreTable.in_dir(identity, tmp_path).get("bed", "kitchen") == -4.0
     # another model never reads this table (different key, different file)
     assert ScoreTable.in_dir(["hf", "other", "rev", identity[3]], tmp_path).missing(
         ["bed"], ["bedroom"]

@@ -47,6 +47,8 @@ class Memo(Protocol[V]):
 
     def put(self, key: Hashable, value: V) -> None: ...
 
+    def clear(self) -> None: ...
+
 
 def ignore_lookup(cache: str, hit: bool) -> None:
     """A LookupCounter that counts nothing."""
@@ -89,6 +91,12 @@ class Reasoner:
         self._posteriors = posteriors
         self._lm_target_rooms = lm_target_rooms
         self._count = count_lookup
+
+    def forget_answers(self) -> None:
+        """Empty the posterior and LM target-room caches (a benchmark's cold start); the
+        classifier's own caches (vectors, score tables) stay."""
+        self._posteriors.clear()
+        self._lm_target_rooms.clear()
 
     # -- P(label | subject): the one path --------------------------------------------------
     def _key(self, *parts: object) -> tuple[object, ...]:

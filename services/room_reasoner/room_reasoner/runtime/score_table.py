@@ -85,6 +85,11 @@ class ScoreTable:
         with self._lock:
             return len(self._data)
 
+    def forget(self) -> None:
+        """Empty the table in memory (a benchmark's cold start); its file is left as it is."""
+        with self._lock:
+            self._data.clear()
+
     def get(self, obj: str, label: str) -> float | None:
         with self._lock:
             row = self._data.get(obj)

@@ -178,6 +178,11 @@ class EmbeddingBackend(ScoringBackend):
         vectors: np.ndarray = torch.cat(out).numpy()
         return vectors
 
+    def forget_vectors(self) -> None:
+        """Empty the vector cache (a benchmark's cold start)."""
+        with self._lock:
+            self._vectors.clear()
+
     def encode(self, texts: Sequence[str]) -> np.ndarray:
         """(len(texts), dim) float32 unit vectors; texts seen before come from the cache."""
         if self.model is None:
