@@ -8,6 +8,7 @@ from typing import Any
 import httpx
 import numpy as np
 import pytest
+from cue_rooms import ROOMS, cue_distributions
 from fake_clock import Clock, mock_client
 
 from nav_agent.mapping.room_graph import Region, RoomGraph
@@ -22,9 +23,6 @@ from nav_agent.region_rooms import (
     check_distribution_response,
 )
 
-ROOMS = ["bedroom", "kitchen", "bathroom"]
-CUE = {"bed": 0, "fridge": 1, "toilet": 2}
-
 
 class FakeReasoner:
     """/room-distribution: 0.8 on the room of the first cue object, uniform without one."""
@@ -37,14 +35,10 @@ class FakeReasoner:
         if self.fail:
             raise ReasonerUnavailable("down")
         self.bodies.append(body)
-        dists = []
-        for entry in body["frontiers"]:
-            cues = [CUE[o] for o in entry["objects"] if o in CUE]
-            d = [0.1] * 3 if cues else [1 / 3] * 3
-            if cues:
-                d[cues[0]] = 0.8
-            dists.append(d)
-        return {"rooms": body.get("rooms", ROOMS), "distributions": dists}
+        return {
+            "rooms": body.get("rooms", ROOMS),
+            "distributions": cue_distributions(body["frontiers"]),
+        }
 
 
 def region(rid: int, centroid: tuple[int, int], objects: tuple[str, ...]) -> Region:

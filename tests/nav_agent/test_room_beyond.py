@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from cue_rooms import ROOMS, cue_distributions
 
 from nav_agent.mapping.frontier_rooms import FrontierRoom
 from nav_agent.mapping.room_graph import Region, RoomGraph
@@ -24,8 +25,6 @@ from nav_agent.room_beyond import (
     target_values,
 )
 
-ROOMS = ["bedroom", "kitchen", "bathroom"]
-CUE = {"bed": 0, "fridge": 1, "toilet": 2}
 # P_adj(column | row): from a bedroom mostly a bathroom, from a kitchen mostly a bedroom
 ADJ = [[0.1, 0.2, 0.7], [0.6, 0.2, 0.2], [0.5, 0.3, 0.2]]
 
@@ -39,14 +38,7 @@ class FakeReasoner:
         self.adjacency_fails = adjacency_fails
 
     def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
-        dists = []
-        for entry in body["frontiers"]:
-            cues = [CUE[o] for o in entry["objects"] if o in CUE]
-            d = [0.1] * 3 if cues else [1 / 3] * 3
-            if cues:
-                d[cues[0]] = 0.8
-            dists.append(d)
-        return {"rooms": ROOMS, "distributions": dists}
+        return {"rooms": ROOMS, "distributions": cue_distributions(body["frontiers"])}
 
     def room_adjacency(self, body: dict[str, Any]) -> dict[str, Any]:
         self.adjacency_bodies.append(body)
