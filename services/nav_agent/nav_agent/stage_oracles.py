@@ -49,9 +49,8 @@ from typing import Any
 import numpy as np
 
 from nav_agent.frontiers import Frontier
-from nav_agent.grid import crop
 from nav_agent.mapping.frontier_rooms import FrontierRoom, Opening
-from nav_agent.mapping.room_graph import RoomGraph, build_room_graph
+from nav_agent.mapping.room_graph import RoomGraph, segmentation_graph
 from nav_agent.mapping.room_segmentation import RoomSegmentation, map_free_space
 from nav_agent.mapping.semantic_map import SemanticMap
 from nav_agent.reasoner_client import ReasonerResponseError
@@ -183,8 +182,6 @@ def true_room_graph(
 ) -> RoomGraph | None:
     """The room graph of `true_segmentation` (objects, boundaries, doorways as for the agent's)."""
     seg = true_segmentation(client, semantic_map)
-    if seg is None or seg.window is None or seg.count == 0:
+    if seg is None or seg.count == 0:
         return None
-    explored = semantic_map.explored_mask(seg.window)
-    channels = crop(semantic_map.category_channels, seg.window)
-    return build_room_graph(seg, explored, channels, names, semantic_map.config.cell_size_m)
+    return segmentation_graph(semantic_map, seg, names)

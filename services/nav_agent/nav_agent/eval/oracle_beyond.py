@@ -46,9 +46,11 @@ class OracleBeyondReasoner(OracleRoomReasoner):
         return super()._frontier_counts(k, frontier)
 
     def _world(self, points_m: Any) -> np.ndarray:
-        """World (x, z) points of start-frame (forward, left) points, checked."""
+        """World (x, z) points of start-frame (forward, left) points, checked; (0, 2) for none."""
         if self._episode is None:
             raise ReasonerRequestError(409, "oracle: begin_episode was not called")
+        if len(points_m) == 0:
+            return np.zeros((0, 2))
         pts_m = np.asarray(points_m, dtype=np.float64)
         if pts_m.ndim != 2 or pts_m.shape[1] != 2:
             raise ReasonerRequestError(
@@ -59,25 +61,15 @@ class OracleBeyondReasoner(OracleRoomReasoner):
 
     def point_polygons(self, points_m: list[Any]) -> np.ndarray:
         """Points per room polygon of the scene among start-frame (forward, left) points."""
-        if not points_m:
-            if self._episode is None:
-                raise ReasonerRequestError(409, "oracle: begin_episode was not called")
-            return np.zeros(len(self._paths), dtype=np.int64)
         pts = self._world(points_m)
         return self._polygon_counts(pts, np.ones(len(pts), dtype=bool))
 
     def cell_rooms(self, body: dict[str, Any]) -> dict[str, Any]:
         """The polygon index of each of `points_m` (an (N, 2) array; -1: in no room), for
         oracle-map-rooms' true segmentation (in process only)."""
-        points = body.get("points_m")
-        if points is None or len(points) == 0:
-            return {"room_ids": np.zeros(0, dtype=np.int64)}
+        pts = self._world(body.get("points_m", []))
         self.calls += 1
-        return {"room_ids": self._point_polygons(self._world(points))}
-
-    def point_rooms(self, points_m: list[Any]) -> dict[str, int]:
-        """Points per room type among start-frame (forward, left) points."""
-        return self._by_type(self.point_polygons(points_m))
+        return {"room_ids": self._point_polygons(pts)}
 
     def _answer(self, entries: Any, what: str) -> dict[str, Any]:
         """Distributions, evidence and majority polygons of entries with `points_m`."""

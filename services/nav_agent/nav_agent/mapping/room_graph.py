@@ -192,7 +192,14 @@ def map_room_graph(
 ) -> RoomGraph | None:
     """The room graph of the agent's map (None before anything is explored); `names[id]` is
     category id's name (the category table's names)."""
-    seg = segment_map_rooms(semantic_map, config)
+    return segmentation_graph(semantic_map, segment_map_rooms(semantic_map, config), names)
+
+
+def segmentation_graph(
+    semantic_map: SemanticMap, seg: RoomSegmentation | None, names: Sequence[str]
+) -> RoomGraph | None:
+    """The room graph of a segmentation of the agent's map (over its window), with the map's
+    explored layer and objects; None without a segmentation."""
     if seg is None or seg.window is None:
         return None
     explored = semantic_map.explored_mask(seg.window)
