@@ -16,7 +16,10 @@ room at either end, are counted apart (skipped).
 The passage width is chosen on the tuning episodes (procthor-dev train + procthor-large,
 `--tuning-episodes` each) by the balanced accuracy (mean of the two classes' recalls) over
 PASSAGE_WIDTHS_M, and reported on the held-out sets; the script fails when the choice is not
-frontier_rooms.PASSAGE_WIDTH_M.
+frontier_rooms.PASSAGE_WIDTH_M. Per call it also reports the share of truly new rooms (how
+often a narrow / wide call opens into a new room): the pooled tuning shares at the chosen
+width, rounded to 0.01, must be frontier_rooms.P_NEW_IF_NARROW / P_NEW_IF_WIDE (measured
+with --tuning-episodes 58: 20 procthor-dev train houses, 58 procthor-large ones).
 """
 
 from __future__ import annotations
@@ -37,7 +40,12 @@ import room_seg_episodes as eps
 from nav_agent.config import FrontierConfig, RoomSegmentationConfig
 from nav_agent.eval.room_truth import agent_cells_rooms, room_grid
 from nav_agent.frontiers import extract_frontiers
-from nav_agent.mapping.frontier_rooms import PASSAGE_WIDTH_M, frontier_rooms
+from nav_agent.mapping.frontier_rooms import (
+    P_NEW_IF_NARROW,
+    P_NEW_IF_WIDE,
+    PASSAGE_WIDTH_M,
+    frontier_rooms,
+)
 from nav_agent.mapping.room_graph import build_room_graph
 from nav_agent.mapping.room_segmentation import RoomSegmentation, segment_rooms
 from nav_agent.sim import Episode, Scene, load_houses
@@ -127,6 +135,8 @@ def scores(rows: list[tuple[str, list[str]]], k: int) -> dict[str, Any]:
     rec_same = sum(c == "same-room" for c in same) / len(same) if same else float("nan")
     rec_new = sum(c == "new-room" for c in new) / len(new) if new else float("nan")
     acc = sum(t == c for t, c in kept) / len(kept) if kept else float("nan")
+    narrow = [t == "new-room" for t, c in kept if c == "new-room"]
+    wide = [t == "new-room" for t, c in kept if c == "same-room"]
     return {
         "frontiers": len(rows),
         "skipped": len(rows) - len(kept),
@@ -136,6 +146,9 @@ def scores(rows: list[tuple[str, list[str]]], k: int) -> dict[str, Any]:
         "recall_same": rec_same,
         "recall_new": rec_new,
         "balanced_accuracy": (rec_same + rec_new) / 2,
+        # how often each call is right: the calibrated call's q (frontier_rooms.P_NEW_IF_*)
+        "p_new_if_narrow": sum(narrow) / len(narrow) if narrow else float("nan"),
+        "p_new_if_wide": sum(wide) / len(wide) if wide else float("nan"),
     }
 
 
@@ -146,8 +159,8 @@ def write_outputs(args: argparse.Namespace, table: dict[str, Any], chosen: float
         f"Passage width chosen on {' + '.join(TUNING)} (balanced accuracy): {chosen} m",
         "",
         "| set | role | passage width m | frontiers | skipped | truly same | truly new "
-        "| accuracy | recall same | recall new | balanced |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| accuracy | recall same | recall new | balanced | P(new) if narrow | P(new) if wide |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, per in table.items():
         role = "tuning" if name in TUNING else "held-out"
@@ -156,7 +169,8 @@ def write_outputs(args: argparse.Namespace, table: dict[str, Any], chosen: float
             counts = f"{s['frontiers']} | {s['skipped']} | {s['truly_same']} | {s['truly_new']}"
             rates = (
                 f"{s['accuracy']:.3f} | {s['recall_same']:.3f} | {s['recall_new']:.3f} | "
-                f"{s['balanced_accuracy']:.3f}"
+                f"{s['balanced_accuracy']:.3f} | {s['p_new_if_narrow']:.3f} | "
+                f"{s['p_new_if_wide']:.3f}"
             )
             lines.append(f"| {name} | {role} | {w}{mark} | {counts} | {rates} |")
     (args.out / "table.md").write_text("\n".join(lines) + "\n")
@@ -211,6 +225,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     write_outputs(args, table, chosen)
     if chosen != PASSAGE_WIDTH_M:
         print(f"error: the tuning set chose {chosen} m, PASSAGE_WIDTH_M is {PASSAGE_WIDTH_M}")
+        return 1
+    calibration = tuning[best]["p_new_if_narrow"], tuning[best]["p_new_if_wide"]
+    print(f"tuning P(new room | narrow, wide call): {calibration[0]:.3f}, {calibration[1]:.3f}")
+    if (round(calibration[0], 2), round(calibration[1], 2)) != (P_NEW_IF_NARROW, P_NEW_IF_WIDE):
+        print(f"error: frontier_rooms has {P_NEW_IF_NARROW}, {P_NEW_IF_WIDE}")
         return 1
     return 0
 

@@ -12,6 +12,7 @@ import pytest
 from nav_agent.beyond_policy import BeyondScorer, RoomContext, target_rooms_body
 from nav_agent.config import AgentConfig, ConfigError, FrontierConfig, PolicyConfig
 from nav_agent.frontiers import Frontier
+from nav_agent.mapping.frontier_rooms import P_NEW_IF_NARROW, P_NEW_IF_WIDE
 from nav_agent.mapping.room_graph import Region, RoomGraph
 from nav_agent.policies import FrontierSelector
 from nav_agent.reasoner_client import ReasonerUnavailable
@@ -90,6 +91,7 @@ def select(client: Any, threshold: float = 0.05, weight: float = 0.6, name: str 
         affinity_weight=weight,
         decision_rule="prior",
         beyond_spread_threshold=threshold,
+        beyond_call="width",  # the call taken as true: the values below are the formulas'
     )
     sel = FrontierSelector(policy, FrontierConfig(num_candidates=4), client)
     return sel, sel.choose(frontiers(), "bed", RoomContext(graph(), (5, 5)))
@@ -167,6 +169,33 @@ def test_the_spread_threshold_and_discount_are_validated():
         AgentConfig.from_dict({"policy": {"beyond_explored_discount": -0.1}})
     with pytest.raises(ConfigError, match="expected a number"):
         AgentConfig.from_dict({"policy": {"beyond_spread_threshold": "high"}})
+    with pytest.raises(ConfigError, match=r"policy\.beyond_call.*calibrated"):
+        AgentConfig.from_dict({"policy": {"beyond_call": "soft"}})
+
+
+def test_the_calibrated_call_weighs_each_frontier_by_how_often_its_call_is_right():
+    policy = PolicyConfig(name="hro-rooms", affinity_weight=0.6, beyond_call="calibrated")
+    sel = FrontierSelector(policy, FrontierConfig(num_candidates=4), FakeReasoner())
+    d = sel.choose(frontiers(), "bed", RoomContext(graph(), (5, 5)))
+    assert not d.degraded
+    look = float(np.dot([0.1, 0.8, 0.1], np.array(ADJ))[0])  # from the kitchen: 0.54
+    by_point = {f.point[0]: f.affinity for f in d.candidates}
+    assert by_point == pytest.approx(
+        {
+            0: (1 - P_NEW_IF_WIDE) * 0.1 + P_NEW_IF_WIDE * look,
+            1: (1 - P_NEW_IF_WIDE) * 0.8 + P_NEW_IF_WIDE * float(np.dot([0.8, 0.1, 0.1], ADJ)[0]),
+            2: (1 - P_NEW_IF_NARROW) * 0.1 + P_NEW_IF_NARROW * look,
+        }
+    )
+    # a stage oracle told the true call keeps it as true
+    told = PolicyConfig(name="oracle-openings", affinity_weight=0.6, beyond_call="calibrated")
+    sel = FrontierSelector(told, FrontierConfig(num_candidates=4), FakeTruth())
+    truth = {
+        f.point[0]: f.affinity for f in sel.choose(frontiers(), "bed", truth_context()).candidates
+    }
+    assert truth == {
+        f.point[0]: f.affinity for f in stage(FakeTruth(), "oracle-openings").candidates
+    }
 
 
 def test_a_frontier_without_evidence_gets_the_expected_value_under_rule_prior():
@@ -175,7 +204,9 @@ def test_a_frontier_without_evidence_gets_the_expected_value_under_rule_prior():
     g = RoomGraph((*graph().regions, Region(3, 4.0, (5, 25), (), (), 100, 50)), (), labels, (0, 0))
     fronts = frontiers()
     fronts[2].region, fronts[2].opening = 3, "same-room"  # a region without objects
-    policy = PolicyConfig(name="hro-rooms", affinity_weight=0.6, decision_rule="prior")
+    policy = PolicyConfig(
+        name="hro-rooms", affinity_weight=0.6, decision_rule="prior", beyond_call="width"
+    )
     sel = FrontierSelector(policy, FrontierConfig(num_candidates=4), FakeReasoner())
     d = sel.choose(fronts, "bed", RoomContext(g, (5, 5)))
     by_point = {f.point[0]: f for f in d.candidates}
@@ -196,7 +227,7 @@ def test_a_fully_explored_type_loses_half_its_value():
         graph().labels,
         (0, 0),
     )
-    policy = PolicyConfig(name="hro-rooms", beyond_explored_discount=0.5)
+    policy = PolicyConfig(name="hro-rooms", beyond_explored_discount=0.5, beyond_call="width")
     sel = FrontierSelector(policy, FrontierConfig(num_candidates=4), FakeReasoner())
     d = sel.choose(frontiers(), "bed", RoomContext(closed, (5, 5)))
     by_point = {f.point[0]: f.affinity for f in d.candidates}
@@ -235,7 +266,12 @@ def truth_context() -> RoomContext:
 
 
 def stage(client: Any, name: str, fronts: list[Frontier] | None = None) -> Any:
-    policy = PolicyConfig(name=name, affinity_weight=0.6, decision_rule="prior")  # type: ignore[arg-type]
+    policy = PolicyConfig(
+        name=name,  # type: ignore[arg-type]
+        affinity_weight=0.6,
+        decision_rule="prior",
+        beyond_call="width",
+    )
     sel = FrontierSelector(policy, FrontierConfig(num_candidates=4), client)
     return sel.choose(fronts or frontiers(), "bed", truth_context())
 

@@ -9,7 +9,12 @@ import numpy as np
 import pytest
 from cue_rooms import ROOMS, cue_distributions
 
-from nav_agent.mapping.frontier_rooms import FrontierRoom
+from nav_agent.mapping.frontier_rooms import (
+    P_NEW_IF_NARROW,
+    P_NEW_IF_WIDE,
+    FrontierRoom,
+    new_room_probability,
+)
 from nav_agent.mapping.room_graph import Region, RoomGraph
 from nav_agent.reasoner_client import ReasonerResponseError, ReasonerUnavailable
 from nav_agent.region_rooms import RegionRoomClassifier, RoomBelief
@@ -20,6 +25,7 @@ from nav_agent.room_beyond import (
     beyond_cells,
     expected_value,
     explored_room_types,
+    mixed_beyond,
     outward_direction,
     room_beyond,
     target_values,
@@ -167,3 +173,27 @@ def test_a_failing_region_classifier_raises():
     est = RoomBeyondEstimator(RegionRoomClassifier(Down()), None)
     with pytest.raises(ReasonerResponseError, match="classifier failed"):
         est.estimate(three_regions(), calls(), (5, 5))
+
+
+def test_the_calibrated_call_mixes_the_region_and_the_look_ahead_by_the_calls_odds():
+    assert 0.5 < P_NEW_IF_WIDE < P_NEW_IF_NARROW < 1.0  # a weak call: both mostly new
+    assert new_room_probability(FrontierRoom(1, "new-room", 0.9)) == P_NEW_IF_NARROW
+    assert new_room_probability(FrontierRoom(1, "same-room", 3.0)) == P_NEW_IF_WIDE
+    assert new_room_probability(FrontierRoom(0, "new-room", 0.0)) == 1.0
+    own, adj = [0.8, 0.1, 0.1], np.array(ADJ)
+    look = room_beyond(own, adj)
+    assert mixed_beyond(own, adj, 0.25) == pytest.approx(0.75 * np.array(own) + 0.25 * look)
+    assert mixed_beyond(own, adj, 0.0) == pytest.approx(own)
+    with pytest.raises(ValueError, match="p_new"):
+        mixed_beyond(own, adj, 1.5)
+    fake = FakeReasoner()
+    est = RoomBeyondEstimator(RegionRoomClassifier(fake), fake)
+    out = est.estimate(three_regions(), calls(), agent_cell=(5, 15), calibrated=True)
+    assert out[0].source == out[1].source == "mixed" and out[0].evidence
+    assert out[0].probs == pytest.approx(mixed_beyond(own, adj, P_NEW_IF_WIDE))
+    assert out[1].probs == pytest.approx(mixed_beyond(own, adj, P_NEW_IF_NARROW))
+    # without a region the frontier is looked past from the agent's, as without calibration
+    assert out[2].source == "agent-region"
+    assert out[2].probs == pytest.approx(room_beyond([0.1, 0.8, 0.1], adj))
+    assert out[3].probs == pytest.approx(mixed_beyond([1 / 3] * 3, adj, P_NEW_IF_WIDE))
+    assert not out[3].evidence  # a region without objects stays without evidence

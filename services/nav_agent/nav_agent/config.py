@@ -32,6 +32,11 @@ POLICY_NAMES: tuple[str, ...] = get_args(PolicyName)
 # Decision rules of nav_agent.scoring (the formulas are there).
 DecisionRule = Literal["paper", "prior", "ratio"]
 DECISION_RULES: tuple[str, ...] = get_args(DecisionRule)
+# How hro-rooms uses its same-room / new-room call (nav_agent.room_beyond): "width" takes the
+# call as true (the region's belief or the door look-ahead); "calibrated" mixes the two by the
+# share of truly new rooms among the tuning frontiers with that call (frontier_rooms).
+BeyondCall = Literal["width", "calibrated"]
+BEYOND_CALLS: tuple[str, ...] = get_args(BeyondCall)
 
 
 class ConfigError(ValueError):
@@ -171,6 +176,7 @@ class PolicyConfig:
     # beyond_explored_share of its cells counts as fully explored). Set by hand, not tuned.
     beyond_explored_discount: float = 0.5
     beyond_explored_share: float = 0.05
+    beyond_call: BeyondCall = "width"  # the same-room / new-room call (BeyondCall above)
 
 
 @dataclass(frozen=True)
@@ -316,6 +322,11 @@ def validate(cfg: AgentConfig) -> None:
     need(pol.name in POLICY_NAMES, "policy.name", f"must be one of {list(POLICY_NAMES)}")
     for name in ("beyond_spread_threshold", "beyond_explored_discount", "beyond_explored_share"):
         need(0.0 <= getattr(pol, name) <= 1.0, f"policy.{name}", "must be in [0, 1]")
+    need(
+        pol.beyond_call in BEYOND_CALLS,
+        "policy.beyond_call",
+        f"must be one of {list(BEYOND_CALLS)}",
+    )
     need(
         pol.decision_rule in DECISION_RULES,
         "policy.decision_rule",

@@ -13,7 +13,10 @@ frontier's same-room / new-room call (mapping/frontier_rooms.py). Per frontier:
   every candidate room as `from_rooms` and the seen room types (the most probable type of
   each region with objects) as `seen_rooms`, cached per seen set;
 - a frontier that borders no region: the new-room look-ahead from the region the agent
-  stands in; when the agent stands in no region either, uniform over the rooms.
+  stands in; when the agent stands in no region either, uniform over the rooms;
+- with `calibrated` (PolicyConfig.beyond_call "calibrated") the call is not taken as true: a
+  frontier with a region gets (1 - q) * P(r | region) + q * look-ahead, q =
+  `frontier_rooms.new_room_probability` of its call (source "mixed").
 
 A frontier's belief has evidence when its source region has objects (else the region's
 belief is uniform and so is its look-ahead's input); the decision rules of
@@ -39,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from nav_agent.contracts import RoomAdjacencyClient
-from nav_agent.mapping.frontier_rooms import FrontierRoom
+from nav_agent.mapping.frontier_rooms import FrontierRoom, new_room_probability
 from nav_agent.mapping.room_graph import RoomGraph
 from nav_agent.reasoner_client import ReasonerResponseError, check_adjacency_response
 from nav_agent.region_rooms import RegionRoomClassifier, RoomBelief
@@ -55,7 +58,7 @@ class BeyondBelief:
     rooms: tuple[str, ...]
     probs: tuple[float, ...]
     evidence: bool
-    source: str  # "same-room", "new-room", "agent-region", "uniform" or "oracle"
+    source: str  # "same-room", "new-room", "mixed", "agent-region", "uniform" or "oracle"
 
 
 def room_beyond(region_probs: Sequence[float], adjacency: np.ndarray) -> np.ndarray:
@@ -68,6 +71,14 @@ def room_beyond(region_probs: Sequence[float], adjacency: np.ndarray) -> np.ndar
     out: np.ndarray = p @ adj
     total = out.sum()
     return out / total if total > 0 else np.full(p.size, 1.0 / p.size)
+
+
+def mixed_beyond(region_probs: Sequence[float], adjacency: np.ndarray, p_new: float) -> Any:
+    """The calibrated call: P(r beyond) = (1 - q) P(r | region) + q * room_beyond, q = p_new."""
+    if not 0.0 <= p_new <= 1.0:
+        raise ValueError(f"p_new must be in [0, 1], got {p_new}")
+    own = np.asarray(region_probs, dtype=np.float64)
+    return (1.0 - p_new) * own + p_new * room_beyond(region_probs, adjacency)
 
 
 def explored_room_types(
@@ -167,8 +178,10 @@ class RoomBeyondEstimator:
         calls: Sequence[FrontierRoom],
         agent_cell: tuple[int, int],
         region_beliefs: Mapping[int, RoomBelief | None] | None = None,
+        calibrated: bool = False,
     ) -> list[BeyondBelief]:
-        """One belief per call; `region_beliefs` replace the classifier's (a stage oracle)."""
+        """One belief per call; `region_beliefs` replace the classifier's (a stage oracle);
+        `calibrated` mixes the same-room and new-room beliefs (module docstring)."""
         failures = self.classifier.failures
         if region_beliefs is None:
             region_beliefs = self.classifier.classify(graph)
@@ -181,7 +194,7 @@ class RoomBeyondEstimator:
         seen = tuple(sorted({b.rooms[int(np.argmax(b.probs))] for b in known if b.evidence}))
         adjacency = _Lazy(lambda: self._matrix(rooms, seen))
         here = graph.region_at(agent_cell)
-        return [self._one(call, beliefs, here, rooms, adjacency) for call in calls]
+        return [self._one(call, beliefs, here, rooms, adjacency, calibrated) for call in calls]
 
     def _one(
         self,
@@ -190,11 +203,15 @@ class RoomBeyondEstimator:
         here: int,
         rooms: tuple[str, ...],
         adjacency: _Lazy,
+        calibrated: bool,
     ) -> BeyondBelief:
         region, source = (call.region, call.opening) if call.region else (here, "agent-region")
         belief = beliefs.get(region) if region else None
         if belief is None:
             return BeyondBelief(rooms, tuple(1.0 / len(rooms) for _ in rooms), False, "uniform")
+        if calibrated and call.region:
+            probs = mixed_beyond(belief.probs, adjacency.get(), new_room_probability(call))
+            return BeyondBelief(rooms, tuple(float(p) for p in probs), belief.evidence, "mixed")
         if source == "same-room":
             return BeyondBelief(rooms, belief.probs, belief.evidence, source)
         probs = room_beyond(belief.probs, adjacency.get())
