@@ -19,7 +19,10 @@ run() { # set run-name policy [flags...]: one policy on the record's episode lis
   local set=$1 name=$2 pol=$3; shift 3
   local out=$OUT/$set/$name; mkdir -p $out
   [ -f $REC/$set/episodes_spec.json ] && cp -n $REC/$set/episodes_spec.json $out/
-  nice -n 10 $BIN/hro-eval $(src $set) --policy $pol --quiet --workers 1 --out $out "$@"
+  # policy.beyond_call=width: the call these runs used (the default became "calibrated" later,
+  # docs/results/2026-12-22-calibrated-call); the flag changes nothing for the other policies
+  nice -n 10 $BIN/hro-eval $(src $set) --policy $pol --quiet --workers 1 --out $out \
+    --set policy.beyond_call=width "$@"
 }
 chosen() { [ -n "$CHOSEN" ] && echo "--set policy.beyond_spread_threshold=$CHOSEN"; }
 case $1 in

@@ -15,7 +15,8 @@ check) # hro-rooms, oracle-beyond, oracle-openings on the first 10 dev episodes 
     mkdir -p $OUT/dev/${p}_first10
     cp -n docs/results/2026-12-22-heldout-navigation/dev/episodes_spec.json $OUT/dev/${p}_first10/
     nice -n 10 .venv/bin/hro-eval --houses $DV/val.jsonl.gz $DV/test.jsonl.gz --episodes-per-house 4 \
-      --min-geodesic 4 --policy $p --quiet --workers 1 --max-episodes 10 --out $OUT/dev/${p}_first10
+      --min-geodesic 4 --policy $p --quiet --workers 1 --max-episodes 10 --out $OUT/dev/${p}_first10 \
+      --set policy.beyond_call=width  # the call of these runs (the default is "calibrated" since)
   done ;;
 lane-dev) for p in $STAGES; do held dev $p; done ;;
 lane-apache) for p in $STAGES; do held apache $p; done ;;

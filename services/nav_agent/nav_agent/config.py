@@ -176,7 +176,9 @@ class PolicyConfig:
     # beyond_explored_share of its cells counts as fully explored). Set by hand, not tuned.
     beyond_explored_discount: float = 0.5
     beyond_explored_share: float = 0.05
-    beyond_call: BeyondCall = "width"  # the same-room / new-room call (BeyondCall above)
+    # The same-room / new-room call (BeyondCall above): "calibrated" beat "width" on the tuning
+    # set (SPL 71.2 vs 69.9 %, 60 episodes; docs/results/2026-12-22-calibrated-call).
+    beyond_call: BeyondCall = "calibrated"
 
 
 @dataclass(frozen=True)
