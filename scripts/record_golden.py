@@ -75,6 +75,7 @@ def record_group(g: Any, group: Any, scene_cache: dict[str, dict]) -> dict[str, 
         "max_steps": group.max_steps,
         "reasoner": group.reasoner,
         "picks": [list(pick) for pick in group.picks],
+        "policy_overrides": dict(group.policy_overrides),
         "episodes": traces,
     }
     steps = sum(len(t["actions"]) for t in traces)

@@ -25,7 +25,12 @@ harness worker does, so that state left over from a previous episode would show.
   in `LM_SETTINGS`, not the service defaults), its affinities recorded and compared within
   `LM_AFFINITY_TOLERANCE`;
 - `decide/hro-rooms`: the `decide` episodes with policy `hro-rooms` and `FakeRoomReasoner`
-  (its /room-distribution and /room-adjacency too).
+  (its /room-distribution and /room-adjacency too); the fake's values spread less than the
+  default threshold, so this pins the fallback and the request path;
+- `rooms-decide/nearest`, `rooms-decide/hro-rooms`, `rooms-decide/hro-rooms-width`: the
+  shipped-house episodes in `ROOMS_DECIDE_PICKS` with the spread fallback off
+  (`ROOMS_DECIDE_OVERRIDES`), where `hro-rooms` acts differently from `nearest` under the
+  calibrated call, the width call or both, so the room graph's values decide.
 
 Each episode stores its actions as a string of action ids, the agent's summary and the
 simulator's metrics, the reasoner requests' digest, and checksums that tell a renderer (or
@@ -179,6 +184,15 @@ class FakeRoomReasoner:
 # inverted affinities, and under each of the noisy rates changed; the mutation record in
 # docs/results/2026-12-22-claims-check lists which test fails for which).
 DECIDE_PICKS = (("procthor_houses_20_house_18", "sofa"), ("procthor_houses_20_house_14", "tv"))
+# ... and those in which hro-rooms with the fake and no spread fallback acts differently from
+# nearest (house_18/chair under both calls, the other two under the width call only), found the
+# same way over every shipped episode.
+ROOMS_DECIDE_PICKS = (
+    ("procthor_houses_20_house_18", "chair"),
+    ("procthor_klbr_house_11", "potted plant"),
+    ("procthor_klbr_house_8", "bed"),
+)
+ROOMS_DECIDE_OVERRIDES = (("beyond_spread_threshold", 0.0),)
 TIMEOUT_MAX_STEPS = 60  # house_14/tv takes 141 steps: cut at 60 it times out
 BLIND_PICKS = (("house_100", "bed"),)
 # Noise of the `blind` semantics: every detection dropped.
@@ -220,6 +234,7 @@ class Group:
     max_steps: int
     picks: tuple[tuple[str, str], ...] = ()  # (scene, goal) of shipped episodes; () = default
     reasoner: str = "fake"  # "fake" (FakeRoomReasoner) or "lm" (the packaged LM, in-process)
+    policy_overrides: tuple[tuple[str, Any], ...] = ()  # PolicyConfig fields set for the group
 
     @property
     def needs_shared(self) -> bool:
@@ -240,6 +255,25 @@ GROUPS = (
     Group("blind/hro", "shipped", "hro", "blind", 500, BLIND_PICKS),
     Group("lm/hro", "shipped", "hro", "gt", 500, DECIDE_PICKS, reasoner="lm"),
     Group("decide/hro-rooms", "shipped", "hro-rooms", "gt", 500, DECIDE_PICKS),
+    Group("rooms-decide/nearest", "shipped", "nearest", "gt", 500, ROOMS_DECIDE_PICKS),
+    Group(
+        "rooms-decide/hro-rooms",
+        "shipped",
+        "hro-rooms",
+        "gt",
+        500,
+        ROOMS_DECIDE_PICKS,
+        policy_overrides=(*ROOMS_DECIDE_OVERRIDES, ("beyond_call", "calibrated")),
+    ),
+    Group(
+        "rooms-decide/hro-rooms-width",
+        "shipped",
+        "hro-rooms",
+        "gt",
+        500,
+        ROOMS_DECIDE_PICKS,
+        policy_overrides=(*ROOMS_DECIDE_OVERRIDES, ("beyond_call", "width")),
+    ),
 )
 
 
@@ -285,6 +319,7 @@ def agent_config(group: Group) -> AgentConfig:
     elif group.semantic == "blind":
         raw["noise"].update(BLIND_RATES)
     raw["policy"]["name"] = group.policy
+    raw["policy"].update(dict(group.policy_overrides))
     return AgentConfig.from_dict(raw)
 
 

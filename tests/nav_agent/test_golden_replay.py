@@ -52,12 +52,14 @@ def test_golden_replay(name: str) -> None:
     assert entry is not None, f"group {name} is not recorded: run scripts/record_golden.py"
     recorded = (entry["policy"], entry["semantic"], entry["max_steps"])
     recorded += (entry.get("reasoner", "fake"), [tuple(p) for p in entry.get("picks", [])])
+    recorded += (entry.get("policy_overrides", {}),)
     assert recorded == (
         group.policy,
         group.semantic,
         group.max_steps,
         group.reasoner,
         list(group.picks),
+        dict(group.policy_overrides),
     ), f"group {name} changed since the recording: {recorded}"
     assert tuple(GOLDEN["resolution"]) == g.RESOLUTION and GOLDEN["check_every"] == g.CHECK_EVERY
     if group.needs_shared:
@@ -81,7 +83,8 @@ def test_golden_replay(name: str) -> None:
 
 
 def test_the_recording_pins_decisions_and_failure_paths() -> None:
-    """hro and nearest act differently in every `decide` episode; the timeout and
+    """hro and nearest act differently in every `decide` episode, hro-rooms (under either call,
+    and the two calls apart) in `rooms-decide` ones; the timeout and
     no_frontiers paths are recorded; the LM's tolerance is below its smallest recorded gap."""
     groups = GOLDEN["groups"]
     for hro, nearest in zip(
@@ -89,6 +92,12 @@ def test_the_recording_pins_decisions_and_failure_paths() -> None:
     ):
         assert hro["actions"] != nearest["actions"], hro["episode_id"]
         assert hro["record"]["reasoner_calls"] > 0
+    nearest = [e["actions"] for e in groups["rooms-decide/nearest"]["episodes"]]
+    calibrated = [e["actions"] for e in groups["rooms-decide/hro-rooms"]["episodes"]]
+    width = [e["actions"] for e in groups["rooms-decide/hro-rooms-width"]["episodes"]]
+    assert any(c != n for c, n in zip(calibrated, nearest, strict=True))  # the values decide
+    assert all(w != n for w, n in zip(width, nearest, strict=True))
+    assert any(c != w for c, w in zip(calibrated, width, strict=True))  # and the call mode
     ends = {
         (e["record"]["failure"], e["record"]["stop_reason"])
         for entry in groups.values()
