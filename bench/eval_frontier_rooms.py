@@ -18,8 +18,9 @@ The passage width is chosen on the tuning episodes (procthor-dev train + proctho
 PASSAGE_WIDTHS_M, and reported on the held-out sets; the script fails when the choice is not
 frontier_rooms.PASSAGE_WIDTH_M. Per call it also reports the share of truly new rooms (how
 often a narrow / wide call opens into a new room): the pooled tuning shares at the chosen
-width, rounded to 0.01, must be frontier_rooms.P_NEW_IF_NARROW / P_NEW_IF_WIDE (measured
-with --tuning-episodes 58: 20 procthor-dev train houses, 58 procthor-large ones).
+width, rounded to 0.01, are frontier_rooms.P_NEW_IF_NARROW / P_NEW_IF_WIDE when measured with
+--tuning-episodes 58 (20 procthor-dev train houses, 58 procthor-large ones); --check-calibration
+fails otherwise. The pooled tuning frontiers are a row of their own (POOLED).
 """
 
 from __future__ import annotations
@@ -62,6 +63,7 @@ SETS = {
 }
 TUNING = ("procthor-dev/train", "procthor-large/train")
 PASSAGE_WIDTHS_M = (0.8, 1.0, 1.2, 1.5, 2.0, 2.5)
+POOLED = "tuning sets pooled"
 BEYOND_M = (1.0, 1.25, 1.5, 1.75, 2.0)
 LOOK_M = 1.0  # unexplored cells this close to the frontier point give the outward direction
 
@@ -163,7 +165,7 @@ def write_outputs(args: argparse.Namespace, table: dict[str, Any], chosen: float
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, per in table.items():
-        role = "tuning" if name in TUNING else "held-out"
+        role = "tuning" if name in TUNING or name == POOLED else "held-out"
         for w, s in per.items():
             mark = " (chosen)" if float(w) == chosen else ""
             counts = f"{s['frontiers']} | {s['skipped']} | {s['truly_same']} | {s['truly_new']}"
@@ -199,6 +201,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--tuning-episodes", type=int, default=16, help="per tuning set")
     parser.add_argument("--every", type=int, default=25, help="steps between snapshots")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--check-calibration",
+        action="store_true",
+        help="fail unless the tuning shares are frontier_rooms.P_NEW_IF_* (--tuning-episodes 58)",
+    )
     args = parser.parse_args(argv)
     missing = [str(args.data / f) for f in SETS.values() if not (args.data / f).exists()]
     if missing:
@@ -222,13 +229,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         name: {str(w): scores(r, k) for k, w in enumerate(PASSAGE_WIDTHS_M)}
         for name, r in rows.items()
     }
+    table[POOLED] = {str(w): tuning[k] for k, w in enumerate(PASSAGE_WIDTHS_M)}
     write_outputs(args, table, chosen)
     if chosen != PASSAGE_WIDTH_M:
         print(f"error: the tuning set chose {chosen} m, PASSAGE_WIDTH_M is {PASSAGE_WIDTH_M}")
         return 1
     calibration = tuning[best]["p_new_if_narrow"], tuning[best]["p_new_if_wide"]
     print(f"tuning P(new room | narrow, wide call): {calibration[0]:.3f}, {calibration[1]:.3f}")
-    if (round(calibration[0], 2), round(calibration[1], 2)) != (P_NEW_IF_NARROW, P_NEW_IF_WIDE):
+    bad = (round(calibration[0], 2), round(calibration[1], 2)) != (P_NEW_IF_NARROW, P_NEW_IF_WIDE)
+    if args.check_calibration and bad:
         print(f"error: frontier_rooms has {P_NEW_IF_NARROW}, {P_NEW_IF_WIDE}")
         return 1
     return 0

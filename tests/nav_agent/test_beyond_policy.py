@@ -10,12 +10,13 @@ import numpy as np
 import pytest
 
 from nav_agent.beyond_policy import BeyondScorer, RoomContext, target_rooms_body
-from nav_agent.config import AgentConfig, ConfigError, FrontierConfig, PolicyConfig
+from nav_agent.config import AgentConfig, ConfigError, FrontierConfig, PolicyConfig, validate
 from nav_agent.frontiers import Frontier
 from nav_agent.mapping.frontier_rooms import P_NEW_IF_NARROW, P_NEW_IF_WIDE
 from nav_agent.mapping.room_graph import Region, RoomGraph
 from nav_agent.policies import FrontierSelector
 from nav_agent.reasoner_client import ReasonerUnavailable
+from nav_agent.room_beyond import mixed_beyond
 from nav_agent.scoring import mix_scores, prior_affinity_term
 from nav_agent.stage_oracles import region_points_m
 
@@ -119,12 +120,16 @@ def test_hro_rooms_sends_the_agent_toward_the_room_of_the_target():
 
 
 def test_values_that_barely_differ_keep_the_nearest_ordering():
-    _, d = select(FakeReasoner(), threshold=0.8)  # the spread here is 0.7
+    sel, d = select(FakeReasoner(), threshold=0.8)  # the spread here is 0.7
     assert d.reasoner_called and not d.degraded
+    assert d.kept_nearest and sel.kept_nearest == 1  # counted per episode
+    sel.reset()
+    assert sel.kept_nearest == 0
     assert d.chosen == 0  # the best mixed-criteria frontier
     assert [f.score for f in d.candidates] == [f.mc_score for f in d.candidates]
-    _, d2 = select(FakeReasoner(), threshold=0.69)
+    sel2, d2 = select(FakeReasoner(), threshold=0.69)
     assert d2.candidates[d2.chosen].point[0] == 1
+    assert not d2.kept_nearest and sel2.kept_nearest == 0
 
 
 def test_reasoner_failures_and_a_missing_client_degrade_to_mixed_criteria():
@@ -171,6 +176,8 @@ def test_the_spread_threshold_and_discount_are_validated():
         AgentConfig.from_dict({"policy": {"beyond_spread_threshold": "high"}})
     with pytest.raises(ConfigError, match=r"policy\.beyond_call.*calibrated"):
         AgentConfig.from_dict({"policy": {"beyond_call": "soft"}})
+    with pytest.raises(ConfigError, match=r"policy\.beyond_call: must be one of"):
+        validate(AgentConfig(policy=PolicyConfig(beyond_call="soft")))  # type: ignore[arg-type]
 
 
 def test_the_calibrated_call_weighs_each_frontier_by_how_often_its_call_is_right():
@@ -196,6 +203,15 @@ def test_the_calibrated_call_weighs_each_frontier_by_how_often_its_call_is_right
     assert truth == {
         f.point[0]: f.affinity for f in stage(FakeTruth(), "oracle-openings").candidates
     }
+    # an oracle whose calls are the agent's weighs them like hro-rooms
+    regions = PolicyConfig(name="oracle-region-rooms", affinity_weight=0.6)
+    sel = FrontierSelector(regions, FrontierConfig(num_candidates=4), FakeTruth())
+    got = {
+        f.point[0]: f.affinity for f in sel.choose(frontiers(), "bed", truth_context()).candidates
+    }
+    bedroom = [0.98, 0.01, 0.01]  # region 1's told room
+    assert got[0] == pytest.approx(float(mixed_beyond(bedroom, np.array(ADJ), P_NEW_IF_WIDE)[0]))
+    assert PolicyConfig().beyond_call == "calibrated"  # the tuning set's choice
 
 
 def test_a_frontier_without_evidence_gets_the_expected_value_under_rule_prior():
@@ -346,12 +362,16 @@ def test_the_truths_evidence_and_an_unknown_region_polygon_are_kept():
             out = super().region_rooms(body)
             return {**out, "evidence": [True, False], "room_ids": [0, None]}
 
-    policy = PolicyConfig(name="oracle-openings")
-    scorer = BeyondScorer(policy, Partial())
-    scored = scorer.score(frontiers(), "bed", truth_context())
-    assert scored is not None
-    assert scored.evidence == [True, False, True]  # f1 borders region 2
-    # f1: region 2's polygon unknown -> the agent's same-room call stays (region 2's belief);
-    # f0, f2 as with the full truth
     door = float(np.dot([0.98, 0.01, 0.01], np.array(ADJ))[0])
-    assert scored.values == pytest.approx([door, 0.01, 0.98])
+    kitchen = [0.01, 0.98, 0.01]  # region 2's told belief
+    untold = {  # f1: region 2's polygon unknown -> the agent's same-room call stays
+        "width": 0.01,  # taken as true: region 2's belief
+        "calibrated": float(mixed_beyond(kitchen, np.array(ADJ), P_NEW_IF_WIDE)[0]),
+    }
+    for call, f1 in untold.items():
+        policy = PolicyConfig(name="oracle-openings", beyond_call=call)  # type: ignore[arg-type]
+        scored = BeyondScorer(policy, Partial()).score(frontiers(), "bed", truth_context())
+        assert scored is not None
+        assert scored.evidence == [True, False, True]  # f1 borders region 2
+        # f0, f2: told, so certain under either call (as with the full truth)
+        assert scored.values == pytest.approx([door, f1, 0.98]), call

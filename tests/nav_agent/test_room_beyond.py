@@ -184,6 +184,9 @@ def test_the_calibrated_call_mixes_the_region_and_the_look_ahead_by_the_calls_od
     look = room_beyond(own, adj)
     assert mixed_beyond(own, adj, 0.25) == pytest.approx(0.75 * np.array(own) + 0.25 * look)
     assert mixed_beyond(own, adj, 0.0) == pytest.approx(own)
+    assert mixed_beyond(own, adj, 1.0) == pytest.approx(look)
+    told = FrontierRoom(1, "same-room", 3.0, p_new=1.0)  # a stage oracle's told call wins
+    assert new_room_probability(told) == 1.0
     with pytest.raises(ValueError, match="p_new"):
         mixed_beyond(own, adj, 1.5)
     fake = FakeReasoner()

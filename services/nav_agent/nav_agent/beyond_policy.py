@@ -135,16 +135,12 @@ class BeyondScorer:
                 if self.policy.name in TRUE_CALL_ORACLES:
                     here = context.graph.region_at(context.agent_cell)
                     calls = true_openings(self.client, cands, calls, truth, here)
-            calibrated = (
-                self.policy.beyond_call == "calibrated"
-                and self.policy.name not in TRUE_CALL_ORACLES
-            )
             beliefs = self.estimator.estimate(
                 context.graph,
                 calls,
                 context.agent_cell,
                 truth.beliefs if truth else None,
-                calibrated,
+                calibrated=self.policy.beyond_call == "calibrated",
             )
             explored = explored_room_types(
                 context.graph, self.estimator.beliefs, self.policy.beyond_explored_share

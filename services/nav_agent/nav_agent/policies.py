@@ -82,6 +82,7 @@ class Decision:
     degraded: bool = False
     error: str | None = None
     target_rooms: list[str] = field(default_factory=list)
+    kept_nearest: bool = False  # room policies: values spread too little, nearest ordering kept
 
     @property
     def frontier(self) -> Frontier | None:
@@ -112,6 +113,7 @@ class FrontierSelector:
         self.rng = np.random.default_rng(policy.seed)
         self.calls = 0
         self.failures = 0
+        self.kept_nearest = 0  # room-policy decisions whose values spread too little to act
         self.seen_affinities: list[float] = []  # S_aff of the episode's frontiers with objects
         self.beyond = BeyondScorer(policy, client) if policy.name in ROOM_POLICIES else None
 
@@ -119,6 +121,7 @@ class FrontierSelector:
         self.rng = np.random.default_rng(self.policy.seed if seed is None else seed)
         self.calls = 0
         self.failures = 0
+        self.kept_nearest = 0
         self.seen_affinities = []
         if self.beyond is not None:
             self.beyond.reset()
@@ -206,7 +209,9 @@ class FrontierSelector:
             v for v, e in zip(scored.values, scored.evidence, strict=True) if e
         )
         if max(scored.values) - min(scored.values) < self.policy.beyond_spread_threshold:
-            return decision  # the nearest ordering: the values would only amplify noise
+            decision.kept_nearest = True  # the values would only amplify noise
+            self.kept_nearest += 1
+            return decision
         prior = expected_affinity(self.seen_affinities)
         rule = self.policy.decision_rule if prior > 0 else "paper"
         term = affinity_term(rule, scored.values, scored.evidence, prior)

@@ -15,7 +15,9 @@ same-room or new-room, and looks past a new-room frontier with the door prior
 - `oracle-openings`: also the true same-room / new-room call: a frontier continues its region
   when the room polygon holding most of its beyond points (`room_beyond.beyond_cells`) is the
   one holding most of the region's points, and opens into a new room otherwise; where either
-  polygon is unknown (points outside every room) the agent's own call stays.
+  polygon is unknown (points outside every room) the agent's own call stays. A told call is
+  certain (`FrontierRoom.p_new` 0 or 1) under either `beyond_call`; an untold one is weighed
+  like the agent's (`calibrated`) or taken as true (`width`).
 - `oracle-map-rooms`: also the true segmentation: the regions are the room polygons on the
   agent's free space (each free cell labelled by the polygon that holds it; cells outside
   every room belong to no region), so every stage but the door prior is true.
@@ -150,7 +152,8 @@ def true_openings(
             out.append(call)
             continue
         opening: Opening = "same-room" if own == past else "new-room"
-        out.append(replace(call, region=region, opening=opening))
+        told = 0.0 if opening == "same-room" else 1.0  # certain, under either beyond_call
+        out.append(replace(call, region=region, opening=opening, p_new=told))
     return out
 
 

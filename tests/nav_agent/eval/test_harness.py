@@ -232,3 +232,16 @@ def test_cli_refuses_to_mix_runs_with_other_settings(tmp_path, capsys):
     assert eval_main([*first[:-1], "2"]) == 0
     lines = (out / "episodes.jsonl").read_text().splitlines()
     assert len(lines) == 2 and lines[0] == records.strip()
+
+
+def test_the_call_in_effect_is_a_result_setting_of_the_room_policies(tmp_path):
+    """hro-rooms' same-room / new-room call decides its records whether given or default, so
+    a run started under another default is not resumed under this one."""
+    from nav_agent.eval.run_settings import result_settings
+
+    rooms = dataclasses.replace(spec(tmp_path), policy="hro-rooms")
+    assert result_settings(rooms)["policy_beyond_call"] == "calibrated"
+    width = dataclasses.replace(rooms, agent_overrides={"policy.beyond_call": "width"})
+    assert result_settings(width)["policy_beyond_call"] == "width"
+    for other in ("nearest", "oracle-beyond"):  # no call to make
+        assert "policy_beyond_call" not in result_settings(dataclasses.replace(rooms, policy=other))

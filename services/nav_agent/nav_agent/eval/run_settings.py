@@ -4,7 +4,9 @@ setting that differs, so records of two configurations never mix in one summary.
 
 Compared (each a key of `result_settings`): the policy; the episode source (houses or Gibson
 files, episodes per house, seed, minimum geodesic, stored episode list, steps per episode);
-the sensor (semantic labels, resolution); the agent's config overrides; and for LM policies
+the sensor (semantic labels, resolution); the agent's config overrides; for the room-beyond
+policies the same-room / new-room call in effect (`policy.beyond_call`, given or default, so a
+run started before a default changed is not resumed under the new one); and for LM policies
 the reasoner: a service's URL given with ``--reasoner-url``, else the in-process settings
 (backend, model, scoring: the flags over the ``HRO_*`` environment), which a harness-started
 local service uses too. Not compared, as they do not change any episode's record: the worker
@@ -18,6 +20,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from nav_agent.beyond_policy import ROOM_POLICIES
+from nav_agent.config import PolicyConfig
 from nav_agent.eval.run_spec import RunSpec
 from nav_agent.policies import ORACLE_POLICIES
 
@@ -70,6 +74,9 @@ def result_settings(spec: RunSpec) -> dict[str, Any]:
         "resolution": f"{sensor.width}x{sensor.height}",
         "agent_overrides": dict(sorted(spec.agent_overrides.items())),
     }
+    if spec.policy in ROOM_POLICIES and spec.policy != "oracle-beyond":  # oracle: no call
+        given = spec.agent_overrides.get("policy.beyond_call", PolicyConfig().beyond_call)
+        out["policy_beyond_call"] = given
     if spec.uses_reasoner and spec.policy not in ORACLE_POLICIES:  # no reasoner asked
         if spec.reasoner.url is not None and not spec.reasoner.local_service:
             out["reasoner_url"] = spec.reasoner.url

@@ -46,11 +46,15 @@ class FrontierRoom:
     region: int  # the region the frontier borders (0: none)
     opening: Opening
     width_m: float  # the opening's width (module docstring)
+    p_new: float | None = None  # P(new room) when known (a stage oracle's told call: 0 or 1)
 
 
 def new_room_probability(call: FrontierRoom) -> float:
-    """P(the frontier opens into a new room | its call): the tuning share of new rooms among
-    frontiers with that call; 1 for a frontier that borders no region."""
+    """P(the frontier opens into a new room | its call): the call's own `p_new` when set, else
+    the tuning share of new rooms among frontiers with that call; 1 for a frontier that borders
+    no region."""
+    if call.p_new is not None:
+        return call.p_new
     if call.region == 0:
         return 1.0
     return P_NEW_IF_NARROW if call.opening == "new-room" else P_NEW_IF_WIDE
