@@ -89,7 +89,11 @@ def main(out: Path) -> None:
                     for m in ("sr", "spl")
                 ]
                 lines.append(f"| {a} - {b} | {s} | {fmt[0]} | {fmt[1]} |")
-    lines += ["", "Episodes whose path is nearest's (same steps and path length):", ""]
+    lines += [
+        "",
+        "Episodes with nearest's step count and path length (as far as these two tell, its path):",
+        "",
+    ]
     same: dict[str, Any] = {}
     for s, per in runs.items():
         for p in (NEW, "hro-rooms"):

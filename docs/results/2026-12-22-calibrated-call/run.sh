@@ -1,6 +1,6 @@
 #!/bin/bash
 # The calibrated same-room / new-room call of hro-rooms, from the repository root:
-#   bash docs/results/2026-12-22-calibrated-call/run.sh calibrate|check|tune|held SET|timing|collect|record
+#   bash docs/results/2026-12-22-calibrated-call/run.sh calibrate|features|check|tune|held SET|timing|kept|collect|record
 # (OUT=runs/calibrated by default). Episode lists: the held-out record's (tune/, dev/, apache/
 # episodes_spec.json, gibson/episodes), as for every policy compared here. nice -n 10.
 set -e
@@ -21,7 +21,7 @@ run() { # set run-name policy call [flags...]
 }
 case $1 in
 calibrate) # P(new room | call) on the tuning houses' frontiers (frontier_rooms.P_NEW_IF_*)
-  .venv/bin/python bench/eval_frontier_rooms.py --tuning-episodes 58 --episodes 20 \
+  .venv/bin/python bench/eval_frontier_rooms.py --tuning-episodes 58 --episodes 20 --check-calibration \
     --out $HERE/frontier_calls ;;
 check) # the incumbent (width) on the first 20 tuning episodes: as the rooms-policy record's?
   run tune hro-rooms_width_first20 hro-rooms width --max-episodes 20 ;;
@@ -30,6 +30,11 @@ held) run $2 hro-rooms-calibrated hro-rooms calibrated ;;
 timing) # wall time, one after the other on the first 20 dev episodes
   run dev timing_nearest nearest width --max-episodes 20
   run dev timing_hro-rooms-calibrated hro-rooms calibrated --max-episodes 20 ;;
+kept) # how often each call keeps the nearest ordering (reruns the held-out episodes)
+  for set in dev apache; do for call in calibrated width; do
+    nice -n 10 .venv/bin/python $HERE/count_kept_nearest.py $set $call
+  done; done ;;
+features) .venv/bin/python $HERE/call_features.py ;;  # a learned call from the geometry?
 collect) .venv/bin/python $HERE/analyse.py $OUT ;;
 record)
   for run in $OUT/*/hro-rooms-calibrated $OUT/tune/hro-rooms_width_first20 $OUT/dev/timing_*; do
