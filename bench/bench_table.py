@@ -41,6 +41,16 @@ def ms(seconds: float) -> str:
     return f"{seconds * 1000:.1f} ms"
 
 
+def speedup_row(t: Table, what: str, value_s: float, versus: str, before_s: float) -> None:
+    """A timing beside the one it replaces, and the speed-up (`faster`)."""
+    t.add(what, ms(value_s), versus, ms(before_s), faster(before_s, value_s))
+
+
+def bound_row(t: Table, what: str, value_s: float, versus: str, bound_s: float) -> None:
+    """A timing beside its arithmetic bound, and how many times the bound it takes."""
+    t.add(what, ms(value_s), versus, ms(bound_s), f"{value_s / bound_s:.2f}x the bound")
+
+
 def p50_p95(times: dict[str, list[float]]) -> tuple[dict[str, float], dict[str, float]]:
     """Median and 95th percentile of each path's request times."""
     p50 = {k: statistics.median(v) for k, v in times.items()}
@@ -54,19 +64,19 @@ def decision_rows(
     new = dec["times"]["new"]
     p50, p95 = p50_p95(dec["times"])
     tok = dec["tokens"]
-    t.add(
+    speedup_row(
+        t,
         f"decision, 4 frontiers, new path (p50, {len(new)} cold requests)",
-        ms(p50["new"]),
+        p50["new"],
         "old path (packed rows, every token fed), p50",
-        ms(p50["old"]),
-        faster(p50["old"], p50["new"]),
+        p50["old"],
     )
-    t.add(
+    speedup_row(
+        t,
         "decision, new path (p95)",
-        ms(p95["new"]),
+        p95["new"],
         "old path, p95",
-        ms(p95["old"]),
-        faster(p95["old"], p95["new"]),
+        p95["old"],
     )
     t.add(
         "decision, prefix pass + KV-cache step (p50 / p95)",
@@ -79,20 +89,20 @@ def decision_rows(
         t.add("(the mode needs whole sentences: the KV-cache row ran the packed path)", "")
     rate = gflops * 1e9
     prefix_bound = 2 * params * tok["prefix"] / rate
-    t.add(
+    bound_row(
+        t,
         f"decision, new path (p50) vs reading the prefixes once ({tok['prefix']:.0f} tokens)",
-        ms(p50["new"]),
+        p50["new"],
         f"2 x {params / 1e6:.1f}M params x tokens at {gflops:.0f} GFLOP/s (1 thread, best)",
-        ms(prefix_bound),
-        f"{p50['new'] / prefix_bound:.2f}x the bound",
+        prefix_bound,
     )
     fed_bound = 2 * params * tok["packed"] / rate
-    t.add(
+    bound_row(
+        t,
         f"decision, new path (p50) vs the tokens it feeds ({tok['packed']:.0f})",
-        ms(p50["new"]),
+        p50["new"],
         f"same rate; old path feeds {tok['packed_old']:.0f} tokens",
-        ms(fed_bound),
-        f"{p50['new'] / fed_bound:.2f}x the bound",
+        fed_bound,
     )
     if emb is None:
         t.add("embedding backend", "not in this build", "", "", "")
@@ -111,44 +121,44 @@ def object_nb_rows(t: Table, nb: dict[str, Any], params: int, gflops: float) -> 
     p50, p95 = p50_p95(nb["times"])
     tok = nb["tokens"]
     n = len(nb["times"]["nb_prefix"])
-    t.add(
+    speedup_row(
+        t,
         f"decision, object_nb cold, prefix-only (p50, {n} requests)",
-        ms(p50["nb_prefix"]),
+        p50["nb_prefix"],
         "object_nb full path (default), p50",
-        ms(p50["nb_full"]),
-        faster(p50["nb_full"], p50["nb_prefix"]),
+        p50["nb_full"],
     )
-    t.add(
+    speedup_row(
+        t,
         "decision, object_nb cold, prefix-only (p95)",
-        ms(p95["nb_prefix"]),
+        p95["nb_prefix"],
         "object_nb full path, p95",
-        ms(p95["nb_full"]),
-        faster(p95["nb_full"], p95["nb_prefix"]),
+        p95["nb_full"],
     )
     rate = gflops * 1e9
     prefix_bound = 2 * params * tok["nb_prefix"] / rate
     full_bound = 2 * params * tok["nb_full"] / rate
-    t.add(
+    bound_row(
+        t,
         f"decision, object_nb prefix-only (p50) vs reading the prefixes once "
         f"({tok['nb_prefix']:.0f} tokens)",
-        ms(p50["nb_prefix"]),
+        p50["nb_prefix"],
         f"2 x {params / 1e6:.1f}M params x tokens at {gflops:.0f} GFLOP/s (1 thread, best)",
-        ms(prefix_bound),
-        f"{p50['nb_prefix'] / prefix_bound:.2f}x the bound",
+        prefix_bound,
     )
-    t.add(
+    bound_row(
+        t,
         f"decision, object_nb full path (p50) vs the tokens it feeds ({tok['nb_full']:.0f})",
-        ms(p50["nb_full"]),
+        p50["nb_full"],
         "same rate",
-        ms(full_bound),
-        f"{p50['nb_full'] / full_bound:.2f}x the bound",
+        full_bound,
     )
-    t.add(
+    bound_row(
+        t,
         "decision, object_nb full path (p50) vs reading the prefixes once",
-        ms(p50["nb_full"]),
+        p50["nb_full"],
         "same rate, prefix tokens",
-        ms(prefix_bound),
-        f"{p50['nb_full'] / prefix_bound:.2f}x the bound",
+        prefix_bound,
     )
 
 
@@ -215,12 +225,12 @@ def scoring_rows(t: Table, sc: dict[str, float], gflops: float) -> None:
         f"{sc['before_s'] / sc['after_s']:.2f}x faster",
     )
     bound = 2 * sc["params"] * sc["tokens"] / (gflops * 1e9)
-    t.add(
+    bound_row(
+        t,
         f"LM scoring ({int(sc['tokens'])} tokens)",
-        ms(sc["after_s"]),
+        sc["after_s"],
         f"2 x {sc['params'] / 1e6:.1f}M params x tokens at {gflops:.0f} GFLOP/s",
-        ms(bound),
-        f"{sc['after_s'] / bound:.2f}x the bound",
+        bound,
     )
 
 
