@@ -29,6 +29,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -40,14 +41,14 @@ import room_seg_episodes as eps
 
 from nav_agent.config import FrontierConfig, RoomSegmentationConfig
 from nav_agent.eval.room_truth import agent_cells_rooms, room_grid
-from nav_agent.frontiers import extract_frontiers
+from nav_agent.frontiers import Frontier, extract_frontiers
 from nav_agent.mapping.frontier_rooms import (
     P_NEW_IF_NARROW,
     P_NEW_IF_WIDE,
     PASSAGE_WIDTH_M,
     frontier_rooms,
 )
-from nav_agent.mapping.room_graph import build_room_graph
+from nav_agent.mapping.room_graph import RoomGraph, build_room_graph
 from nav_agent.mapping.room_segmentation import RoomSegmentation, segment_rooms
 from nav_agent.sim import Episode, Scene, load_houses
 
@@ -97,10 +98,21 @@ def beyond_points(
     return fwd, left
 
 
-def snapshot_calls(
-    snap: eps.Snapshot, grid: np.ndarray, scene: Scene, episode: Episode, widths: Sequence[float]
-) -> list[tuple[str, list[str]]]:
-    """(truth, [call at each width]) per frontier with a truth; "skip" truths for the rest."""
+@dataclass(frozen=True)
+class SnapshotFrontiers:
+    """One snapshot segmented and its frontiers extracted as the agent does, with the true room
+    (ProcTHOR polygon id, 0 outside) under every window cell."""
+
+    seg: RoomSegmentation
+    graph: RoomGraph
+    frontiers: list[Frontier]
+    cells: list[np.ndarray]  # each frontier's cells in map coordinates
+    truth: np.ndarray
+
+
+def snapshot_frontiers(
+    snap: eps.Snapshot, grid: np.ndarray, scene: Scene, episode: Episode
+) -> SnapshotFrontiers:
     assert snap.explored is not None and snap.walls is not None
     seg = segment_rooms(snap.free, RoomSegmentationConfig(), CELL_M)
     r0, _, c0, _ = snap.window
@@ -112,20 +124,41 @@ def snapshot_calls(
     left = np.broadcast_to(snap.left[:, None], snap.free.shape).ravel()
     truth = agent_cells_rooms(grid, scene, episode, fwd, left).reshape(snap.free.shape)
     cells = [f.cells + np.array([r0, c0]) for f in fronts]
+    return SnapshotFrontiers(seg, graph, fronts, cells, truth)
+
+
+def frontier_truth(
+    snap: eps.Snapshot,
+    found: SnapshotFrontiers,
+    front: Frontier,
+    region: int,
+    grid: np.ndarray,
+    scene: Scene,
+    episode: Episode,
+) -> str:
+    """ "same-room" / "new-room": the region's true room against the one past the frontier;
+    "skip" without a region or without a true room at either end."""
+    pts = beyond_points(snap, front.point)
+    here = majority(found.truth[found.seg.labels == region]) if region else 0
+    there = majority(agent_cells_rooms(grid, scene, episode, *pts)) if pts else 0
+    if not (region and here and there):
+        return "skip"
+    return "same-room" if here == there else "new-room"
+
+
+def snapshot_calls(
+    snap: eps.Snapshot, grid: np.ndarray, scene: Scene, episode: Episode, widths: Sequence[float]
+) -> list[tuple[str, list[str]]]:
+    """(truth, [call at each width]) per frontier with a truth; "skip" truths for the rest."""
+    assert snap.walls is not None
+    found = snapshot_frontiers(snap, grid, scene, episode)
     per_width = [
-        frontier_rooms(graph, snap.walls, cells, CELL_M, passage_width_m=w) for w in widths
+        frontier_rooms(found.graph, snap.walls, found.cells, CELL_M, passage_width_m=w)
+        for w in widths
     ]
     out = []
-    for i, front in enumerate(fronts):
-        region = per_width[0][i].region
-        pts = beyond_points(snap, front.point)
-        here = majority(truth[seg.labels == region]) if region else 0
-        there = majority(agent_cells_rooms(grid, scene, episode, *pts)) if pts else 0
-        label = (
-            "skip"
-            if not (region and here and there)
-            else ("same-room" if here == there else "new-room")
-        )
+    for i, front in enumerate(found.frontiers):
+        label = frontier_truth(snap, found, front, per_width[0][i].region, grid, scene, episode)
         out.append((label, [calls[i].opening for calls in per_width]))
     return out
 

@@ -29,12 +29,8 @@ sys.path.insert(0, str(HERE.parents[2] / "bench"))
 import eval_frontier_rooms as efr  # noqa: E402
 import room_seg_episodes as eps  # noqa: E402
 
-from nav_agent.config import FrontierConfig, RoomSegmentationConfig  # noqa: E402
-from nav_agent.eval.room_truth import agent_cells_rooms, room_grid  # noqa: E402
-from nav_agent.frontiers import extract_frontiers  # noqa: E402
+from nav_agent.eval.room_truth import room_grid  # noqa: E402
 from nav_agent.mapping.frontier_rooms import frontier_rooms  # noqa: E402
-from nav_agent.mapping.room_graph import build_room_graph  # noqa: E402
-from nav_agent.mapping.room_segmentation import RoomSegmentation, segment_rooms  # noqa: E402
 from nav_agent.room_beyond import outward_direction  # noqa: E402
 from nav_agent.sim import load_houses  # noqa: E402
 
@@ -79,23 +75,15 @@ def features(snap: Any, graph: Any, front: Any, call: Any) -> dict[str, float]:
 
 def snapshot_rows(snap: Any, grid: Any, scene: Any, episode: Any) -> list[dict[str, Any]]:
     """(features, truth) of the snapshot's frontiers that border a region and have a truth."""
-    seg = segment_rooms(snap.free, RoomSegmentationConfig(), CELL)
-    seg = RoomSegmentation(seg.labels, seg.count, snap.window)
-    channels = np.zeros((1, *snap.free.shape), dtype=np.uint8)
-    graph = build_room_graph(seg, snap.explored, channels, ["none", "x"], CELL)
-    fronts = extract_frontiers(snap.explored, snap.walls, FrontierConfig(), CELL)
-    fwd = np.broadcast_to(snap.fwd[None, :], snap.free.shape).ravel()
-    left = np.broadcast_to(snap.left[:, None], snap.free.shape).ravel()
-    truth = agent_cells_rooms(grid, scene, episode, fwd, left).reshape(snap.free.shape)
-    r0, _, c0, _ = snap.window
-    calls = frontier_rooms(graph, snap.walls, [f.cells + np.array([r0, c0]) for f in fronts], CELL)
+    found = efr.snapshot_frontiers(snap, grid, scene, episode)
+    calls = frontier_rooms(found.graph, snap.walls, found.cells, CELL)
     out = []
-    for front, call in zip(fronts, calls, strict=True):
-        pts = efr.beyond_points(snap, front.point)
-        here = efr.majority(truth[seg.labels == call.region]) if call.region else 0
-        there = efr.majority(agent_cells_rooms(grid, scene, episode, *pts)) if pts else 0
-        if call.region and here and there:
-            out.append({**features(snap, graph, front, call), "new": float(here != there)})
+    for front, call in zip(found.frontiers, calls, strict=True):
+        label = efr.frontier_truth(snap, found, front, call.region, grid, scene, episode)
+        if label != "skip":
+            out.append(
+                {**features(snap, found.graph, front, call), "new": float(label == "new-room")}
+            )
     return out
 
 
