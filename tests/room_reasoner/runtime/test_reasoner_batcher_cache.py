@@ -84,7 +84,11 @@ def test_errors_reach_every_caller() -> None:
         batcher.stop()
 
 
-QUEUE_FILL_TIMEOUT_S = 5.0  # both busy requests are posted well within this
+QUEUE_FILL_TIMEOUT_S = 30.0  # both busy requests are posted well within this
+# The first job is held at the gate longer than the wait for the queue to fill: released
+# earlier (it was 5 s), a loaded 2-core machine let the first job finish and the second leave
+# the queue before the test saw it there.
+GATE_TIMEOUT_S = 2 * QUEUE_FILL_TIMEOUT_S
 
 
 def test_http_429_with_retry_after(tiny_backend) -> None:
@@ -108,7 +112,7 @@ def test_http_429_with_retry_after(tiny_backend) -> None:
 
         def slow(prompts):
             scoring.set()
-            gate.wait(5)
+            gate.wait(GATE_TIMEOUT_S)
             return original(prompts)
 
         engine.batcher.score_fn = slow
@@ -118,12 +122,14 @@ def test_http_429_with_retry_after(tiny_backend) -> None:
         # wait until one job is being scored (held at the gate) and the other fills the queue
         # (a fixed sleep raced with the thread pool's start on a slow machine)
         until = time.monotonic() + QUEUE_FILL_TIMEOUT_S
-        assert scoring.wait(QUEUE_FILL_TIMEOUT_S), "the first request was never scored"
-        while engine.batcher._queue.qsize() < 1 and time.monotonic() < until:
-            time.sleep(0.01)
-        assert engine.batcher._queue.qsize() == 1, "the second request never reached the queue"
-        resp = client.post("/room-distribution", json=bodies[2])
-        gate.set()
+        try:
+            assert scoring.wait(QUEUE_FILL_TIMEOUT_S), "the first request was never scored"
+            while engine.batcher._queue.qsize() < 1 and time.monotonic() < until:
+                time.sleep(0.01)
+            assert engine.batcher._queue.qsize() == 1, "the second request never reached the queue"
+            resp = client.post("/room-distribution", json=bodies[2])
+        finally:
+            gate.set()  # a failed wait must not leave the scoring thread at the gate
         assert resp.status_code == 429, resp.text
         assert resp.headers["Retry-After"] == str(settings.retry_after_s)
         assert resp.json()["error"]["code"] == "queue_full"
