@@ -49,7 +49,7 @@ from nav_agent.mapping.frontier_rooms import (
     frontier_rooms,
 )
 from nav_agent.mapping.room_graph import RoomGraph, build_room_graph
-from nav_agent.mapping.room_segmentation import RoomSegmentation, segment_rooms
+from nav_agent.mapping.room_segmentation import RoomSegmentation, segment_explored_rooms
 from nav_agent.sim import Episode, Scene, load_houses
 
 REPO = Path(__file__).resolve().parents[1]
@@ -80,7 +80,6 @@ def beyond_points(
     """Start-frame (forward, left) metres of the points past a frontier point (window cell):
     along the direction to the mean of the unexplored cells within LOOK_M (outside the window
     is unexplored)."""
-    assert snap.explored is not None
     k = round(LOOK_M / CELL_M)
     unknown = np.pad(~snap.explored, k, constant_values=True)
     r, c = point
@@ -113,8 +112,8 @@ class SnapshotFrontiers:
 def snapshot_frontiers(
     snap: eps.Snapshot, grid: np.ndarray, scene: Scene, episode: Episode
 ) -> SnapshotFrontiers:
-    assert snap.explored is not None and snap.walls is not None
-    seg = segment_rooms(snap.free, RoomSegmentationConfig(), CELL_M)
+    assert snap.walls is not None
+    seg = segment_explored_rooms(snap.free, snap.explored, RoomSegmentationConfig(), CELL_M)
     r0, _, c0, _ = snap.window
     seg = RoomSegmentation(seg.labels, seg.count, snap.window)
     channels = np.zeros((1, *snap.free.shape), dtype=np.uint8)

@@ -2,12 +2,12 @@
 
 `nearest` episodes (no language model; start-goal geodesic >= 4 m as in the held-out
 protocol) run with the embedded simulator at the harness's default sensor (160 x 120) and
-step limit; after every step the agent map's free space
-(explored, no obstacle, no collision mark, in its explored bounding box) is kept, and at 25 /
-50 / 100 % of the episode's steps it is segmented and matched against the true rooms under
-its cells (nav_agent.eval.room_truth: the cell centres taken to world x, z through the
-episode's start pose). Only the free cells the agent has mapped are evaluated, so a true
-room counts from `MIN_ROOM_M2` of mapped free floor.
+step limit; after every step the agent map's free space (explored, no obstacle, no collision
+mark, in its explored bounding box) and its explored mask are kept, and at 25 / 50 / 100 % of
+the episode's steps it is segmented as the agent does (`segment_explored_rooms`) and matched
+against the true rooms under its cells (nav_agent.eval.room_truth: the cell centres taken to
+world x, z through the episode's start pose). Only the free cells the agent has mapped are
+evaluated, so a true room counts from `MIN_ROOM_M2` of mapped free floor.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from nav_agent.config import AgentConfig, RoomSegmentationConfig
 from nav_agent.eval.room_truth import RoomMatch, agent_cells_rooms, match_rooms, room_grid
 from nav_agent.eval.run_spec import DEFAULT_MAX_STEPS, DEFAULT_RESOLUTION
 from nav_agent.grid import BoolGrid, Window
-from nav_agent.mapping.room_segmentation import map_free_space, segment_rooms
+from nav_agent.mapping.room_segmentation import map_free_space, segment_explored_rooms
 from nav_agent.sim import Episode, ObjectNavEnv, Scene, SimConfig
 from nav_agent.sim.episodes import generate_scene_episodes
 
@@ -41,9 +41,9 @@ class Snapshot:
     free: BoolGrid
     fwd: np.ndarray  # per column
     left: np.ndarray  # per row
-    step: int = 0
-    explored: BoolGrid | None = None  # with `layers`: the explored and obstacle masks too
-    walls: BoolGrid | None = None  # (obstacles and collision marks)
+    step: int
+    explored: BoolGrid  # the explored mask
+    walls: BoolGrid | None = None  # with `layers`: obstacles and collision marks too
 
 
 def run_snapshots(
@@ -71,9 +71,8 @@ def run_snapshots(
         r0, r1, c0, c1 = window
         fwd, _ = agent.semantic_map.to_metres(np.zeros(c1 - c0), np.arange(c0, c1))
         _, left = agent.semantic_map.to_metres(np.arange(r0, r1), np.zeros(r1 - r0))
-        snap = Snapshot(window, free, fwd, left, steps)
+        snap = Snapshot(window, free, fwd, left, steps, agent.semantic_map.explored_mask(window))
         if layers:
-            snap.explored = agent.semantic_map.explored_mask(window)
             snap.walls = agent.semantic_map.obstacle_mask(window, with_blocked=True)
         snaps.append(snap)
     return snaps
@@ -88,7 +87,7 @@ def snapshot_match(
     cell_size_m: float,
 ) -> tuple[RoomMatch, np.ndarray, np.ndarray]:
     """Match of one snapshot's segmentation; also its region labels and true rooms."""
-    seg = segment_rooms(snap.free, config, cell_size_m)
+    seg = segment_explored_rooms(snap.free, snap.explored, config, cell_size_m)
     fwd = np.broadcast_to(snap.fwd[None, :], snap.free.shape).ravel()
     left = np.broadcast_to(snap.left[:, None], snap.free.shape).ravel()
     truth = agent_cells_rooms(rooms_grid, scene, episode, fwd, left).reshape(snap.free.shape)

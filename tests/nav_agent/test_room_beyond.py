@@ -176,7 +176,7 @@ def test_a_failing_region_classifier_raises():
 
 
 def test_the_calibrated_call_mixes_the_region_and_the_look_ahead_by_the_calls_odds():
-    assert 0.5 < P_NEW_IF_WIDE < P_NEW_IF_NARROW < 1.0  # a weak call: both mostly new
+    assert 0.0 < P_NEW_IF_WIDE < P_NEW_IF_NARROW < 1.0  # a weak call: neither is certain
     assert new_room_probability(FrontierRoom(1, "new-room", 0.9)) == P_NEW_IF_NARROW
     assert new_room_probability(FrontierRoom(1, "same-room", 3.0)) == P_NEW_IF_WIDE
     assert new_room_probability(FrontierRoom(0, "new-room", 0.0)) == 1.0

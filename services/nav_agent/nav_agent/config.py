@@ -102,6 +102,13 @@ class RoomSegmentationConfig:
     room_min_area_m2: float = 1.0  # eroded components smaller than this are no room seed
     room_max_area_m2: float = 5.0  # ... larger than this are eroded further
     min_region_area_m2: float = 0.5  # free components without a seed become regions from this
+    # On the agent's partly explored map, unexplored cells this close to its free space count as
+    # possibly free while eroding, so the edge of what was seen does not cut a room (0: off).
+    # Chosen on `nearest` episodes of the tuning houses (30 procthor-dev train + 30
+    # procthor-large; snapshots at 25 / 50 / 100 % of the steps): F1 of room precision and
+    # recall 0.566 / 0.665 at 0, best at 1.5 m: 0.669 / 0.712 (recall 0.60 -> 0.82, 0.67 -> 0.82)
+    # (docs/results/2026-12-22-partial-map-rooms).
+    unknown_margin_m: float = 1.5
 
 
 @dataclass(frozen=True)
@@ -348,7 +355,7 @@ def validate_rooms(rooms: RoomSegmentationConfig) -> None:
     for name in positive:
         if not getattr(rooms, name) > 0:
             raise ConfigError(f"config.rooms.{name}: must be > 0")
-    for name in ("free_opening_m", "min_region_area_m2"):
+    for name in ("free_opening_m", "min_region_area_m2", "unknown_margin_m"):
         if not getattr(rooms, name) >= 0:
             raise ConfigError(f"config.rooms.{name}: must be >= 0")
     if rooms.room_max_area_m2 < rooms.room_min_area_m2:

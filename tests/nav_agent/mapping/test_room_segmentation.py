@@ -17,6 +17,7 @@ from nav_agent.mapping.room_segmentation import (
     open_free_space,
     renumber,
     room_seeds,
+    segment_explored_rooms,
     segment_map_rooms,
     segment_rooms,
 )
@@ -129,6 +130,56 @@ def test_renumber_orders_by_first_cell():
     assert out.tolist() == [[0, 1, 1], [2, 2, 0], [3, 0, 0]]
 
 
+def half_seen_room(walls_at_neck: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Two 3 m x 3 m explored free areas joined by an explored 0.6 m x 0.5 m neck; around the
+    neck either walls (a doorway between two rooms) or unexplored cells (one room, seen in
+    part: the agent saw a strip of its middle). Free and explored grids."""
+    free = np.zeros((80, 150), dtype=bool)
+    free[10:70, 10:70] = True
+    free[10:70, 80:140] = True
+    free[34:46, 70:80] = True  # the neck
+    explored = np.zeros(free.shape, dtype=bool)
+    explored[5:75, 5:145] = True  # walls around both areas are seen
+    if not walls_at_neck:
+        explored[10:34, 70:80] = False  # beside the neck: not seen yet
+        explored[46:70, 70:80] = False
+    return free, explored
+
+
+def test_the_edge_of_what_was_seen_does_not_cut_a_room():
+    free, explored = half_seen_room(walls_at_neck=False)
+    assert segment_rooms(free, CFG, RES).count == 2  # a neck is a doorway to the plain rule
+    seg = segment_explored_rooms(free, explored, CFG, RES)
+    assert seg.count == 1 and np.all(seg.labels[free] == 1) and np.all(seg.labels[~free] == 0)
+    off = dataclasses.replace(CFG, unknown_margin_m=0.0)
+    assert np.array_equal(
+        segment_explored_rooms(free, explored, off, RES).labels,
+        segment_rooms(free, CFG, RES).labels,
+    )
+
+
+def test_a_doorway_between_seen_walls_still_separates():
+    free, explored = half_seen_room(walls_at_neck=True)
+    seg = segment_explored_rooms(free, explored, CFG, RES)
+    assert seg.count == 2 and seg.labels[40, 40] != seg.labels[40, 110]
+    assert np.all(seg.labels[~free] == 0)
+
+
+def test_regions_mostly_in_the_unexplored_are_dropped_and_regrown():
+    # a 3 m x 3 m explored room whose side opens on 1 m of unexplored floor, with a 0.3 m
+    # explored lip out into it: the possibly free space past the lip seeds its own region,
+    # which keeps too few explored cells and gives them to the room
+    free = np.zeros((80, 120), dtype=bool)
+    free[10:70, 10:70] = True
+    free[38:42, 70:76] = True
+    explored = np.zeros(free.shape, dtype=bool)
+    explored[5:75, 5:76] = True
+    explored[10:70, 70:75] = False
+    explored[38:42, 70:76] = True
+    seg = segment_explored_rooms(free, explored, CFG, RES)
+    assert seg.count == 1 and np.all(seg.labels[free] == 1)
+
+
 def test_room_config_is_validated_by_name():
     with pytest.raises(ConfigError, match=r"rooms\.room_max_area_m2"):
         AgentConfig.from_dict({"rooms": {"room_min_area_m2": 6.0, "room_max_area_m2": 2.0}})
@@ -136,6 +187,8 @@ def test_room_config_is_validated_by_name():
         AgentConfig.from_dict({"rooms": {"erosion_step_m": 0.0}})
     with pytest.raises(ConfigError, match=r"rooms\.free_opening_m"):
         AgentConfig.from_dict({"rooms": {"free_opening_m": -0.1}})
+    with pytest.raises(ConfigError, match=r"rooms\.unknown_margin_m"):
+        AgentConfig.from_dict({"rooms": {"unknown_margin_m": -1.0}})
     assert AgentConfig.from_dict({"rooms": {"room_max_area_m2": 8}}).rooms.room_max_area_m2 == 8.0
 
 

@@ -16,6 +16,12 @@ survey, implementation, and analysis", with a wavefront for the growing step).
    nearest to it through the free space; two seeds cut apart by a doorway meet in it. Free
    components that no seed reaches become regions of their own from `min_region_area_m2`.
 
+On a partly explored map (`segment_explored_rooms`, the agent's map) the edge of what was seen
+is no wall: a room seen in part narrows towards that edge, and the erosion would cut it there.
+So the unexplored cells within `unknown_margin_m` of the explored free space count as possibly
+free for steps 1-3; the regions are then kept on the explored free cells only, one with less
+than `min_region_area_m2` of them is dropped, and its cells are grown from its neighbours.
+
 Regions are numbered 1..n in the raster order of their first cell; 0 is no region. All
 arrays are in the coordinates of the array passed in (`segment_map_rooms` crops the agent's
 map to its explored bounding box and reports the window).
@@ -155,6 +161,33 @@ def segment_rooms(
     return RoomSegmentation(labels, count)
 
 
+def segment_explored_rooms(
+    free: BoolGrid, explored: BoolGrid, config: RoomSegmentationConfig, cell_size_m: float
+) -> RoomSegmentation:
+    """Regions of a partly explored free-space grid, whose unexplored cells (`~explored`, and
+    all beyond the grid) may be free (module docstring); with `unknown_margin_m` 0 the same as
+    `segment_rooms(free, ...)`."""
+    if free.shape != explored.shape:
+        raise ValueError(f"free {free.shape} and explored {explored.shape} differ in shape")
+    margin = config.unknown_margin_m / cell_size_m
+    if margin <= 0:
+        return segment_rooms(free, config, cell_size_m)
+    free = free.astype(bool)
+    pad = int(np.ceil(margin)) + 1
+    free_p = np.pad(free, pad, constant_values=False)
+    unknown = np.pad(~explored.astype(bool), pad, constant_values=True)
+    near = unknown & (_distance_to_zero(~free_p, outside=1) <= margin)
+    labels = segment_rooms(free_p | near, config, cell_size_m).labels[pad:-pad, pad:-pad]
+    labels = np.where(free, labels, 0)
+    area = np.bincount(labels.ravel()) * cell_size_m * cell_size_m
+    small = area < config.min_region_area_m2
+    small[0] = False
+    if small.any():
+        labels = grow_regions(free, np.where(small[labels], 0, labels))
+    out, count = renumber(labels)
+    return RoomSegmentation(out, count)
+
+
 def map_free_space(semantic_map: SemanticMap) -> tuple[Window, BoolGrid] | None:
     """The agent map's explored bounding box and its free cells (explored, no obstacle, no
     collision mark); None before anything is explored."""
@@ -170,10 +203,12 @@ def map_free_space(semantic_map: SemanticMap) -> tuple[Window, BoolGrid] | None:
 def segment_map_rooms(
     semantic_map: SemanticMap, config: RoomSegmentationConfig
 ) -> RoomSegmentation | None:
-    """Regions of the agent's map, in its explored bounding box (None before any update)."""
+    """Regions of the agent's map, in its explored bounding box, the unexplored cells near its
+    free space possibly free (`segment_explored_rooms`; None before any update)."""
     found = map_free_space(semantic_map)
     if found is None:
         return None
     window, free = found
-    seg = segment_rooms(free, config, semantic_map.config.cell_size_m)
+    explored = semantic_map.explored_mask(window)
+    seg = segment_explored_rooms(free, explored, config, semantic_map.config.cell_size_m)
     return RoomSegmentation(seg.labels, seg.count, window)
