@@ -8,12 +8,15 @@ nav_agent.eval.room_truth (per true room the best region's IoU; precision and re
 IoU >= 0.5; rooms count from `MIN_ROOM_M2` of evaluated free floor).
 
 1. Fully explored maps: every house's swept free space (room_truth.swept_free_space, 5 cm
-   cells, the agent's map resolution) segmented whole.
+   cells, the agent's map resolution) segmented whole, as the agent segments its map
+   (`segment_explored_rooms`, every cell explored).
 2. Parameters: a grid over room_max_area_m2 x room_min_area_m2 x max_erosion_m on the tuning
    houses only (procthor-dev train + procthor-large), fully explored; the choice is the
    highest F1 of pooled precision and recall among the settings with tuning recall >= 0.8
    (the goal), else the highest F1. The script fails when the choice is not the config's
-   default (the defaults must be what the tuning set chose).
+   default (the defaults must be what the tuning set chose). This grid chose them at the
+   map's 5 cm, before the agent segmented on coarser cells (`rooms.downsample`) and counted
+   unexplored floor as possibly free; `--no-sweep` reports the defaults as they are.
 3. Along episodes (bench/room_seg_episodes.py): `nearest` episodes, the agent's own map at 25
    / 50 / 100 % of the steps.
 4. A PNG of segmented maps beside the true rooms (held-out houses, fully explored, and the
@@ -43,7 +46,7 @@ import room_seg_episodes as eps
 
 from nav_agent.config import RoomSegmentationConfig
 from nav_agent.eval.room_truth import RoomMatch, match_rooms, room_grid, swept_free_space
-from nav_agent.mapping.room_segmentation import segment_rooms
+from nav_agent.mapping.room_segmentation import segment_explored_rooms
 from nav_agent.sim import Scene, load_houses
 
 REPO = Path(__file__).resolve().parents[1]
@@ -92,9 +95,21 @@ def min_room_cells() -> int:
     return round(eps.MIN_ROOM_M2 / (CELL_M * CELL_M))
 
 
+FULL_PAD = 40  # cells of known non-free floor put around a fully explored map
+
+
+def full_segmentation(free: np.ndarray, config: RoomSegmentationConfig) -> np.ndarray:
+    """The agent's segmentation (`segment_explored_rooms`) of a fully explored map: every cell
+    explored, and `FULL_PAD` explored non-free cells around it, so nothing may be free."""
+    k = FULL_PAD
+    padded = np.pad(free, k, constant_values=False)
+    seg = segment_explored_rooms(padded, np.ones(padded.shape, dtype=bool), config, CELL_M)
+    out: np.ndarray = seg.labels[k:-k, k:-k]
+    return out
+
+
 def full_match(free: np.ndarray, rooms: np.ndarray, config: RoomSegmentationConfig) -> RoomMatch:
-    seg = segment_rooms(free, config, CELL_M)
-    return match_rooms(seg.labels, rooms, free, min_room_cells())
+    return match_rooms(full_segmentation(free, config), rooms, free, min_room_cells())
 
 
 def truth_maps(scenes: Sequence[Scene]) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -237,7 +252,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     images = []
     for name in HELD_OUT:
         for free, rooms in maps[name][:1]:
-            images.append(pair_image(segment_rooms(free, defaults, CELL_M).labels, rooms, free))
+            images.append(pair_image(full_segmentation(free, defaults), rooms, free))
     Image.fromarray(stack(images[:PNG_HOUSES] + ep_images)).save(args.out / "segmented.png")
     (args.out / "table.md").write_text(table(full, episodes, chosen))
     result = {

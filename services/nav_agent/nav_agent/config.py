@@ -103,12 +103,17 @@ class RoomSegmentationConfig:
     room_max_area_m2: float = 5.0  # ... larger than this are eroded further
     min_region_area_m2: float = 0.5  # free components without a seed become regions from this
     # On the agent's partly explored map, unexplored cells this close to its free space count as
-    # possibly free while eroding, so the edge of what was seen does not cut a room (0: off).
-    # Chosen on `nearest` episodes of the tuning houses (30 procthor-dev train + 30
-    # procthor-large; snapshots at 25 / 50 / 100 % of the steps): F1 of room precision and
-    # recall 0.566 / 0.665 at 0, best at 1.5 m: 0.669 / 0.712 (recall 0.60 -> 0.82, 0.67 -> 0.82)
+    # possibly free while eroding, so the edge of what was seen does not cut a room (0: off),
+    # and the map is segmented on cells `downsample` times larger (2: 10 cm, about 2.5x less
+    # work than the map's 5 cm). Chosen on `nearest` episodes of the tuning houses (30
+    # procthor-dev train + 30 procthor-large; snapshots at 25 / 50 / 100 % of the steps) by the
+    # mean F1 of room precision and recall over the two sets, among the settings that keep
+    # hro-rooms within 1.3x the wall time of nearest: 0.620 / 0.640 at (0 m, 2), 0.642 / 0.679
+    # at (1.5 m, 2), the best; recall against the 5 cm, 0 m segmentation before 0.60 -> 0.79
+    # and 0.67 -> 0.80. At 5 cm, 1.5 m gave 0.669 / 0.712 but 1.46x nearest's wall time
     # (docs/results/2026-12-22-partial-map-rooms).
     unknown_margin_m: float = 1.5
+    downsample: int = 2
 
 
 @dataclass(frozen=True)
@@ -358,6 +363,8 @@ def validate_rooms(rooms: RoomSegmentationConfig) -> None:
     for name in ("free_opening_m", "min_region_area_m2", "unknown_margin_m"):
         if not getattr(rooms, name) >= 0:
             raise ConfigError(f"config.rooms.{name}: must be >= 0")
+    if not (isinstance(rooms.downsample, int) and 1 <= rooms.downsample <= 8):
+        raise ConfigError("config.rooms.downsample: must be an integer in [1, 8]")
     if rooms.room_max_area_m2 < rooms.room_min_area_m2:
         raise ConfigError("config.rooms.room_max_area_m2: must be >= room_min_area_m2")
     if rooms.max_erosion_m < rooms.erosion_step_m:

@@ -66,20 +66,23 @@ def binary_closing(mask: np.ndarray, structure: np.ndarray) -> np.ndarray:
 def label8(mask: np.ndarray) -> tuple[np.ndarray, int]:
     """= scipy.ndimage.label(mask, structure=np.ones((3, 3))): 8-connected components numbered
     1..n in the raster order of each component's first cell (OpenCV numbers them in its own
-    scan order, so they are renumbered), 0 elsewhere; int32 labels and n."""
+    scan order, so they are renumbered: a component's first cell lies in its top row, at the
+    first column of that row it holds), 0 elsewhere; int32 labels and n."""
     if IMPLEMENTATION == "scipy":
         labels, n = ndimage.label(mask, structure=_EIGHT)
         return labels, int(n)
     if mask.size == 0:
         return np.zeros(mask.shape, dtype=np.int32), 0
-    n, labels = cv2.connectedComponents(_u8(mask), connectivity=8, ltype=cv2.CV_32S)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(
+        _u8(mask), connectivity=8, ltype=cv2.CV_32S
+    )
     count = int(n) - 1
     if count <= 1:
         return labels, count
-    flat = labels.ravel()
-    cells = np.flatnonzero(flat)
-    _, first = np.unique(flat[cells], return_index=True)  # first cell of labels 1..n
-    order = np.argsort(first, kind="stable")  # old labels (minus 1) by first cell
+    tops = stats[1:, cv2.CC_STAT_TOP]
+    ids = np.arange(1, count + 1, dtype=np.int32)
+    first_col = np.argmax(labels[tops] == ids[:, None], axis=1)
+    order = np.lexsort((first_col, tops))  # old labels (minus 1) by first cell
     new = np.zeros(count + 1, dtype=np.int32)
     new[order + 1] = np.arange(1, count + 1, dtype=np.int32)
     return new[labels], count

@@ -11,6 +11,7 @@ from nav_agent.config import AgentConfig, ConfigError, MapConfig, RoomSegmentati
 from nav_agent.contracts import SensorSpec
 from nav_agent.mapping import AgentPose, SemanticMap
 from nav_agent.mapping.room_segmentation import (
+    coarse_grid,
     distance_to_blocked,
     grow_regions,
     map_free_space,
@@ -24,6 +25,7 @@ from nav_agent.mapping.room_segmentation import (
 
 RES = 0.05
 CFG = RoomSegmentationConfig()
+FINE = dataclasses.replace(CFG, downsample=1)  # the map's own cells
 
 
 def two_rooms(door_m: float = 0.9) -> tuple[np.ndarray, np.ndarray]:
@@ -146,12 +148,13 @@ def half_seen_room(walls_at_neck: bool) -> tuple[np.ndarray, np.ndarray]:
     return free, explored
 
 
-def test_the_edge_of_what_was_seen_does_not_cut_a_room():
+@pytest.mark.parametrize("config", [CFG, FINE], ids=["default", "map-cells"])
+def test_the_edge_of_what_was_seen_does_not_cut_a_room(config):
     free, explored = half_seen_room(walls_at_neck=False)
     assert segment_rooms(free, CFG, RES).count == 2  # a neck is a doorway to the plain rule
-    seg = segment_explored_rooms(free, explored, CFG, RES)
+    seg = segment_explored_rooms(free, explored, config, RES)
     assert seg.count == 1 and np.all(seg.labels[free] == 1) and np.all(seg.labels[~free] == 0)
-    off = dataclasses.replace(CFG, unknown_margin_m=0.0)
+    off = dataclasses.replace(FINE, unknown_margin_m=0.0)
     assert np.array_equal(
         segment_explored_rooms(free, explored, off, RES).labels,
         segment_rooms(free, CFG, RES).labels,
@@ -166,18 +169,53 @@ def test_a_doorway_between_seen_walls_still_separates():
 
 
 def test_regions_mostly_in_the_unexplored_are_dropped_and_regrown():
-    # a 3 m x 3 m explored room whose side opens on 1 m of unexplored floor, with a 0.3 m
-    # explored lip out into it: the possibly free space past the lip seeds its own region,
-    # which keeps too few explored cells and gives them to the room
+    # a 3 m x 3 m room, all its walls seen, with a 0.4 m lip through its right wall and nothing
+    # seen past it: the possibly free floor past the lip seeds its own region, which holds only
+    # a few of the lip's explored cells; it is dropped and the lip joins the room
     free = np.zeros((80, 120), dtype=bool)
     free[10:70, 10:70] = True
-    free[38:42, 70:76] = True
+    free[36:44, 70:76] = True
     explored = np.zeros(free.shape, dtype=bool)
     explored[5:75, 5:76] = True
-    explored[10:70, 70:75] = False
-    explored[38:42, 70:76] = True
-    seg = segment_explored_rooms(free, explored, CFG, RES)
+    kept = segment_explored_rooms(
+        free, explored, dataclasses.replace(FINE, min_region_area_m2=0), RES
+    )
+    assert kept.count == 2 and 0 < np.sum(kept.labels == 2) < 40  # the lip's far end
+    seg = segment_explored_rooms(free, explored, FINE, RES)
     assert seg.count == 1 and np.all(seg.labels[free] == 1)
+
+
+def test_coarse_cells_are_set_when_all_or_when_any_of_their_cells_are():
+    mask = np.zeros((5, 5), dtype=bool)
+    mask[0:2, 0:2] = True  # one whole block
+    mask[2, 2] = True  # one cell of a block
+    mask[4, 4] = True  # in the padded last block
+    every = coarse_grid(mask, 2, every=True)
+    anyone = coarse_grid(mask, 2, every=False)
+    assert every.shape == anyone.shape == (3, 3)
+    assert every.tolist() == [[True, False, False], [False, False, False], [False, False, False]]
+    assert anyone[0, 0] and anyone[1, 1] and anyone[2, 2] and anyone.sum() == 3
+
+
+@pytest.mark.parametrize("walls_at_neck", [False, True])
+def test_a_coarser_grid_keeps_the_rooms_and_labels_every_connected_free_cell(walls_at_neck):
+    free, explored = half_seen_room(walls_at_neck)
+    free[20:30, 70] = True  # a 5 cm sliver along room A's side: no coarse cell is free there
+    explored[20:30, 70] = True
+    fine = segment_explored_rooms(free, explored, FINE, RES)
+    coarse = segment_explored_rooms(free, explored, dataclasses.replace(CFG, downsample=2), RES)
+    assert coarse.count == fine.count == (2 if walls_at_neck else 1)
+    assert np.all(coarse.labels[~free] == 0)
+    assert np.all(coarse.labels[10:70, 10:70] == coarse.labels[40, 40])
+    assert np.all(coarse.labels[10:70, 80:140] == coarse.labels[40, 110])
+    assert np.all(coarse.labels[free] > 0)  # the neck and the sliver joined a region
+
+
+def test_a_thin_wall_survives_the_coarser_grid():
+    free, truth = two_rooms()  # a 10 cm wall: no coarse cell across it is free
+    seg = segment_explored_rooms(free, np.ones(free.shape, dtype=bool), CFG, RES)
+    assert CFG.downsample == 2 and seg.count == 2
+    assert region_of(seg.labels, truth, 1)[1] > 0.9 and region_of(seg.labels, truth, 2)[1] > 0.9
 
 
 def test_room_config_is_validated_by_name():
@@ -187,6 +225,8 @@ def test_room_config_is_validated_by_name():
         AgentConfig.from_dict({"rooms": {"erosion_step_m": 0.0}})
     with pytest.raises(ConfigError, match=r"rooms\.free_opening_m"):
         AgentConfig.from_dict({"rooms": {"free_opening_m": -0.1}})
+    with pytest.raises(ConfigError, match=r"rooms\.downsample"):
+        AgentConfig.from_dict({"rooms": {"downsample": 0}})
     with pytest.raises(ConfigError, match=r"rooms\.unknown_margin_m"):
         AgentConfig.from_dict({"rooms": {"unknown_margin_m": -1.0}})
     assert AgentConfig.from_dict({"rooms": {"room_max_area_m2": 8}}).rooms.room_max_area_m2 == 8.0

@@ -11,7 +11,7 @@ part of the same room) or open into another room (through a doorway or narrow pa
 - The call: "new-room" when the opening is narrower than `passage_width_m` (a doorway or a
   narrow passage), else "same-room". A frontier that borders no region is "new-room".
 - How far to trust it (`new_room_probability`): on the tuning houses' frontiers 64 % of the
-  narrow calls and 42 % of the wide ones opened into a new room; the call is weak evidence.
+  narrow calls and 43 % of the wide ones opened into a new room; the call is weak evidence.
 
 All cells are map cells; `walls` is the agent map's obstacle mask (with collision marks) over
 the room graph's window.
@@ -35,11 +35,12 @@ PASSAGE_WIDTH_M = 1.5  # openings narrower than this are doorways / passages (ch
 REACH_M = 0.3  # a frontier cell borders the nearest region cell this close
 # How often the call is right: the share of truly new rooms among the frontiers of `nearest`
 # episodes' snapshots (every 25 steps) on the tuning houses (procthor-dev train 20 episodes +
-# procthor-large 58; 1,914 frontiers with a truth), by call, with the regions of the partial-map
-# segmentation (`segment_explored_rooms`) (bench/eval_frontier_rooms.py --tuning-episodes 58,
-# docs/results/2026-12-22-partial-map-rooms; 0.71 / 0.58 with the plain segmentation before).
+# procthor-large 58; 1,891 frontiers with a truth), by call, with the regions of the agent's
+# segmentation (`segment_explored_rooms`, its defaults) (bench/eval_frontier_rooms.py
+# --tuning-episodes 58, docs/results/2026-12-22-partial-map-rooms; 0.71 / 0.58 with the 5 cm
+# segmentation without margin before).
 P_NEW_IF_NARROW = 0.64
-P_NEW_IF_WIDE = 0.42
+P_NEW_IF_WIDE = 0.43
 
 
 @dataclass(frozen=True)

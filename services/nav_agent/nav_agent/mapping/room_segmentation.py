@@ -20,7 +20,9 @@ On a partly explored map (`segment_explored_rooms`, the agent's map) the edge of
 is no wall: a room seen in part narrows towards that edge, and the erosion would cut it there.
 So the unexplored cells within `unknown_margin_m` of the explored free space count as possibly
 free for steps 1-3; the regions are then kept on the explored free cells only, one with less
-than `min_region_area_m2` of them is dropped, and its cells are grown from its neighbours.
+than `min_region_area_m2` of them is dropped, and every free cell without a region (those
+dropped, the corners and slivers the opening took off) joins the nearest region through the
+free space.
 
 Regions are numbered 1..n in the raster order of their first cell; 0 is no region. All
 arrays are in the coordinates of the array passed in (`segment_map_rooms` crops the agent's
@@ -29,6 +31,7 @@ map to its explored bounding box and reports the window).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import cv2
@@ -82,30 +85,52 @@ def open_free_space(free: BoolGrid, radius_cells: float) -> BoolGrid:
     return opened
 
 
+def _box(mask: np.ndarray) -> tuple[slice, slice] | None:
+    """The bounding box of a mask's cells (None: empty)."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    return slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
+
+
 def room_seeds(
     dist_m: np.ndarray, config: RoomSegmentationConfig, cell_area_m2: float
 ) -> np.ndarray:
     """Room seeds (int32 labels, 0 = none) from the distance transform in metres, by the
-    erosion rule of the module docstring (step 2)."""
+    erosion rule of the module docstring (step 2).
+
+    A component dropped as too small leaves only smaller pieces at deeper erosions, so its
+    cells are not looked at again, and each level works in the bounding box of the cells still
+    undecided (raster order inside a box is the grid's, so the seeds' numbering is that of
+    the whole grid)."""
     seeds = np.zeros(dist_m.shape, dtype=np.int32)
-    count = 0
     levels = np.arange(config.erosion_step_m, config.max_erosion_m + 1e-9, config.erosion_step_m)
+    undecided = dist_m > levels[0] if levels.size else np.zeros(dist_m.shape, dtype=bool)
+    count = 0
     for k, radius in enumerate(levels):
         last = k == len(levels) - 1
-        labels, n = label8((dist_m > radius) & (seeds == 0))
-        if n == 0:
+        undecided &= dist_m > radius
+        box = _box(undecided)
+        if box is None:
             break
+        labels, n = label8(undecided[box])
         area = np.bincount(labels.ravel(), minlength=n + 1) * cell_area_m2
-        room = area >= config.room_min_area_m2
+        small = area < config.room_min_area_m2
+        room = ~small
         if not last:
             room &= area <= config.room_max_area_m2
-        room[0] = False
+        room[0] = small[0] = False
+        if small.any():
+            undecided[box] &= ~small[labels]
         if not room.any():
             continue
         new_ids = np.zeros(n + 1, dtype=np.int32)
         new_ids[room] = np.arange(count + 1, count + 1 + int(room.sum()), dtype=np.int32)
         count += int(room.sum())
-        seeds = np.where(new_ids[labels] > 0, new_ids[labels], seeds)
+        ids = new_ids[labels]
+        seeds[box] = np.where(ids > 0, ids, seeds[box])
+        undecided[box] &= ids == 0
     return seeds
 
 
@@ -113,18 +138,32 @@ def grow_regions(free: BoolGrid, seeds: np.ndarray) -> np.ndarray:
     """Seeds grown over the free space by a wavefront (module docstring step 3): each round
     every unlabelled free cell next to (4-neighbourhood) a labelled one takes the largest
     neighbouring label, until no free cell next to a label is left (int32 labels, 0 where no
-    seed reaches over free cells)."""
-    labels = np.where(free, seeds, 0).astype(np.float32)  # float32: exact up to 2**24 labels
-    open_cells = free & (labels == 0)
-    kernel = _CROSS.astype(np.uint8)
-    while open_cells.any():
-        grown = cv2.dilate(labels, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0)
-        reached = open_cells & (grown > 0)
-        if not reached.any():
+    seed reaches over free cells). Each round touches only the cells next to the last round's
+    front (flat indices on a grid padded by one non-free cell), so the whole growth costs in
+    proportion to the free cells rather than rounds x grid."""
+    h, w = free.shape
+    stride = w + 2
+    open_cells = np.zeros((h + 2, stride), dtype=bool)
+    open_cells[1:-1, 1:-1] = free
+    labels = np.zeros((h + 2, stride), dtype=np.int32)
+    labels[1:-1, 1:-1] = np.where(free, seeds, 0)
+    open_flat, label_flat = open_cells.ravel(), labels.ravel()
+    open_flat &= label_flat == 0
+    front = np.flatnonzero(label_flat)
+    steps = np.array([-1, 1, -stride, stride])
+    largest = np.zeros_like(label_flat)
+    while front.size:
+        near = (front[:, None] + steps).ravel()
+        values = np.repeat(label_flat[front], steps.size)
+        ok = open_flat[near]
+        if not ok.any():
             break
-        labels[reached] = grown[reached]
-        open_cells &= ~reached
-    return labels.astype(np.int32)
+        np.maximum.at(largest, near[ok], values[ok])
+        front = np.unique(near[ok])
+        label_flat[front] = largest[front]
+        open_flat[front] = False
+    out: np.ndarray = labels[1:-1, 1:-1].copy()
+    return out
 
 
 def renumber(labels: np.ndarray) -> tuple[np.ndarray, int]:
@@ -161,29 +200,69 @@ def segment_rooms(
     return RoomSegmentation(labels, count)
 
 
+def coarse_grid(mask: BoolGrid, factor: int, every: bool) -> BoolGrid:
+    """A mask on cells `factor` times larger: a coarse cell is set when every (`every`) or any
+    of its fine cells is; the grid is padded with unset cells to a multiple of `factor`."""
+    h, w = mask.shape
+    hc, wc = -(-h // factor), -(-w // factor)
+    padded = np.zeros((hc * factor, wc * factor), dtype=bool)
+    padded[:h, :w] = mask
+    blocks = padded.reshape(hc, factor, wc, factor)
+    reduce = np.all if every else np.any
+    out: BoolGrid = np.asarray(reduce(blocks, axis=(1, 3)), dtype=bool)
+    return out
+
+
 def segment_explored_rooms(
     free: BoolGrid, explored: BoolGrid, config: RoomSegmentationConfig, cell_size_m: float
 ) -> RoomSegmentation:
     """Regions of a partly explored free-space grid, whose unexplored cells (`~explored`, and
-    all beyond the grid) may be free (module docstring); with `unknown_margin_m` 0 the same as
-    `segment_rooms(free, ...)`."""
+    all beyond the grid) may be free (module docstring). With `config.downsample` > 1 the
+    segmentation runs on cells that many times larger (a coarse cell is free when all of its
+    cells are, blocked when one is explored and not free, else possibly free), and the map's
+    free cells take the region of their coarse cell or, where that is not free, of the nearest
+    region through the free space.
+    With `unknown_margin_m` 0 and `downsample` 1 the same as `segment_rooms(free, ...)`."""
     if free.shape != explored.shape:
         raise ValueError(f"free {free.shape} and explored {explored.shape} differ in shape")
+    free = free.astype(bool)
+    factor = config.downsample
+    if factor > 1:
+        fine = dataclasses.replace(config, downsample=1)
+        coarse_free = coarse_grid(free, factor, every=True)
+        coarse_blocked = coarse_grid(explored.astype(bool) & ~free, factor, every=False)
+        coarse = segment_explored_rooms(
+            coarse_free, coarse_free | coarse_blocked, fine, cell_size_m * factor
+        ).labels
+        labels = np.repeat(np.repeat(coarse, factor, axis=0), factor, axis=1)
+        labels = grow_regions(free, np.where(free, labels[: free.shape[0], : free.shape[1]], 0))
+        out, count = renumber(labels)
+        return RoomSegmentation(out, count)
     margin = config.unknown_margin_m / cell_size_m
     if margin <= 0:
         return segment_rooms(free, config, cell_size_m)
-    free = free.astype(bool)
     pad = int(np.ceil(margin)) + 1
     free_p = np.pad(free, pad, constant_values=False)
     unknown = np.pad(~explored.astype(bool), pad, constant_values=True)
     near = unknown & (_distance_to_zero(~free_p, outside=1) <= margin)
-    labels = segment_rooms(free_p | near, config, cell_size_m).labels[pad:-pad, pad:-pad]
-    labels = np.where(free, labels, 0)
+    # Possibly free pieces without an explored free cell (behind walls) cannot change the
+    # regions of the free cells: they are apart from them, and the seeds left keep their
+    # order. Dropped, and the rest cropped to its box, which halves the work.
+    pieces, _ = label8(free_p | near)
+    keep = np.zeros(int(pieces.max()) + 1, dtype=bool)
+    keep[pieces[free_p]] = True
+    keep[0] = False
+    maybe = keep[pieces]
+    rows, cols = np.flatnonzero(maybe.any(axis=1)), np.flatnonzero(maybe.any(axis=0))
+    labels = np.zeros(maybe.shape, dtype=np.int32)
+    if rows.size:
+        box = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+        labels[box] = segment_rooms(maybe[box], config, cell_size_m).labels
+    labels = np.where(free, labels[pad:-pad, pad:-pad], 0)
     area = np.bincount(labels.ravel()) * cell_size_m * cell_size_m
     small = area < config.min_region_area_m2
     small[0] = False
-    if small.any():
-        labels = grow_regions(free, np.where(small[labels], 0, labels))
+    labels = grow_regions(free, np.where(small[labels], 0, labels))
     out, count = renumber(labels)
     return RoomSegmentation(out, count)
 

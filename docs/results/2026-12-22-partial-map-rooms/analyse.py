@@ -1,0 +1,175 @@
+"""Tables and plot of the partial-map-rooms record from the per-episode records.
+
+    .venv/bin/python docs/results/2026-12-22-partial-map-rooms/analyse.py [OUT]
+
+Reads this record's runs (runs/SET/NAME/episodes.jsonl next to this script, or OUT with the
+same layout) and the reused ones from the records beside it: `hro-rooms` before (the plain
+segmentation, calibrated-call record), `nearest` and `oracle-room` (heldout-navigation),
+`oracle-map-rooms` (stage-oracles), `oracle-beyond` (rooms-policy). Writes results.json,
+table.md and paired.png next to this script: SR / SPL per policy and set, and paired
+differences (95 % percentile bootstrap, nav_agent.eval.paired).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+from nav_agent.eval.paired import paired_difference
+from nav_agent.eval.results_file import read_records
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE.parent
+SETS = ("tune", "dev", "apache", "gibson")
+NEW = "hro-rooms"
+BEFORE = "hro-rooms before"
+REUSED = {  # policy -> (record folder, path under it per set)
+    BEFORE: ("2026-12-22-calibrated-call/runs", "{set}/hro-rooms-calibrated"),
+    "nearest": ("2026-12-22-heldout-navigation", "{set}/runs/nearest"),
+    "oracle-room": ("2026-12-22-heldout-navigation", "{set}/runs/oracle-room"),
+    "oracle-map-rooms": ("2026-12-22-stage-oracles/runs", "{set}/oracle-map-rooms"),
+    "oracle-beyond": ("2026-12-22-rooms-policy/runs", "{set}/oracle-beyond"),
+}
+# this record's tuning runs: policy -> run name under runs/tune
+TUNE = {
+    NEW: "hro-rooms",
+    "hro-rooms, shares 0.71 / 0.58": "hro-rooms_shares_0.71_0.58",
+    "hro-rooms, threshold 0.05": "hro-rooms_t0.05",
+    "oracle-region-rooms": "oracle-region-rooms",
+    "oracle-openings": "oracle-openings",
+    "oracle-map-rooms": "oracle-map-rooms",
+    "oracle-beyond": "oracle-beyond",
+}
+POLICIES = (NEW, BEFORE, "nearest", *list(TUNE)[1:], "oracle-room")
+PAIRS = (
+    (NEW, "nearest"),
+    (NEW, BEFORE),
+    (BEFORE, "nearest"),
+    ("hro-rooms, shares 0.71 / 0.58", NEW),
+    ("hro-rooms, threshold 0.05", NEW),
+    ("oracle-region-rooms", NEW),
+    ("oracle-openings", "nearest"),
+    ("oracle-map-rooms", "nearest"),
+    ("oracle-beyond", "nearest"),
+)
+
+
+def path_of(out: Path, set_name: str, policy: str) -> Path:
+    if set_name == "tune":
+        if policy in TUNE:
+            return out / "tune" / TUNE[policy] / "episodes.jsonl"
+        if policy == "nearest":
+            return RESULTS / "2026-12-22-heldout-navigation/tune/runs/nearest/episodes.jsonl"
+    if policy == NEW:
+        return out / set_name / NEW / "episodes.jsonl"
+    if policy in REUSED:
+        base, sub = REUSED[policy]
+        return RESULTS / base / sub.format(set=set_name) / "episodes.jsonl"
+    return out / set_name / "-" / "episodes.jsonl"  # not run on this set
+
+
+def pair(a: dict[Any, Any], b: dict[Any, Any], metric: str) -> dict[str, Any]:
+    get = (lambda r: 1.0 if r.success else 0.0) if metric == "sr" else (lambda r: float(r.spl))
+    d = paired_difference(
+        metric, {k: get(r) for k, r in a.items()}, {k: get(r) for k, r in b.items()}
+    )
+    return {"mean": 100 * d.mean, "low": 100 * d.lo, "high": 100 * d.hi, "n": d.n}
+
+
+def main(out: Path) -> None:
+    runs: dict[str, dict[str, dict[Any, Any]]] = {}
+    for s in SETS:
+        runs[s] = {}
+        for p in POLICIES:
+            path = path_of(out, s, p)
+            if path.exists():
+                runs[s][p] = {r.key: r for r in read_records(path)}
+    table: dict[str, Any] = {}
+    lines = ["| policy | " + " | ".join(SETS) + " |", "|---" * (len(SETS) + 1) + "|"]
+    for p in POLICIES:
+        cells = []
+        for s in SETS:
+            r = list(runs[s][p].values()) if p in runs[s] else []
+            if not r:
+                cells.append("-")
+                continue
+            sr = 100 * sum(x.success for x in r) / len(r)
+            spl = 100 * sum(float(x.spl) for x in r) / len(r)
+            cells.append(f"{sr:.1f} / {spl:.1f} ({len(r)})")
+            table.setdefault(s, {})[p] = {"sr": sr, "spl": spl, "episodes": len(r)}
+        lines.append(f"| {p} | " + " | ".join(cells) + " |")
+    lines += ["", "| pair | set | SR | SPL |", "|---|---|---|---|"]
+    paired: dict[str, Any] = {}
+    for a, b in PAIRS:
+        for s, per in runs.items():
+            if a in per and b in per:
+                row = {m: pair(per[a], per[b], m) for m in ("sr", "spl")}
+                paired[f"{a} - {b} / {s}"] = row
+                fmt = [
+                    f"{row[m]['mean']:+.1f} [{row[m]['low']:+.1f}, {row[m]['high']:+.1f}]"
+                    for m in ("sr", "spl")
+                ]
+                lines.append(f"| {a} - {b} | {s} | {fmt[0]} | {fmt[1]} |")
+    lines += ["", "Episodes with nearest's step count and path length:", ""]
+    same: dict[str, Any] = {}
+    for s, per in runs.items():
+        for p in (NEW, BEFORE):
+            if p in per and "nearest" in per:
+                n = per["nearest"]
+                k = sum(
+                    1
+                    for e, r in per[p].items()
+                    if e in n and (r.steps, r.path_length) == (n[e].steps, n[e].path_length)
+                )
+                same[f"{p} / {s}"] = [k, len(per[p])]
+                lines.append(f"- {p} / {s}: {k} of {len(per[p])}")
+    wall: dict[str, Any] = {}
+    for s, per in runs.items():
+        if NEW in per and BEFORE in per:
+            a, b = per[NEW], per[BEFORE]
+            keys = [k for k in a if k in b]
+            wall[s] = sum(a[k].wall_s for k in keys) / sum(b[k].wall_s for k in keys)
+    lines += ["", "Wall time per episode, new / before (same machine, runs not side by side):"]
+    lines += [f"- {s}: {w:.2f}x" for s, w in wall.items()]
+    (HERE / "table.md").write_text("\n".join(lines) + "\n")
+    (HERE / "results.json").write_text(
+        json.dumps(
+            {"table": table, "paired": paired, "same_as_nearest": same, "wall_ratio": wall},
+            indent=1,
+        )
+        + "\n"
+    )
+    print("\n".join(lines))
+    plot(paired)
+
+
+def plot(paired: dict[str, Any]) -> None:
+    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    wanted = (f"{NEW} - nearest", f"{BEFORE} - nearest", "oracle-map-rooms - nearest")
+    keys = [k for k in paired if k.split(" / ")[0] in wanted]
+    for i, k in enumerate(keys):
+        r = paired[k]["spl"]
+        colour = "tab:blue" if k.startswith(f"{NEW} -") else "tab:grey"
+        ax.errorbar(
+            r["mean"],
+            i,
+            xerr=[[r["mean"] - r["low"]], [r["high"] - r["mean"]]],
+            fmt="o",
+            color=colour,
+        )
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_yticks(range(len(keys)), keys, fontsize=7)
+    ax.set_xlabel("paired SPL difference against nearest (points, 95 % interval)")
+    fig.tight_layout()
+    fig.savefig(HERE / "paired.png", dpi=120)
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else HERE / "runs")
