@@ -3,11 +3,12 @@
     .venv/bin/python docs/results/2026-12-22-partial-map-rooms/analyse.py [OUT]
 
 Reads this record's runs (runs/SET/NAME/episodes.jsonl next to this script, or OUT with the
-same layout) and the reused ones from the records beside it: `hro-rooms` before (the plain
-segmentation, calibrated-call record), `nearest` and `oracle-room` (heldout-navigation),
-`oracle-map-rooms` (stage-oracles), `oracle-beyond` (rooms-policy). Writes results.json,
-table.md and paired.png next to this script: SR / SPL per policy and set, and paired
-differences (95 % percentile bootstrap, nav_agent.eval.paired).
+same layout; `hro-rooms` is today's default, the `5 cm` runs segment on the map's own cells,
+at 60799ca) and the reused ones from the records beside it: `hro-rooms` before (the 5 cm
+segmentation without margin, calibrated-call record), `nearest` and `oracle-room`
+(heldout-navigation), `oracle-map-rooms` (stage-oracles), `oracle-beyond` (rooms-policy).
+Writes results.json, table.md and paired.png next to this script: SR / SPL per policy and
+set, paired differences (95 % percentile bootstrap, nav_agent.eval.paired) and the timing.
 """
 
 from __future__ import annotations
@@ -37,38 +38,41 @@ REUSED = {  # policy -> (record folder, path under it per set)
     "oracle-map-rooms": ("2026-12-22-stage-oracles/runs", "{set}/oracle-map-rooms"),
     "oracle-beyond": ("2026-12-22-rooms-policy/runs", "{set}/oracle-beyond"),
 }
-# this record's tuning runs: policy -> run name under runs/tune
-TUNE = {
+# this record's runs: policy label -> run name under runs/SET (those not run on a set are left out)
+OWN = {
     NEW: "hro-rooms",
-    "hro-rooms, shares 0.71 / 0.58": "hro-rooms_shares_0.71_0.58",
-    "hro-rooms, threshold 0.05": "hro-rooms_t0.05",
-    "oracle-region-rooms": "oracle-region-rooms",
-    "oracle-openings": "oracle-openings",
-    "oracle-map-rooms": "oracle-map-rooms",
-    "oracle-beyond": "oracle-beyond",
+    "hro-rooms 5 cm": "hro-rooms_5cm",
+    "hro-rooms 5 cm, shares 0.71 / 0.58": "hro-rooms_5cm_shares_0.71_0.58",
+    "hro-rooms 5 cm, threshold 0.05": "hro-rooms_5cm_t0.05",
+    "oracle-region-rooms 5 cm": "oracle-region-rooms_5cm",
+    "oracle-openings 5 cm": "oracle-openings_5cm",
 }
-POLICIES = (NEW, BEFORE, "nearest", *list(TUNE)[1:], "oracle-room")
+TUNE_REUSED_HERE = {"oracle-map-rooms": "oracle-map-rooms", "oracle-beyond": "oracle-beyond"}
+POLICIES = (*OWN, BEFORE, "nearest", "oracle-map-rooms", "oracle-beyond", "oracle-room")
 PAIRS = (
     (NEW, "nearest"),
     (NEW, BEFORE),
+    ("hro-rooms 5 cm", "nearest"),
+    ("hro-rooms 5 cm", BEFORE),
+    (NEW, "hro-rooms 5 cm"),
     (BEFORE, "nearest"),
-    ("hro-rooms, shares 0.71 / 0.58", NEW),
-    ("hro-rooms, threshold 0.05", NEW),
-    ("oracle-region-rooms", NEW),
-    ("oracle-openings", "nearest"),
+    ("hro-rooms 5 cm, shares 0.71 / 0.58", "hro-rooms 5 cm"),
+    ("hro-rooms 5 cm, threshold 0.05", "hro-rooms 5 cm"),
+    ("oracle-region-rooms 5 cm", "nearest"),
+    ("oracle-openings 5 cm", "nearest"),
     ("oracle-map-rooms", "nearest"),
     ("oracle-beyond", "nearest"),
 )
 
 
 def path_of(out: Path, set_name: str, policy: str) -> Path:
+    if policy in OWN:
+        return out / set_name / OWN[policy] / "episodes.jsonl"
     if set_name == "tune":
-        if policy in TUNE:
-            return out / "tune" / TUNE[policy] / "episodes.jsonl"
+        if policy in TUNE_REUSED_HERE:
+            return out / "tune" / TUNE_REUSED_HERE[policy] / "episodes.jsonl"
         if policy == "nearest":
             return RESULTS / "2026-12-22-heldout-navigation/tune/runs/nearest/episodes.jsonl"
-    if policy == NEW:
-        return out / set_name / NEW / "episodes.jsonl"
     if policy in REUSED:
         base, sub = REUSED[policy]
         return RESULTS / base / sub.format(set=set_name) / "episodes.jsonl"
@@ -120,7 +124,7 @@ def main(out: Path) -> None:
     lines += ["", "Episodes with nearest's step count and path length:", ""]
     same: dict[str, Any] = {}
     for s, per in runs.items():
-        for p in (NEW, BEFORE):
+        for p in (NEW, "hro-rooms 5 cm", BEFORE):
             if p in per and "nearest" in per:
                 n = per["nearest"]
                 k = sum(
@@ -130,18 +134,17 @@ def main(out: Path) -> None:
                 )
                 same[f"{p} / {s}"] = [k, len(per[p])]
                 lines.append(f"- {p} / {s}: {k} of {len(per[p])}")
-    wall: dict[str, Any] = {}
-    for s, per in runs.items():
-        if NEW in per and BEFORE in per:
-            a, b = per[NEW], per[BEFORE]
-            keys = [k for k in a if k in b]
-            wall[s] = sum(a[k].wall_s for k in keys) / sum(b[k].wall_s for k in keys)
-    lines += ["", "Wall time per episode, new / before (same machine, runs not side by side):"]
-    lines += [f"- {s}: {w:.2f}x" for s, w in wall.items()]
+    wall = timing(out)
+    lines += ["", "Wall time, first 20 dev episodes, one run after the other (run.sh timing):"]
+    lines += [
+        f"- {name}: {w['wall_s']:.1f} s, {w['steps']} steps; {w['per_episode']:.2f}x nearest per "
+        f"episode, {w['per_step']:.2f}x per step"
+        for name, w in wall.items()
+    ]
     (HERE / "table.md").write_text("\n".join(lines) + "\n")
     (HERE / "results.json").write_text(
         json.dumps(
-            {"table": table, "paired": paired, "same_as_nearest": same, "wall_ratio": wall},
+            {"table": table, "paired": paired, "same_as_nearest": same, "timing": wall},
             indent=1,
         )
         + "\n"
@@ -150,9 +153,31 @@ def main(out: Path) -> None:
     plot(paired)
 
 
+def timing(out: Path) -> dict[str, dict[str, float]]:
+    """Wall time and steps of the timing runs, and their ratios to `nearest`'s."""
+    runs = {}
+    for name in ("timing_nearest", "timing_hro-rooms", "timing_hro-rooms_margin0"):
+        path = out / "dev" / name / "episodes.jsonl"
+        if path.exists():
+            recs = read_records(path)
+            runs[name] = (sum(r.wall_s for r in recs), sum(r.steps for r in recs))
+    if "timing_nearest" not in runs:
+        return {}
+    t0, s0 = runs["timing_nearest"]
+    return {
+        k: {"wall_s": t, "steps": s, "per_episode": t / t0, "per_step": (t / s) / (t0 / s0)}
+        for k, (t, s) in runs.items()
+    }
+
+
 def plot(paired: dict[str, Any]) -> None:
     fig, ax = plt.subplots(figsize=(7.5, 3.6))
-    wanted = (f"{NEW} - nearest", f"{BEFORE} - nearest", "oracle-map-rooms - nearest")
+    wanted = (
+        f"{NEW} - nearest",
+        "hro-rooms 5 cm - nearest",
+        f"{BEFORE} - nearest",
+        "oracle-map-rooms - nearest",
+    )
     keys = [k for k in paired if k.split(" / ")[0] in wanted]
     for i, k in enumerate(keys):
         r = paired[k]["spl"]

@@ -22,7 +22,7 @@ run() { # set run-name policy [flags...]
 case $1 in
 sweep) .venv/bin/python $HERE/sweep_margin.py 30 ;;  # chooses rooms.unknown_margin_m
 segmentation) # the room segmentation record's measurement with the partial-map segmentation
-  .venv/bin/python bench/eval_room_segmentation.py --out $HERE/segmentation --episodes 8 ;;
+  .venv/bin/python bench/eval_room_segmentation.py --out $HERE/segmentation --episodes 8 --no-sweep ;;
 calibrate) # P(new room | call) on the tuning houses' frontiers, with these regions
   .venv/bin/python bench/eval_frontier_rooms.py --tuning-episodes 58 --episodes 20 --check-calibration \
     --out $HERE/frontier_calls ;;
