@@ -42,8 +42,6 @@ from nav_agent.grid import BoolGrid, Window
 from nav_agent.mapping.semantic_map import SemanticMap
 from nav_agent.morphology import label8
 
-_CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
-
 
 @dataclass(frozen=True)
 class RoomSegmentation:
@@ -247,7 +245,7 @@ def segment_explored_rooms(
     near = unknown & (_distance_to_zero(~free_p, outside=1) <= margin)
     # Possibly free pieces without an explored free cell (behind walls) cannot change the
     # regions of the free cells: they are apart from them, and the seeds left keep their
-    # order. Dropped, and the rest cropped to its box, which halves the work.
+    # order. They are dropped and the rest is cropped to its box, to save work.
     pieces, _ = label8(free_p | near)
     keep = np.zeros(int(pieces.max()) + 1, dtype=bool)
     keep[pieces[free_p]] = True
