@@ -46,6 +46,8 @@ OWN = {
     "hro-rooms 5 cm, threshold 0.05": "hro-rooms_5cm_t0.05",
     "oracle-region-rooms 5 cm": "oracle-region-rooms_5cm",
     "oracle-openings 5 cm": "oracle-openings_5cm",
+    "oracle-region-rooms": "oracle-region-rooms",
+    "oracle-openings": "oracle-openings",
 }
 TUNE_REUSED_HERE = {"oracle-map-rooms": "oracle-map-rooms", "oracle-beyond": "oracle-beyond"}
 POLICIES = (*OWN, BEFORE, "nearest", "oracle-map-rooms", "oracle-beyond", "oracle-room")
@@ -60,6 +62,11 @@ PAIRS = (
     ("hro-rooms 5 cm, threshold 0.05", "hro-rooms 5 cm"),
     ("oracle-region-rooms 5 cm", "nearest"),
     ("oracle-openings 5 cm", "nearest"),
+    ("oracle-region-rooms", NEW),
+    ("oracle-openings", "oracle-region-rooms"),
+    ("oracle-map-rooms", "oracle-openings"),
+    ("oracle-beyond", "oracle-map-rooms"),
+    ("oracle-openings", "nearest"),
     ("oracle-map-rooms", "nearest"),
     ("oracle-beyond", "nearest"),
 )

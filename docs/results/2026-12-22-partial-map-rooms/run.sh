@@ -28,7 +28,7 @@ calibrate) # P(new room | call) on the tuning houses' frontiers, with these regi
     --out $HERE/frontier_calls ;;
 tune) set=tune; name=$2; pol=$3; shift 3; run tune $name $pol "$@" ;;
 held) run $2 hro-rooms hro-rooms ;;
-stages) # the stage oracles that read the agent's regions, on SET
+stages) # the stage oracles that read the agent's regions, on SET (tune, dev, apache)
   run $2 oracle-region-rooms oracle-region-rooms; run $2 oracle-openings oracle-openings ;;
 timing) # wall time, one after the other on the first 20 dev episodes, nothing else running
   rm -rf $OUT/dev/timing_*
