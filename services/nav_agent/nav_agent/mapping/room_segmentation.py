@@ -216,32 +216,49 @@ def segment_explored_rooms(
 ) -> RoomSegmentation:
     """Regions of a partly explored free-space grid, whose unexplored cells (`~explored`, and
     all beyond the grid) may be free (module docstring). With `config.downsample` > 1 the
-    segmentation runs on cells that many times larger (a coarse cell is free when all of its
-    cells are, blocked when one is explored and not free, else possibly free), and the map's
-    free cells take the region of their coarse cell or, where that is not free, of the nearest
-    region through the free space.
-    With `unknown_margin_m` 0 and `downsample` 1 the same as `segment_rooms(free, ...)`."""
+    segmentation runs on cells that many times larger (`_segment_coarse`). With
+    `unknown_margin_m` 0 and `downsample` 1 the same as `segment_rooms(free, ...)`."""
     if free.shape != explored.shape:
         raise ValueError(f"free {free.shape} and explored {explored.shape} differ in shape")
-    free = free.astype(bool)
-    factor = config.downsample
-    if factor > 1:
-        fine = dataclasses.replace(config, downsample=1)
-        coarse_free = coarse_grid(free, factor, every=True)
-        coarse_blocked = coarse_grid(explored.astype(bool) & ~free, factor, every=False)
-        coarse = segment_explored_rooms(
-            coarse_free, coarse_free | coarse_blocked, fine, cell_size_m * factor
-        ).labels
-        labels = np.repeat(np.repeat(coarse, factor, axis=0), factor, axis=1)
-        labels = grow_regions(free, np.where(free, labels[: free.shape[0], : free.shape[1]], 0))
-        out, count = renumber(labels)
-        return RoomSegmentation(out, count)
-    margin = config.unknown_margin_m / cell_size_m
-    if margin <= 0:
+    free, explored = free.astype(bool), explored.astype(bool)
+    if config.downsample > 1:
+        return _segment_coarse(free, explored, config, cell_size_m)
+    if config.unknown_margin_m <= 0:
         return segment_rooms(free, config, cell_size_m)
+    return _segment_with_margin(free, explored, config, cell_size_m)
+
+
+def _segment_coarse(
+    free: BoolGrid, explored: BoolGrid, config: RoomSegmentationConfig, cell_size_m: float
+) -> RoomSegmentation:
+    """`segment_explored_rooms` on cells `config.downsample` times larger: a coarse cell is
+    free when all of its cells are, blocked when one is explored and not free, else possibly
+    free; the map's free cells take the region of their coarse cell or, where that is not
+    free, of the nearest region through the free space."""
+    factor = config.downsample
+    coarse_free = coarse_grid(free, factor, every=True)
+    coarse_blocked = coarse_grid(explored & ~free, factor, every=False)
+    coarse = segment_explored_rooms(
+        coarse_free,
+        coarse_free | coarse_blocked,
+        dataclasses.replace(config, downsample=1),
+        cell_size_m * factor,
+    ).labels
+    labels = np.repeat(np.repeat(coarse, factor, axis=0), factor, axis=1)
+    labels = grow_regions(free, np.where(free, labels[: free.shape[0], : free.shape[1]], 0))
+    out, count = renumber(labels)
+    return RoomSegmentation(out, count)
+
+
+def _segment_with_margin(
+    free: BoolGrid, explored: BoolGrid, config: RoomSegmentationConfig, cell_size_m: float
+) -> RoomSegmentation:
+    """`segment_explored_rooms` on the grid's own cells with the unexplored ones within
+    `unknown_margin_m` of the free space possibly free (module docstring)."""
+    margin = config.unknown_margin_m / cell_size_m
     pad = int(np.ceil(margin)) + 1
     free_p = np.pad(free, pad, constant_values=False)
-    unknown = np.pad(~explored.astype(bool), pad, constant_values=True)
+    unknown = np.pad(~explored, pad, constant_values=True)
     near = unknown & (_distance_to_zero(~free_p, outside=1) <= margin)
     # Possibly free pieces without an explored free cell (behind walls) cannot change the
     # regions of the free cells: they are apart from them, and the seeds left keep their
@@ -251,10 +268,9 @@ def segment_explored_rooms(
     keep[pieces[free_p]] = True
     keep[0] = False
     maybe = keep[pieces]
-    rows, cols = np.flatnonzero(maybe.any(axis=1)), np.flatnonzero(maybe.any(axis=0))
     labels = np.zeros(maybe.shape, dtype=np.int32)
-    if rows.size:
-        box = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+    box = _box(maybe)
+    if box is not None:
         labels[box] = segment_rooms(maybe[box], config, cell_size_m).labels
     labels = np.where(free, labels[pad:-pad, pad:-pad], 0)
     area = np.bincount(labels.ravel()) * cell_size_m * cell_size_m
