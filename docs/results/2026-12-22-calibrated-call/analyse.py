@@ -21,6 +21,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from nav_agent.eval.compare import metric_by_episode
 from nav_agent.eval.paired import paired_difference
 from nav_agent.eval.results_file import read_records
 
@@ -51,9 +52,10 @@ def path_of(out: Path, set_name: str, policy: str) -> Path:
 
 
 def pair(a: dict[Any, Any], b: dict[Any, Any], metric: str) -> dict[str, Any]:
-    get = (lambda r: 1.0 if r.success else 0.0) if metric == "sr" else (lambda r: float(r.spl))
     d = paired_difference(
-        metric, {k: get(r) for k, r in a.items()}, {k: get(r) for k, r in b.items()}
+        metric,
+        metric_by_episode(list(a.values()), metric),
+        metric_by_episode(list(b.values()), metric),
     )
     return {"mean": 100 * d.mean, "low": 100 * d.lo, "high": 100 * d.hi, "n": d.n}
 
