@@ -80,10 +80,12 @@ def features(room_set: RoomSet, cos: dict[str, np.ndarray], vocab: list[str]) ->
     return Features(E, B, M)
 
 
-def fit(f: Features, lam: float | None) -> dict[str, Any]:
-    """a, centred b and W (V, 7) minimising the penalised NLL; lam None: no W."""
+def fit(f: Features, lam: float | None, weights: np.ndarray | None = None) -> dict[str, Any]:
+    """a, centred b and W (V, 7) minimising the penalised NLL (a weighted mean over the rows
+    when `weights` is given); lam None: no W."""
     n, k = f.M.shape
     v = f.B.shape[1] if lam is not None else 0
+    w = np.full(n, 1.0 / n) if weights is None else np.asarray(weights, float) / np.sum(weights)
 
     def loss(p: np.ndarray) -> tuple[float, np.ndarray]:
         a, b, W = p[0], p[1 : k + 1], p[k + 1 :].reshape(v, k)
@@ -92,9 +94,9 @@ def fit(f: Features, lam: float | None) -> dict[str, Any]:
         true = logsumexp(np.where(f.M, logp, -np.inf), axis=1)
         prob = np.exp(logp)
         q = np.where(f.M, np.exp(logp - true[:, None]), 0.0)
-        g = (prob - q) / n  # d loss / d logits
+        g = (prob - q) * w[:, None]  # d loss / d logits
         grad = np.r_[np.sum(g * f.E), g.sum(0), (f.B.T @ g).ravel() if v else []]
-        value = -np.mean(true)
+        value = -float(np.dot(w, true))
         if v:
             value += lam * float(np.sum(W**2))
             grad[k + 1 :] += 2 * lam * W.ravel()

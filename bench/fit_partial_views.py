@@ -1,0 +1,319 @@
+"""Fit the embedding classifier for partial views of rooms as well as whole rooms, on the real
+tuning rooms, and ship the chosen fit.
+
+    python bench/fit_partial_views.py [--data ../shared/data] [--model all-mpnet-base-v2]
+        [--out docs/results/2026-12-25-partial-view-rooms] [--write]
+
+Why: the agent never sends a whole room. A frontier's window or a region of its map holds
+the part of a room seen so far, often one to three objects. The default's fit
+(bench/fit_label_weights.py) saw whole rooms only, where few objects mostly means a hallway:
+its hallway offset (+3.2) outweighs one object's evidence, so a single refrigerator, sofa or
+oven reads as a hallway. On random one-object views of the real tuning rooms it answered
+hallway 360 times in 600 (24 were hallways), top-1 0.28; whole rooms 0.90.
+
+The model is the default's (score(r | O) = a * sum_o cos(o, r) + b_r + sum_o w(o, r), the
+labels in >= MIN_ROOMS tuning rooms weighted), fitted by the weighted NLL of the true room on
+whole rooms and on VIEWS_PER_ROOM views of each room: random sub-lists of its distinct
+objects, sizes uniform in 1 .. n - 1 (rooms with n >= 2), seed VIEW_SEED. A candidate is
+(lambda, view share s): the whole room weighs 1 - s and its views s together; s = 0 is
+today's fit.
+
+The protocol, fixed before the run. Columns, all on tuning data: real-tuning whole rooms and
+real-tuning views out-of-fold (FOLDS folds by building as bench/fit_label_weights.py), and
+the ProcTHOR agent tuning views (large/agent, dev-train/agent) with the fit on all tuning
+rooms. Rule: every type recalled >= MIN_RECALL on the whole rooms out-of-fold, then the best
+mean top-1 over the four columns. The real-validation buildings (whole rooms and their views)
+are scored once after the choice, for the chosen candidate and today's (lambda 0.003, s = 0),
+with the paired top-1 difference (95 % bootstrap); they choose nothing. `--write` ships the
+chosen fit as services/room_reasoner/room_reasoner/data/label_weights/<model>.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import sys
+from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from eval_real_rooms import ECE_BINS, subject
+from fit_label_weights import (
+    AGENT_TUNING,
+    FOLDS,
+    MIN_RECALL,
+    MIN_ROOMS,
+    SHIP_DIR,
+    Features,
+    building_folds,
+    features,
+    fit,
+    labels_with_weights,
+    predict,
+)
+from real_rooms import real_room_sets
+from room_sets import LabelledRoom, MissingData, RoomSet, load_room_sets
+
+from nav_agent.eval.paired import paired_difference
+from room_reasoner.config import DEFAULT_ROOMS, Settings
+from room_reasoner.inprocess import InProcessReasoner
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_OUT = REPO / "docs" / "results" / "2026-12-25-partial-view-rooms"
+VIEWS_PER_ROOM = 8
+VIEW_SEED = 20261225
+VIEW_SHARES = (0.0, 0.5, 0.75)
+LAMBDAS = (0.003, 0.01, 0.03)  # as bench/fit_label_weights.py
+TODAY = (0.003, 0.0)  # (lambda, view share) of the fit shipped before this script
+REAL_TUNING, REAL_VALIDATION = "real-tuning", "real-validation"
+FULL_OOF, VIEWS_OOF = "real-tuning whole rooms (out-of-fold)", "real-tuning views (out-of-fold)"
+
+
+def room_views(room_set: RoomSet, per_room: int, seed: int) -> tuple[RoomSet, np.ndarray]:
+    """`per_room` random views of each room with n >= 2 distinct objects (sizes uniform in
+    1 .. n - 1, objects without replacement), and the index of each view's room."""
+    rng = np.random.default_rng(seed)
+    views: list[LabelledRoom] = []
+    owner: list[int] = []
+    for i, room in enumerate(room_set.rooms):
+        objs = list(dict.fromkeys(subject(room.objects)))
+        if len(objs) < 2:
+            continue
+        for _ in range(per_room):
+            size = int(rng.integers(1, len(objs)))
+            pick = rng.choice(len(objs), size=size, replace=False)
+            views.append(replace(room, objects=tuple(objs[j] for j in sorted(pick))))
+            owner.append(i)
+    return RoomSet(f"{room_set.name} views", room_set.split, tuple(views)), np.array(owner, int)
+
+
+def stack(a: Features, b: Features) -> Features:
+    return Features(np.r_[a.E, b.E], np.r_[a.B, b.B], np.r_[a.M, b.M])
+
+
+def take(f: Features, rows: np.ndarray) -> Features:
+    return Features(f.E[rows], f.B[rows], f.M[rows])
+
+
+def fit_with_views(
+    full: Features, views: Features, owner: np.ndarray, lam: float, share: float
+) -> dict[str, Any]:
+    """The fit on whole rooms (weight 1 - share each) and their views (share / views of the
+    room each); share 0: the whole rooms alone."""
+    if share == 0.0 or len(owner) == 0:
+        return fit(full, lam)
+    per_room = np.bincount(owner, minlength=len(full.M))
+    w = np.r_[np.full(len(full.M), 1.0 - share), share / per_room[owner]]
+    return fit(stack(full, views), lam, w)
+
+
+def metrics(P: np.ndarray, M: np.ndarray) -> dict[str, Any]:
+    """Top-1, P(true), NLL, ECE (ECE_BINS bins), recall per room and the per-row hits."""
+    hits = M[np.arange(len(M)), P.argmax(1)]
+    p_true = (P * M).sum(1)
+    conf = P.max(1)
+    bins = np.minimum((conf * ECE_BINS).astype(int), ECE_BINS - 1)
+    ece = sum(
+        (bins == k).mean() * abs(hits[bins == k].mean() - conf[bins == k].mean())
+        for k in range(ECE_BINS)
+        if (bins == k).any()
+    )
+    recall = {r: float(hits[M[:, j]].mean()) for j, r in enumerate(DEFAULT_ROOMS) if M[:, j].any()}
+    return {
+        "n": len(M),
+        "top1": float(hits.mean()),
+        "p_true": float(p_true.mean()),
+        "nll": float(-np.log(np.maximum(p_true, 1e-12)).mean()),
+        "ece": float(ece),
+        "recall": recall,
+        "hits": hits.astype(int).tolist(),
+    }
+
+
+def out_of_fold(
+    full: Features, views: Features, owner: np.ndarray, folds: np.ndarray, lam: float, share: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Out-of-fold predictions of the whole rooms and of their views."""
+    P_full, P_views = np.zeros(full.M.shape), np.zeros(views.M.shape)
+    for k in range(FOLDS):
+        te, vte = folds == k, folds[owner] == k
+        keep = np.flatnonzero(~te)
+        remap = np.full(len(te), -1)
+        remap[keep] = np.arange(keep.size)
+        params = fit_with_views(
+            take(full, keep), take(views, np.flatnonzero(~vte)), remap[owner[~vte]], lam, share
+        )
+        P_full[te] = predict(params, take(full, np.flatnonzero(te)))
+        P_views[vte] = predict(params, take(views, np.flatnonzero(vte)))
+    return P_full, P_views
+
+
+def candidates(sets: dict[str, RoomSet], cos: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Every (lambda, share) scored on the tuning columns, with its fit on all tuning rooms."""
+    tuning = sets[REAL_TUNING]
+    vocab = labels_with_weights(tuning)
+    view_set, owner = room_views(tuning, VIEWS_PER_ROOM, VIEW_SEED)
+    full, views = features(tuning, cos, vocab), features(view_set, cos, vocab)
+    folds = building_folds(tuning)
+    out: dict[str, Any] = {"vocab": vocab, "views": len(owner), "candidates": {}}
+    for lam in LAMBDAS:
+        for share in VIEW_SHARES:
+            P_full, P_views = out_of_fold(full, views, owner, folds, lam, share)
+            cols = {FULL_OOF: metrics(P_full, full.M), VIEWS_OOF: metrics(P_views, views.M)}
+            params = fit_with_views(full, views, owner, lam, share)
+            for col in AGENT_TUNING:
+                f = features(sets[col], cos, vocab)
+                cols[col] = metrics(predict(params, f), f.M)
+            name = f"lambda {lam}, views {share}"
+            out["candidates"][name] = {"lambda": lam, "share": share, "columns": cols}
+            out["candidates"][name]["params"] = params
+            print(name, {c: round(m["top1"], 3) for c, m in cols.items()}, flush=True)
+    return out
+
+
+def choose(results: dict[str, Any]) -> str:
+    """The protocol's rule (module docstring); sets `eligible` and `mean_top1`."""
+    best, best_mean = "", -1.0
+    for name, c in results["candidates"].items():
+        cols = c["columns"]
+        c["eligible"] = min(cols[FULL_OOF]["recall"].values()) >= MIN_RECALL
+        c["mean_top1"] = float(np.mean([m["top1"] for m in cols.values()]))
+        if c["eligible"] and c["mean_top1"] > best_mean:
+            best, best_mean = name, c["mean_top1"]
+    if not best:
+        raise RuntimeError("no candidate recalls every room type on the whole tuning rooms")
+    return best
+
+
+def validation(
+    results: dict[str, Any], sets: dict[str, RoomSet], cos: dict[str, np.ndarray], chosen: str
+) -> dict[str, Any]:
+    """The chosen fit and today's on the real-validation whole rooms and their views, with
+    the paired top-1 difference (chosen - today)."""
+    vocab = results["vocab"]
+    view_set, _ = room_views(sets[REAL_VALIDATION], VIEWS_PER_ROOM, VIEW_SEED + 1)
+    cols = {
+        "real-validation whole rooms": features(sets[REAL_VALIDATION], cos, vocab),
+        "real-validation views": features(view_set, cos, vocab),
+    }
+    today = f"lambda {TODAY[0]}, views {TODAY[1]}"
+    out: dict[str, Any] = {}
+    for name in dict.fromkeys((chosen, today)):
+        params = results["candidates"][name]["params"]
+        out[name] = {col: metrics(predict(params, f), f.M) for col, f in cols.items()}
+    out["paired"] = {}
+    for col in cols:
+        new, old = out[chosen][col]["hits"], out[today][col]["hits"]
+        d = paired_difference("top1", dict(enumerate(new)), dict(enumerate(old)))
+        out["paired"][col] = {"mean": d.mean, "low": d.lo, "high": d.hi}
+    return out
+
+
+def markdown(results: dict[str, Any], chosen: str) -> str:
+    cols = [FULL_OOF, VIEWS_OOF, *AGENT_TUNING]
+    lines = [
+        f"Partial-view fits for {results['model']}: {len(results['vocab'])} weighted labels, "
+        f"{results['views']} views of the real tuning rooms. Chosen: **{chosen}**.",
+        "",
+        "| candidate | " + " | ".join(f"{c} top-1" for c in cols) + " | whole-room recall "
+        "| eligible | mean |",
+        "|---|" + "---|" * (len(cols) + 3),
+    ]
+    for name, c in results["candidates"].items():
+        m = c["columns"]
+        rec = ", ".join(f"{k} {v:.2f}" for k, v in m[FULL_OOF]["recall"].items())
+        tops = " | ".join(f"{m[col]['top1']:.3f}" for col in cols)
+        ok = "yes" if c["eligible"] else "no"
+        lines.append(f"| {name} | {tops} | {rec} | {ok} | {c['mean_top1']:.3f} |")
+    lines += ["", "Real-validation buildings (scored after the choice):", ""]
+    lines += ["| fit | set | n | top-1 | P(true) | NLL | ECE | recall per room |"]
+    lines += ["|---|---|---|---|---|---|---|---|"]
+    val = results["validation"]
+    for name, per_col in val.items():
+        if name == "paired":
+            continue
+        for col, m in per_col.items():
+            rec = ", ".join(f"{k} {v:.2f}" for k, v in m["recall"].items())
+            lines.append(
+                f"| {name} | {col} | {m['n']} | {m['top1']:.3f} | {m['p_true']:.3f} "
+                f"| {m['nll']:.3f} | {m['ece']:.3f} | {rec} |"
+            )
+    lines.append("")
+    for col, p in val["paired"].items():
+        lines.append(
+            f"Paired top-1, chosen - today, {col}: "
+            f"{p['mean']:+.3f} [{p['low']:+.3f}, {p['high']:+.3f}]"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def ship(results: dict[str, Any], chosen: str, path: Path) -> None:
+    c = results["candidates"][chosen]
+    p = c["params"]
+    data = {
+        "model": results["model"],
+        "rooms": list(DEFAULT_ROOMS),
+        "scale": round(float(p["scale"]), 6),
+        "offsets": [round(float(x), 6) for x in p["offsets"]],
+        "label_weights": {
+            o: [round(float(x), 6) for x in row]
+            for o, row in zip(results["vocab"], p["W"], strict=True)
+        },
+        "fit": {
+            "script": "bench/fit_partial_views.py",
+            "data": "Gibson 3D Scene Graph medium, the 60 tuning buildings (seed 20261222), "
+            f"whole rooms and {VIEWS_PER_ROOM} views each (seed {VIEW_SEED})",
+            "lambda": c["lambda"],
+            "view_share": c["share"],
+            "min_rooms": MIN_ROOMS,
+            "date": datetime.date.today().isoformat(),
+        },
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=1) + "\n")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--data", type=Path, default=None, help="shared data folder (HRO_SHARED_DATA)")
+    ap.add_argument("--model", default="all-mpnet-base-v2", help="packaged embedding model")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    ap.add_argument("--write", action="store_true", help="ship the chosen fit in the package")
+    args = ap.parse_args(argv)
+    try:
+        names = (REAL_TUNING, REAL_VALIDATION)
+        sets = {s.name: s for s in real_room_sets(args.data) if s.name in names}
+        sets |= {s.name: s for s in load_room_sets(args.data) if s.name in AGENT_TUNING}
+    except MissingData as exc:
+        print(f"error: {exc}; pass --data or set HRO_SHARED_DATA", file=sys.stderr)
+        return 1
+    settings = Settings(backend="embedding", model=args.model, rate_limit_rps=0)
+    with InProcessReasoner(settings) as reasoner:
+        clf: Any = reasoner.service.require_reasoner().classifier
+        labels = sorted({o for s in sets.values() for r in s.rooms for o in subject(r.objects)})
+        rows = clf.object_cosines(labels, list(DEFAULT_ROOMS))
+    cos = dict(zip(labels, rows, strict=True))
+    results = candidates(sets, cos)
+    results["model"] = args.model
+    chosen = choose(results)
+    results["validation"] = validation(results, sets, cos, chosen)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "fits.md").write_text(markdown(results, chosen))
+    for c in results["candidates"].values():
+        c["params"] = {k: np.asarray(v).tolist() for k, v in c["params"].items()}
+    (args.out / "fits.json").write_text(json.dumps(results | {"chosen": chosen}, indent=1))
+    print(markdown(results, chosen))
+    if args.write:
+        ship(results, chosen, SHIP_DIR / f"{args.model}.json")
+        print(f"wrote {SHIP_DIR / f'{args.model}.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
