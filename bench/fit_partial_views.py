@@ -8,8 +8,8 @@ Why: the agent never sends a whole room. A frontier's window or a region of its 
 the part of a room seen so far, often one to three objects. The default's fit
 (bench/fit_label_weights.py) saw whole rooms only, where few objects mostly means a hallway:
 its hallway offset (+3.2) outweighs one object's evidence, so a single refrigerator, sofa or
-oven reads as a hallway. On random one-object views of the real tuning rooms it answered
-hallway 360 times in 600 (24 were hallways), top-1 0.28; whole rooms 0.90.
+oven reads as a hallway. Out of fold on one-object views of the real tuning rooms it answers
+hallway for 55 % of them (7 % are hallways), top-1 0.43; 0.78 on views of 4 or more objects.
 
 The model is the default's (score(r | O) = a * sum_o cos(o, r) + b_r + sum_o w(o, r), the
 labels in >= MIN_ROOMS tuning rooms weighted), fitted by the weighted NLL of the true room on
@@ -23,9 +23,20 @@ real-tuning views out-of-fold (FOLDS folds by building as bench/fit_label_weight
 the ProcTHOR agent tuning views (large/agent, dev-train/agent) with the fit on all tuning
 rooms. Rule: every type recalled >= MIN_RECALL on the whole rooms out-of-fold, then the best
 mean top-1 over the four columns. The real-validation buildings (whole rooms and their views)
-are scored once after the choice, for the chosen candidate and today's (lambda 0.003, s = 0),
-with the paired top-1 difference (95 % bootstrap); they choose nothing. `--write` ships the
-chosen fit as services/room_reasoner/room_reasoner/data/label_weights/<model>.json.
+are scored once after the choice, for the chosen candidate, today's (lambda 0.003, s = 0)
+and the best candidate on the tuning views (to show the trade-off), with the paired top-1
+difference against today's (95 % bootstrap); they choose nothing.
+
+Partial views, an addendum written after the first run (which kept today's fit for whole
+rooms: the view fits lose whole-room hallways): the service serves a second fit to requests
+whose `view` is "partial" (domain.calibration.PARTIAL_VIEW). Its rule: among the candidates
+with views (share > 0, share 1 = views alone), the lowest mean NLL of the true room over the
+three views columns (real-tuning views out-of-fold, large/agent, dev-train/agent); NLL, not
+top-1, since on a partial view the rare types (a hallway is 7 % of one-object views) should
+keep probability rather than win the argmax. When the addendum was written the real-validation
+numbers of (0.003, 0.75) had been seen; none of the others. `--write` ships the chosen fits as
+services/room_reasoner/room_reasoner/data/label_weights/<model>.json (whole rooms) and
+<model>.partial-view.json (partial views).
 """
 
 from __future__ import annotations
@@ -62,13 +73,14 @@ from room_sets import LabelledRoom, MissingData, RoomSet, load_room_sets
 
 from nav_agent.eval.paired import paired_difference
 from room_reasoner.config import DEFAULT_ROOMS, Settings
+from room_reasoner.domain.calibration import PARTIAL_VIEW_SUFFIX
 from room_reasoner.inprocess import InProcessReasoner
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = REPO / "docs" / "results" / "2026-12-25-partial-view-rooms"
 VIEWS_PER_ROOM = 8
 VIEW_SEED = 20261225
-VIEW_SHARES = (0.0, 0.5, 0.75)
+VIEW_SHARES = (0.0, 0.5, 0.75, 1.0)
 LAMBDAS = (0.003, 0.01, 0.03)  # as bench/fit_label_weights.py
 TODAY = (0.003, 0.0)  # (lambda, view share) of the fit shipped before this script
 REAL_TUNING, REAL_VALIDATION = "real-tuning", "real-validation"
@@ -90,7 +102,9 @@ def room_views(room_set: RoomSet, per_room: int, seed: int) -> tuple[RoomSet, np
             pick = rng.choice(len(objs), size=size, replace=False)
             views.append(replace(room, objects=tuple(objs[j] for j in sorted(pick))))
             owner.append(i)
-    return RoomSet(f"{room_set.name} views", room_set.split, tuple(views)), np.array(owner, int)
+    about = f"{per_room} random views of each room of {room_set.name} (seed {seed})"
+    views_set = RoomSet(f"{room_set.name} views", room_set.split, tuple(views), about)
+    return views_set, np.array(owner, dtype=int)
 
 
 def stack(a: Features, b: Features) -> Features:
@@ -136,6 +150,24 @@ def metrics(P: np.ndarray, M: np.ndarray) -> dict[str, Any]:
     }
 
 
+def by_size(P: np.ndarray, M: np.ndarray, views: RoomSet) -> dict[str, dict[str, float]]:
+    """Per view size (1, 2, 3, 4 or more objects): views, top-1, the share answered hallway
+    and the share that are hallways."""
+    sizes = np.array([len(v.objects) for v in views.rooms])
+    hall = list(DEFAULT_ROOMS).index("hallway")
+    out = {}
+    for label, sel in (("1", sizes == 1), ("2", sizes == 2), ("3", sizes == 3), ("4+", sizes >= 4)):
+        if sel.any():
+            pred = P[sel].argmax(1)
+            out[label] = {
+                "n": int(sel.sum()),
+                "top1": float(M[sel][np.arange(sel.sum()), pred].mean()),
+                "answered_hallway": float((pred == hall).mean()),
+                "hallway": float(M[sel][:, hall].mean()),
+            }
+    return out
+
+
 def out_of_fold(
     full: Features, views: Features, owner: np.ndarray, folds: np.ndarray, lam: float, share: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -172,9 +204,20 @@ def candidates(sets: dict[str, RoomSet], cos: dict[str, np.ndarray]) -> dict[str
                 cols[col] = metrics(predict(params, f), f.M)
             name = f"lambda {lam}, views {share}"
             out["candidates"][name] = {"lambda": lam, "share": share, "columns": cols}
+            out["candidates"][name]["by_size"] = by_size(P_views, views.M, view_set)
             out["candidates"][name]["params"] = params
             print(name, {c: round(m["top1"], 3) for c, m in cols.items()}, flush=True)
     return out
+
+
+def choose_partial(results: dict[str, Any]) -> str:
+    """The partial-view rule (module docstring): among the candidates with views (share > 0),
+    the lowest mean NLL of the true room over the views columns."""
+    cols = (VIEWS_OOF, *AGENT_TUNING)
+    cands = {n: c for n, c in results["candidates"].items() if c["share"] > 0}
+    for c in cands.values():
+        c["views_nll"] = float(np.mean([c["columns"][col]["nll"] for col in cols]))
+    return min(cands, key=lambda n: cands[n]["views_nll"])
 
 
 def choose(results: dict[str, Any]) -> str:
@@ -192,10 +235,15 @@ def choose(results: dict[str, Any]) -> str:
 
 
 def validation(
-    results: dict[str, Any], sets: dict[str, RoomSet], cos: dict[str, np.ndarray], chosen: str
+    results: dict[str, Any],
+    sets: dict[str, RoomSet],
+    cos: dict[str, np.ndarray],
+    chosen: str,
+    partial: str,
 ) -> dict[str, Any]:
-    """The chosen fit and today's on the real-validation whole rooms and their views, with
-    the paired top-1 difference (chosen - today)."""
+    """The chosen whole-room fit, today's and the chosen partial-view fit on the
+    real-validation whole rooms and their views, with the paired top-1 differences against
+    today's (whole rooms: chosen; views: partial)."""
     vocab = results["vocab"]
     view_set, _ = room_views(sets[REAL_VALIDATION], VIEWS_PER_ROOM, VIEW_SEED + 1)
     cols = {
@@ -204,22 +252,24 @@ def validation(
     }
     today = f"lambda {TODAY[0]}, views {TODAY[1]}"
     out: dict[str, Any] = {}
-    for name in dict.fromkeys((chosen, today)):
+    for name in dict.fromkeys((chosen, today, partial)):
         params = results["candidates"][name]["params"]
         out[name] = {col: metrics(predict(params, f), f.M) for col, f in cols.items()}
     out["paired"] = {}
     for col in cols:
-        new, old = out[chosen][col]["hits"], out[today][col]["hits"]
+        fit_name = chosen if col.endswith("whole rooms") else partial
+        new, old = out[fit_name][col]["hits"], out[today][col]["hits"]
         d = paired_difference("top1", dict(enumerate(new)), dict(enumerate(old)))
-        out["paired"][col] = {"mean": d.mean, "low": d.lo, "high": d.hi}
+        out["paired"][col] = {"fit": fit_name, "mean": d.mean, "low": d.lo, "high": d.hi}
     return out
 
 
-def markdown(results: dict[str, Any], chosen: str) -> str:
+def markdown(results: dict[str, Any], chosen: str, partial: str) -> str:
     cols = [FULL_OOF, VIEWS_OOF, *AGENT_TUNING]
     lines = [
         f"Partial-view fits for {results['model']}: {len(results['vocab'])} weighted labels, "
-        f"{results['views']} views of the real tuning rooms. Chosen: **{chosen}**.",
+        f"{results['views']} views of the real tuning rooms. Chosen for whole rooms: "
+        f"**{chosen}**; for partial views: **{partial}**.",
         "",
         "| candidate | " + " | ".join(f"{c} top-1" for c in cols) + " | whole-room recall "
         "| eligible | mean |",
@@ -231,6 +281,21 @@ def markdown(results: dict[str, Any], chosen: str) -> str:
         tops = " | ".join(f"{m[col]['top1']:.3f}" for col in cols)
         ok = "yes" if c["eligible"] else "no"
         lines.append(f"| {name} | {tops} | {rec} | {ok} | {c['mean_top1']:.3f} |")
+    lines += ["", "NLL of the true room on the views columns (the partial-view rule):", ""]
+    lines += ["| candidate | " + " | ".join(cols[1:]) + " | mean |", "|---|---|---|---|---|"]
+    for name, c in results["candidates"].items():
+        if "views_nll" in c:
+            nll = " | ".join(f"{c['columns'][col]['nll']:.3f}" for col in cols[1:])
+            lines.append(f"| {name} | {nll} | {c['views_nll']:.3f} |")
+    lines += ["", "Real-tuning views out-of-fold by view size (views, top-1, share answered "]
+    lines += ["hallway, share that are hallways):", ""]
+    lines += ["| candidate | 1 object | 2 | 3 | 4 or more |", "|---|---|---|---|---|"]
+    for name, c in results["candidates"].items():
+        cells = [
+            f"{m['n']}: {m['top1']:.2f}, {m['answered_hallway']:.2f}, {m['hallway']:.2f}"
+            for m in c["by_size"].values()
+        ]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
     lines += ["", "Real-validation buildings (scored after the choice):", ""]
     lines += ["| fit | set | n | top-1 | P(true) | NLL | ECE | recall per room |"]
     lines += ["|---|---|---|---|---|---|---|---|"]
@@ -247,10 +312,18 @@ def markdown(results: dict[str, Any], chosen: str) -> str:
     lines.append("")
     for col, p in val["paired"].items():
         lines.append(
-            f"Paired top-1, chosen - today, {col}: "
+            f"Paired top-1, {p['fit']} - today's, {col}: "
             f"{p['mean']:+.3f} [{p['low']:+.3f}, {p['high']:+.3f}]"
         )
     return "\n".join(lines) + "\n"
+
+
+def whole_fit_path(model: str) -> Path:
+    return SHIP_DIR / f"{model}.json"
+
+
+def partial_fit_path(model: str) -> Path:
+    return SHIP_DIR / f"{model}{PARTIAL_VIEW_SUFFIX}.json"
 
 
 def ship(results: dict[str, Any], chosen: str, path: Path) -> None:
@@ -301,17 +374,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     cos = dict(zip(labels, rows, strict=True))
     results = candidates(sets, cos)
     results["model"] = args.model
-    chosen = choose(results)
-    results["validation"] = validation(results, sets, cos, chosen)
+    chosen, partial = choose(results), choose_partial(results)
+    results["validation"] = validation(results, sets, cos, chosen, partial)
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "fits.md").write_text(markdown(results, chosen))
+    (args.out / "fits.md").write_text(markdown(results, chosen, partial))
     for c in results["candidates"].values():
         c["params"] = {k: np.asarray(v).tolist() for k, v in c["params"].items()}
-    (args.out / "fits.json").write_text(json.dumps(results | {"chosen": chosen}, indent=1))
-    print(markdown(results, chosen))
+        for m in c["columns"].values():
+            m.pop("hits")  # per-row hits: the paired differences are computed already
+    for name, per_col in results["validation"].items():
+        for m in per_col.values() if name != "paired" else ():
+            m.pop("hits")
+    picked = {"chosen": chosen, "chosen_partial": partial}
+    (args.out / "fits.json").write_text(json.dumps(results | picked, indent=1))
+    print(markdown(results, chosen, partial))
     if args.write:
-        ship(results, chosen, SHIP_DIR / f"{args.model}.json")
-        print(f"wrote {SHIP_DIR / f'{args.model}.json'}")
+        ships = [(partial, partial_fit_path(args.model))]
+        if chosen != f"lambda {TODAY[0]}, views {TODAY[1]}":  # else the shipped file stays
+            ships.append((chosen, whole_fit_path(args.model)))
+        for name, path in ships:
+            ship(results, name, path)
+            print(f"wrote {path}")
     return 0
 
 

@@ -1,0 +1,98 @@
+"""bench/fit_partial_views.py: the views of a room, the weighting of whole rooms against their
+views, the out-of-fold split and the rule."""
+
+from __future__ import annotations
+
+import fit_partial_views as fpv
+import numpy as np
+import pytest
+from fit_label_weights import Features, fit
+from room_sets import LabelledRoom, RoomSet
+
+ROOMS = (
+    LabelledRoom(frozenset({"kitchen"}), ("oven", "sink", "oven", "fridge", "cup"), "b1"),
+    LabelledRoom(frozenset({"hallway"}), ("shoe",), "b2"),  # one object: no views
+    LabelledRoom(frozenset({"bathroom"}), ("toilet", "sink"), "b2"),
+)
+
+
+def test_views_are_sub_lists_of_the_distinct_objects() -> None:
+    views, owner = fpv.room_views(RoomSet("t", "tuning", ROOMS, ""), 20, seed=1)
+    assert owner.tolist() == [0] * 20 + [2] * 20
+    for view, i in zip(views.rooms, owner, strict=True):
+        distinct = set(ROOMS[i].objects)
+        assert 1 <= len(view.objects) < len(distinct) and set(view.objects) <= distinct
+        assert len(set(view.objects)) == len(view.objects) and view.truth == ROOMS[i].truth
+    sizes = {len(v.objects) for v, i in zip(views.rooms, owner, strict=True) if i == 0}
+    assert sizes == {1, 2, 3}  # 4 distinct objects: sizes 1 .. 3
+    again, _ = fpv.room_views(RoomSet("t", "tuning", ROOMS, ""), 20, seed=1)
+    assert again.rooms == views.rooms
+
+
+def _features(n: int, kind: int, evidence: float) -> Features:
+    """n rows of true room `kind` whose summed cosines favour room 0 by `evidence`."""
+    E = np.zeros((n, 7))
+    E[:, 0] = evidence
+    M = np.zeros((n, 7), dtype=bool)
+    M[:, kind] = True
+    return Features(E, np.zeros((n, 1)), M)
+
+
+def test_views_share_moves_the_fit_towards_the_views() -> None:
+    # whole rooms are hallways (room 6), their views kitchens (room 3): the share decides
+    full, views = _features(10, 6, 0.0), _features(40, 3, 0.0)
+    owner = np.repeat(np.arange(10), 4)
+    alone = fpv.fit_with_views(full, views, owner, 0.003, 0.0)
+    assert np.allclose(alone["offsets"], fit(full, 0.003)["offsets"])
+    mostly_views = fpv.fit_with_views(full, views, owner, 0.003, 0.75)
+    assert mostly_views["offsets"].argmax() == 3
+    assert fpv.fit_with_views(full, views, owner, 0.003, 0.25)["offsets"].argmax() == 6
+
+
+def test_out_of_fold_predicts_each_row_from_the_other_folds() -> None:
+    full = _features(10, 6, 0.0)
+    views = _features(40, 3, 0.0)
+    owner = np.repeat(np.arange(10), 4)
+    folds = np.arange(10) % fpv.FOLDS
+    P_full, P_views = fpv.out_of_fold(full, views, owner, folds, 0.003, 0.5)
+    assert P_full.shape == (10, 7) and P_views.shape == (40, 7)
+    assert np.allclose(P_full.sum(1), 1.0) and np.allclose(P_views.sum(1), 1.0)
+
+
+def _cand(tops: list[float], recall: float) -> dict:
+    cols = [fpv.FULL_OOF, fpv.VIEWS_OOF, *fpv.AGENT_TUNING]
+    out = {c: {"top1": t, "recall": {"hallway": 0.9}} for c, t in zip(cols, tops, strict=True)}
+    out[fpv.FULL_OOF]["recall"] = {"hallway": recall, "office": 0.8}
+    return {"columns": out}
+
+
+def test_rule_takes_the_best_mean_among_candidates_recalling_every_whole_room_type() -> None:
+    results = {
+        "candidates": {
+            "today": _cand([0.9, 0.5, 0.8, 0.8], 0.6),
+            "views": _cand([0.9, 0.7, 0.8, 0.8], 0.39),  # better mean, hallway below 0.40
+            "some views": _cand([0.88, 0.6, 0.8, 0.8], 0.45),
+        }
+    }
+    assert fpv.choose(results) == "some views"
+    assert results["candidates"]["views"]["eligible"] is False
+    assert results["candidates"]["today"]["mean_top1"] == pytest.approx(0.75)
+    with pytest.raises(RuntimeError, match="no candidate"):
+        fpv.choose({"candidates": {"views": _cand([0.9, 0.7, 0.8, 0.8], 0.1)}})
+
+
+def _views_cand(share: float, nll: list[float]) -> dict:
+    cols = [fpv.VIEWS_OOF, *fpv.AGENT_TUNING]
+    return {"share": share, "columns": {c: {"nll": x} for c, x in zip(cols, nll, strict=True)}}
+
+
+def test_partial_rule_takes_the_lowest_views_nll_among_fits_with_views() -> None:
+    results = {
+        "candidates": {
+            "today": _views_cand(0.0, [0.1, 0.1, 0.1]),  # best NLL, but no views: not a candidate
+            "half": _views_cand(0.5, [1.0, 0.4, 0.3]),
+            "views": _views_cand(1.0, [0.8, 0.5, 0.3]),
+        }
+    }
+    assert fpv.choose_partial(results) == "views"
+    assert results["candidates"]["half"]["views_nll"] == pytest.approx(1.7 / 3)
