@@ -18,6 +18,14 @@ only, and shipped as data/label_weights/<model>.json (`LABEL_WEIGHTED`). They ex
 labels seen in at least a few real tuning rooms (COCO-style names: chair, couch, book, ...);
 any other label has none and is scored by the embedding alone. Setting `label_weights` off
 serves the zero-shot numbers (`EMBEDDING`).
+
+Partial views (a request's `view` "partial": the objects seen so far of a room, as an agent's
+frontier window or map region holds them) have their own label-weighted fit, shipped as
+data/label_weights/<model>.partial-view.json (`PARTIAL_VIEW`) by bench/fit_partial_views.py:
+fitted on whole real tuning rooms and random views of them. The whole-room fit reads few
+objects as a hallway (hallways hold few objects); on a partial view few objects means little
+seen, not a small room. A model without a partial-view fit (or `label_weights` off) serves
+its whole-room numbers for partial views too.
 """
 
 from __future__ import annotations
@@ -50,6 +58,7 @@ class RoomCalibration:
 
 
 LABEL_WEIGHTS_DIR = "label_weights"  # package data: room_reasoner/data/label_weights/
+PARTIAL_VIEW_SUFFIX = ".partial-view"  # <model>.partial-view.json: the fit for partial views
 
 
 def load_label_weighted(model: str) -> RoomCalibration | None:
@@ -118,6 +127,10 @@ EMBEDDING: dict[str, RoomCalibration] = {
 LABEL_WEIGHTED: dict[str, RoomCalibration] = {
     m: c for m in EMBEDDING if (c := load_label_weighted(m)) is not None
 }
+# Embedding backend, partial views (request `view` "partial"), per packaged model with a fit.
+PARTIAL_VIEW: dict[str, RoomCalibration] = {
+    m: c for m in EMBEDDING if (c := load_label_weighted(m + PARTIAL_VIEW_SUFFIX)) is not None
+}
 
 
 def room_calibration(model: str, label_weights: bool, default_model: str) -> RoomCalibration:
@@ -129,3 +142,13 @@ def room_calibration(model: str, label_weights: bool, default_model: str) -> Roo
     if label_weights and model in LABEL_WEIGHTED:
         return LABEL_WEIGHTED[model]
     return EMBEDDING[model]
+
+
+def partial_view_calibration(
+    model: str, label_weights: bool, default_model: str
+) -> RoomCalibration | None:
+    """The partial-view fit served for `model` (same fallback as `room_calibration`), or None
+    when there is none (the whole-room numbers then serve partial views)."""
+    if model not in EMBEDDING and model not in LABEL_WEIGHTED:
+        model = default_model
+    return PARTIAL_VIEW.get(model) if label_weights else None

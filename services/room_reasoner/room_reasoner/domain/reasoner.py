@@ -4,7 +4,9 @@ room adjacency over its `domain.adjacency.RoomAdjacency`.
 
 Every P(label | subject) of the service comes from `Reasoner.posteriors`: subjects without
 objects get the no-evidence posterior, the others eq. 4 of the classifier's scores, cached
-per (classifier, query, labels, subject).
+per (classifier, view, query, labels, subject). Room queries on partial views (a request's
+`view` "partial") are scored by the `partial_view` classifier when the reasoner has one
+(the embedding backend's partial-view fit), else by the same classifier as whole rooms.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from room_reasoner.domain.schemas import (
     RoomAdjacencyResponse,
     RoomDistributionRequest,
     RoomDistributionResponse,
+    View,
 )
 from room_reasoner.errors import NotReady
 
@@ -84,8 +87,10 @@ class Reasoner:
         lm_target_rooms: Memo[tuple[str, ...]],
         count_lookup: LookupCounter = ignore_lookup,
         adjacency: RoomAdjacency | None = None,
+        partial_view: RoomClassifier | None = None,
     ) -> None:
         self.classifier = classifier
+        self.partial_view = partial_view
         self.adjacency = adjacency
         self.kb = kb
         self._posteriors = posteriors
@@ -103,28 +108,41 @@ class Reasoner:
         served = self.classifier.served_by
         return (served.backend, served.model, served.scoring, *parts)
 
+    def served_view(self, query: Query, view: View) -> View:
+        """The fit that scores `view` lists of `query`: partial only for the room query of a
+        reasoner with a partial-view classifier."""
+        return "partial" if view == "partial" and query == "room" and self.partial_view else "whole"
+
     def posteriors(
-        self, query: Query, subjects: Sequence[Subject], labels: tuple[str, ...]
+        self,
+        query: Query,
+        subjects: Sequence[Subject],
+        labels: tuple[str, ...],
+        view: View = "whole",
     ) -> list[list[float]]:
         """P(label | subject) over `labels` for each subject: eq. 4 of the classifier's
-        scores, the no-evidence posterior for a subject without objects."""
+        scores (the partial-view classifier's for `served_view` partial), the no-evidence
+        posterior for a subject without objects."""
+        view = self.served_view(query, view)
+        classifier = self.partial_view if view == "partial" else self.classifier
+        assert classifier is not None
         out: list[tuple[float, ...] | None] = [None] * len(subjects)
         missing: dict[Subject, list[int]] = {}
         for i, subject in enumerate(subjects):
             if not subject:
                 out[i] = tuple(equations.no_evidence_posterior(len(labels)))
                 continue
-            cached = self._posteriors.get(self._key(query, labels, subject))
+            cached = self._posteriors.get(self._key(view, query, labels, subject))
             self._count("distribution", cached is not None)
             if cached is not None:
                 out[i] = cached
             else:
                 missing.setdefault(subject, []).append(i)
         if missing:
-            scores = self.classifier.label_scores(query, list(missing), labels)
+            scores = classifier.label_scores(query, list(missing), labels)
             for subject, row in zip(missing, scores, strict=True):
                 posterior = tuple(equations.label_posterior(row))
-                self._posteriors.put(self._key(query, labels, subject), posterior)
+                self._posteriors.put(self._key(view, query, labels, subject), posterior)
                 for i in missing[subject]:
                     out[i] = posterior
         return [list(p) for p in out if p is not None]
@@ -172,17 +190,18 @@ class Reasoner:
         canon = self._canonical(req.frontiers)
         return RoomDistributionResponse(
             rooms=list(rooms),
-            distributions=self.posteriors("room", [c.kept for c in canon], rooms),
+            distributions=self.posteriors("room", [c.kept for c in canon], rooms, req.view),
+            view=self.served_view("room", req.view),
             **self._described(canon),
         )
 
     def _room_affinities(
-        self, target: str, subjects: list[Subject], override: list[str] | None
+        self, target: str, subjects: list[Subject], override: list[str] | None, view: View
     ) -> _Affinities:
         """HRO: eq. 7 over P(r | O) with M(target) (eq. 6)."""
         rooms = candidate_labels(override, DEFAULT_ROOMS)
         target_rooms, source = self.target_rooms(target, rooms)
-        dists = self.posteriors("room", subjects, rooms)
+        dists = self.posteriors("room", subjects, rooms, view)
         affinities = [equations.room_affinity(d, rooms, target_rooms) for d in dists]
         return _Affinities(rooms, dists, affinities, target_rooms, source)
 
@@ -204,7 +223,7 @@ class Reasoner:
         canon = self._canonical(req.frontiers)
         subjects = [c.kept for c in canon]
         if req.method == "room":
-            found = self._room_affinities(target, subjects, req.rooms)
+            found = self._room_affinities(target, subjects, req.rooms, req.view)
         else:
             found = self._object_affinities(target, subjects, req.goals)
         return AffinityResponse(
@@ -216,6 +235,7 @@ class Reasoner:
             affinities=found.affinities,
             normalized=equations.normalized_affinities(found.affinities),
             distributions=found.distributions,
+            view=self.served_view(req.method, req.view),
             **self._described(canon),
         )
 
@@ -227,5 +247,7 @@ class Reasoner:
 
     def close(self) -> None:
         self.classifier.close()
+        if self.partial_view is not None:
+            self.partial_view.close()
         if self.adjacency is not None:
             self.adjacency.close()

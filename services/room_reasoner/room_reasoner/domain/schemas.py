@@ -177,9 +177,25 @@ GoalList = Annotated[
 ]
 
 
+# What the frontiers' object lists are: a room's whole contents or the part seen so far.
+View = Literal["whole", "partial"]
+VIEW_DOC = (
+    "What each object list is: `whole` (the default), all of a room's objects; `partial`, the "
+    "part of a room seen so far (an agent's frontier window or map region). Partial lists are "
+    "scored with the model's partial-view fit where it has one (the response's `view` says "
+    "which fit scored them): few objects then mean little seen, not a small room such as a "
+    "hallway."
+)
+SERVED_VIEW_DOC = (
+    "The fit that scored the rooms: `partial` when the request asked for it and the model "
+    "has a partial-view fit (the packaged embedding models with label weights), else `whole`."
+)
+
+
 class RoomDistributionRequest(_Strict):
     frontiers: Frontiers
     rooms: RoomList = None
+    view: View = Field(default="whole", description=VIEW_DOC)
 
 
 ROOM_OF_LIST_RULE = (
@@ -241,6 +257,7 @@ class AffinityRequest(_Strict):
     method: Literal["room", "object"] = "room"
     rooms: RoomList = None
     goals: GoalList = None
+    view: View = Field(default="whole", description=VIEW_DOC + " Method room only.")
 
     @model_validator(mode="after")
     def _override_fits_method(self) -> AffinityRequest:
@@ -248,6 +265,8 @@ class AffinityRequest(_Strict):
             raise ValueError('"goals" applies to method "object" only; use "rooms"')
         if self.method == "object" and self.rooms is not None:
             raise ValueError('"rooms" applies to method "room" only; use "goals"')
+        if self.method == "object" and self.view != "whole":
+            raise ValueError('"view" applies to method "room" only')
         return self
 
 
@@ -274,6 +293,7 @@ class RoomDistributionResponse(_Served):
     evidence: list[bool] = Field(description="False where a frontier had no objects (uniform).")
     objects: list[list[str]] = Field(description=OBJECTS_USED_DOC)
     dropped: list[list[str]] = Field(description=OBJECTS_DROPPED_DOC)
+    view: View = Field(default="whole", description=SERVED_VIEW_DOC)
 
 
 class AffinityResponse(_Served):
@@ -288,6 +308,7 @@ class AffinityResponse(_Served):
     evidence: list[bool]
     objects: list[list[str]] = Field(description=OBJECTS_USED_DOC)
     dropped: list[list[str]] = Field(description=OBJECTS_DROPPED_DOC)
+    view: View = Field(default="whole", description=SERVED_VIEW_DOC)
 
 
 class RoomAdjacencyResponse(_Served):
@@ -353,6 +374,8 @@ class InfoResponse(BaseModel):
     knowledge_base: bool = True
     # False: setting label_weights off (embedding backend: zero-shot room scores).
     label_weights: bool = True
+    # True: requests with `view` "partial" are scored by the model's partial-view fit.
+    partial_view_fit: bool = False
     ready: bool
     load_error: str | None = None
     limits: dict[str, int]

@@ -4,8 +4,9 @@ ensemble) is chosen; the domain and the HTTP layer do not change for it."""
 
 from __future__ import annotations
 
-from room_reasoner.config import EMBEDDING_SCORING_MODES, Settings
+from room_reasoner.config import DEFAULT_EMBEDDING_MODEL, EMBEDDING_SCORING_MODES, Settings
 from room_reasoner.domain.adjacency import AdjacencyScorer, RoomAdjacency
+from room_reasoner.domain.calibration import partial_view_calibration
 from room_reasoner.domain.classifier import RoomClassifier, ServedBy
 from room_reasoner.domain.knowledge_base import KnowledgeBase, empty_kb, load_default_kb
 from room_reasoner.domain.prompts import PromptScore
@@ -94,6 +95,24 @@ def build_classifier(
     )
 
 
+def build_partial_view_classifier(
+    settings: Settings, backend: ScoringBackend
+) -> RoomClassifier | None:
+    """The classifier of partial views: the embedding classifier with the model's
+    partial-view fit (sharing the backend and its vector cache); None for a language-model
+    backend or a model without that fit (partial views are then scored as whole rooms)."""
+    if is_language_model(backend):
+        return None
+    from room_reasoner.runtime.backends.embedding import EmbeddingBackend
+    from room_reasoner.runtime.embedding_classifier import EmbeddingClassifier
+
+    assert isinstance(backend, EmbeddingBackend)
+    fit = partial_view_calibration(
+        backend.model_id, settings.label_weights, DEFAULT_EMBEDDING_MODEL
+    )
+    return None if fit is None else EmbeddingClassifier(backend, calibration=fit)
+
+
 def packaged_adjacency_scorer(settings: Settings, metrics: Metrics) -> LazyLMAdjacencyScorer:
     """The adjacency scorer of a service without an LM backend: the packaged offline
     SmolLM2, built, loaded and given its own batcher on the first adjacency request."""
@@ -158,4 +177,5 @@ def build_reasoner(
         lm_target_rooms=LRUCache(AUX_CACHE_SIZE),
         count_lookup=metrics.count_lookup,
         adjacency=build_adjacency(settings, backend, batcher, metrics),
+        partial_view=build_partial_view_classifier(settings, backend),
     )

@@ -2,7 +2,8 @@
 combined as in domain.equations.embedding_object_score (scoring mode object_nb), plus, for the
 room query, the model's fitted per-room offsets and, with setting `label_weights` (the
 default), its fitted per-label weights (domain.calibration.LABEL_WEIGHTED; off:
-domain.calibration.EMBEDDING, zero-shot).
+domain.calibration.EMBEDDING, zero-shot). A classifier built with `calibration` (the
+partial-view fit, domain.calibration.PARTIAL_VIEW) serves those numbers instead.
 
 The object side is "a {o}" (OBJECT_TEXT; the real-room study's choice on its tuning rooms,
 docs/results/2026-12-22-real-room-scoring/); the label side is the mean cosine over LABEL_TEXTS
@@ -41,9 +42,14 @@ LABEL_TEXTS: tuple[str, ...] = (
 class EmbeddingClassifier:
     """RoomClassifier over an EmbeddingBackend (thread-safe: the backend locks its cache)."""
 
-    def __init__(self, backend: EmbeddingBackend, label_weights: bool = True) -> None:
+    def __init__(
+        self,
+        backend: EmbeddingBackend,
+        label_weights: bool = True,
+        calibration: RoomCalibration | None = None,
+    ) -> None:
         self.backend = backend
-        self.calibration: RoomCalibration = room_calibration(
+        self.calibration: RoomCalibration = calibration or room_calibration(
             backend.model_id, label_weights, DEFAULT_EMBEDDING_MODEL
         )
 

@@ -193,6 +193,8 @@ class ReasonerService:
             "goals": list(DEFAULT_GOALS),
             "knowledge_base": self.settings.knowledge_base,
             "label_weights": self.label_weights_served(),
+            "partial_view_fit": self.reasoner is not None
+            and self.reasoner.partial_view is not None,
             "ready": self.ready,
             "load_error": self.load_error,
             "limits": {
