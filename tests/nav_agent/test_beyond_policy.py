@@ -178,6 +178,18 @@ def test_the_spread_threshold_and_discount_are_validated():
         AgentConfig.from_dict({"policy": {"beyond_call": "soft"}})
     with pytest.raises(ConfigError, match=r"policy\.beyond_call: must be one of"):
         validate(AgentConfig(policy=PolicyConfig(beyond_call="soft")))  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=r"policy\.region_views.*partial-while-open"):
+        AgentConfig.from_dict({"policy": {"region_views": "half"}})
+
+
+def test_region_views_decide_how_the_scorer_asks_about_regions():
+    def open_share(**kw: Any) -> Any:
+        scorer = BeyondScorer(PolicyConfig(name="hro-rooms", **kw), FakeReasoner())
+        assert scorer.estimator is not None
+        return scorer.estimator.classifier.open_share
+
+    assert open_share() is None  # every region asked as a whole room
+    assert open_share(region_views="partial-while-open", beyond_explored_share=0.2) == 0.2
 
 
 def test_the_calibrated_call_weighs_each_frontier_by_how_often_its_call_is_right():

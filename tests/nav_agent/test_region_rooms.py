@@ -82,6 +82,30 @@ def test_regions_are_asked_once_until_their_objects_change():
     assert clf.calls == 3
 
 
+def closed(r: Region) -> Region:
+    """The region with no boundary cell touching unexplored space (frontier share 0)."""
+    return Region(r.id, r.area_m2, r.centroid, r.objects, r.object_cells, r.boundary_cells, 0)
+
+
+def test_open_regions_are_asked_as_partial_views_and_again_once_closed():
+    fake = FakeReasoner()
+    clf = RegionRoomClassifier(fake, open_share=0.05)
+    left, right = region(1, (5, 5), ("bed",)), region(2, (5, 15), ("fridge",))  # share 0.1
+    out = clf.classify(graph(halves(), left, closed(right)))
+    assert fake.bodies == [
+        {"frontiers": [{"objects": ["fridge"]}]},  # closed: a whole room, no view sent
+        {"frontiers": [{"objects": ["bed"]}], "view": "partial"},
+    ]
+    assert out[1] is not None and out[1].view == "partial"
+    assert out[2] is not None and out[2].view == "whole"
+    clf.classify(graph(halves(), left, closed(right)))
+    assert len(fake.bodies) == 2  # unchanged: from the cache
+    clf.classify(graph(halves(), closed(left), closed(right)))
+    assert fake.bodies[2] == {"frontiers": [{"objects": ["bed"]}]}  # closed now: asked again
+    everything_whole = RegionRoomClassifier(FakeReasoner())
+    assert everything_whole.view(left) == "whole" and clf.view(left) == "partial"
+
+
 def test_regions_without_objects_are_uniform_and_not_asked_once_rooms_are_known():
     fake = FakeReasoner()
     clf = RegionRoomClassifier(fake, rooms=ROOMS)

@@ -87,7 +87,14 @@ class BeyondScorer:
         self.estimator: RoomBeyondEstimator | None = None
         if not self.oracle and hasattr(client, "room_distribution"):
             adjacency = client if hasattr(client, "room_adjacency") else None
-            classifier = RegionRoomClassifier(cast(RoomDistributionClient, client))
+            open_share = (
+                policy.beyond_explored_share
+                if policy.region_views == "partial-while-open"
+                else None
+            )
+            classifier = RegionRoomClassifier(
+                cast(RoomDistributionClient, client), open_share=open_share
+            )
             self.estimator = RoomBeyondEstimator(
                 classifier, cast(RoomAdjacencyClient | None, adjacency)
             )

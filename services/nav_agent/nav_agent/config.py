@@ -37,6 +37,11 @@ DECISION_RULES: tuple[str, ...] = get_args(DecisionRule)
 # share of truly new rooms among the tuning frontiers with that call (frontier_rooms).
 BeyondCall = Literal["width", "calibrated"]
 BEYOND_CALLS: tuple[str, ...] = get_args(BeyondCall)
+# How hro-rooms asks /room-distribution about a region (nav_agent.region_rooms): "whole", as
+# a whole room's objects; "partial-while-open", as a partial view (the service's partial-view
+# fit) while the region's frontier share exceeds beyond_explored_share, as a whole room after.
+RegionViews = Literal["whole", "partial-while-open"]
+REGION_VIEWS: tuple[str, ...] = get_args(RegionViews)
 
 
 class ConfigError(ValueError):
@@ -191,6 +196,8 @@ class PolicyConfig:
     # The same-room / new-room call (BeyondCall above): "calibrated" beat "width" on the tuning
     # set (SPL 71.2 vs 69.9 %, 60 episodes; docs/results/2026-12-22-calibrated-call).
     beyond_call: BeyondCall = "calibrated"
+    # How regions are asked about (RegionViews above).
+    region_views: RegionViews = "whole"
 
 
 @dataclass(frozen=True)
@@ -340,6 +347,11 @@ def validate(cfg: AgentConfig) -> None:
         pol.beyond_call in BEYOND_CALLS,
         "policy.beyond_call",
         f"must be one of {list(BEYOND_CALLS)}",
+    )
+    need(
+        pol.region_views in REGION_VIEWS,
+        "policy.region_views",
+        f"must be one of {list(REGION_VIEWS)}",
     )
     need(
         pol.decision_rule in DECISION_RULES,

@@ -9,6 +9,12 @@ region whose last centroid lies inside it (the map grows, regions keep their pla
 region renumbered by a later segmentation keeps its cache entry. A region with no objects is
 not asked: its distribution is uniform with no evidence, as the service would answer.
 
+With `open_share` set (PolicyConfig.region_views "partial-while-open"), a region whose
+frontier share exceeds it is asked as a partial view (`"view": "partial"`: the service scores
+it with its partial-view fit, which does not read few objects as a small room) and a closed
+one as a whole room; a region is asked again when its view changes. Without it every region
+is asked as a whole room (the request carries no `view`).
+
 A reasoner failure (`ReasonerError`) leaves the affected regions without a belief (None) and
 uncached, so the next call asks again; `failures` counts them.
 """
@@ -35,6 +41,7 @@ class RoomBelief:
     probs: tuple[float, ...]
     evidence: bool
     objects: tuple[str, ...]  # the objects it was asked with
+    view: str = "whole"  # the view it was asked as ("whole" or "partial")
 
     def prob(self, room: str) -> float:
         return self.probs[self.rooms.index(room)]
@@ -44,6 +51,7 @@ class RoomBelief:
 class _Entry:
     centroid: tuple[int, int]
     objects: tuple[str, ...]
+    view: str
     belief: RoomBelief
 
 
@@ -70,9 +78,15 @@ def check_distribution_response(
 class RegionRoomClassifier:
     """P(room | region) for the regions of successive room graphs, cached per region."""
 
-    def __init__(self, client: RoomDistributionClient, rooms: Sequence[str] | None = None) -> None:
+    def __init__(
+        self,
+        client: RoomDistributionClient,
+        rooms: Sequence[str] | None = None,
+        open_share: float | None = None,
+    ) -> None:
         self.client = client
         self.rooms = list(rooms) if rooms is not None else None  # None: the service's rooms
+        self.open_share = open_share  # None: every region asked as a whole room
         self._entries: list[_Entry] = []
         self._labels: tuple[str, ...] | None = None
         self.calls = 0  # requests sent
@@ -96,34 +110,46 @@ class RegionRoomClassifier:
         for region in graph.regions:
             objects = region_objects(region)
             entry = self._entry_for(graph, region)
-            if entry is not None and entry.objects == objects:
+            if entry is not None and entry.objects == objects and entry.view == self.view(region):
                 entry.centroid = region.centroid
                 out[region.id] = entry.belief
             elif not objects and self._labels is not None:
-                out[region.id] = self._store(entry, region, self._uniform())
+                out[region.id] = self._store(entry, region, self._uniform(self.view(region)))
             else:
                 ask.append(region)
-        for start in range(0, len(ask), MAX_REQUEST_ENTRIES):
-            out.update(self._ask(graph, ask[start : start + MAX_REQUEST_ENTRIES]))
+        for view in ("whole", "partial"):  # one request per view (a request has one view)
+            same = [r for r in ask if self.view(r) == view]
+            for start in range(0, len(same), MAX_REQUEST_ENTRIES):
+                out.update(self._ask(graph, same[start : start + MAX_REQUEST_ENTRIES], view))
         return out
 
-    def _uniform(self) -> RoomBelief:
+    def view(self, region: Region) -> str:
+        """The view a region is asked as (module docstring)."""
+        if self.open_share is not None and region.frontier_share > self.open_share:
+            return "partial"
+        return "whole"
+
+    def _uniform(self, view: str) -> RoomBelief:
         assert self._labels is not None
         n = len(self._labels)
-        return RoomBelief(self._labels, tuple(1.0 / n for _ in range(n)), False, ())
+        return RoomBelief(self._labels, tuple(1.0 / n for _ in range(n)), False, (), view)
 
     def _store(self, entry: _Entry | None, region: Region, belief: RoomBelief) -> RoomBelief:
         if entry is not None:
             self._entries.remove(entry)
-        self._entries.append(_Entry(region.centroid, belief.objects, belief))
+        self._entries.append(_Entry(region.centroid, belief.objects, belief.view, belief))
         return belief
 
-    def _ask(self, graph: RoomGraph, regions: list[Region]) -> dict[int, RoomBelief | None]:
+    def _ask(
+        self, graph: RoomGraph, regions: list[Region], view: str
+    ) -> dict[int, RoomBelief | None]:
         body: dict[str, Any] = {
             "frontiers": [{"objects": list(region_objects(r))} for r in regions]
         }
         if self.rooms is not None:
             body["rooms"] = self.rooms
+        if view != "whole":
+            body["view"] = view
         self.calls += 1
         self.asked += len(regions)
         try:
@@ -137,6 +163,6 @@ class RegionRoomClassifier:
         out: dict[int, RoomBelief | None] = {}
         for region, dist in zip(regions, dists, strict=True):
             objects = region_objects(region)
-            belief = RoomBelief(self._labels, tuple(dist), bool(objects), objects)
+            belief = RoomBelief(self._labels, tuple(dist), bool(objects), objects, view)
             out[region.id] = self._store(self._entry_for(graph, region), region, belief)
         return out
