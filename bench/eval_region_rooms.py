@@ -18,10 +18,14 @@ and two kinds of object lists are formed:
   the objects a perfect segmentation and object assignment would send.
 
 Lists without objects are counted apart. Each distinct list is classified once per
-configuration through POST /room-distribution (in process); per set, kind and configuration:
-top-1 accuracy with a 95 % episode bootstrap interval, mean P(true room), recall per true room
-type, and the mean absolute error of the value `hro-rooms` uses, P(M(target) | list) against
-[true room in M(target)] for the episode's target. Writes table.md and results.json.
+configuration through POST /room-distribution (in process). A configuration is reasoner
+settings plus the `view` the lists are sent as (VIEW_RULES: "whole"; "partial"; or
+"partial-while-open", as PolicyConfig.region_views: partial while the region still touches
+unexplored space, a true room while one of its mapped free cells does). Per set, kind and
+configuration: top-1 accuracy with a 95 % episode bootstrap interval, mean P(true room), the
+NLL of the true room, recall per true room type, and the mean absolute error of the value
+`hro-rooms` uses, P(M(target) | list) against [true room in M(target)] for the episode's
+target. Writes table.md and results.json.
 """
 
 from __future__ import annotations
@@ -35,13 +39,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy import ndimage
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import room_seg_episodes as eps
 
 from nav_agent.agent import HROAgent
-from nav_agent.config import AgentConfig, RoomSegmentationConfig
+from nav_agent.config import AgentConfig, PolicyConfig, RoomSegmentationConfig
 from nav_agent.eval.category_report import PROCTHOR_ROOMS
 from nav_agent.eval.room_truth import agent_cells_rooms, room_grid
 from nav_agent.eval.run_spec import DEFAULT_MAX_STEPS, DEFAULT_RESOLUTION
@@ -65,9 +70,13 @@ SEED = 7
 BOOTSTRAP = 2000
 DEFAULT_CONFIGS = (
     "default=",
+    "partial-while-open=view:partial-while-open",
+    "partial=view:partial",
     "no-label-weights=label_weights:false",
     "smollm2-object_nb=backend:packaged",
 )
+VIEW_RULES = ("whole", "partial", "partial-while-open")  # config key `view` (request_view)
+OPEN_SHARE = PolicyConfig().beyond_explored_share  # a region is open above this frontier share
 
 
 @dataclass(frozen=True)
@@ -82,6 +91,7 @@ class Row:
     truth: str
     purity: float  # share of the list's free cells in its true room (1 for a true room)
     target: str
+    open: bool = True  # the region (true room) still touches unexplored space
 
 
 def parse_config(text: str) -> tuple[str, dict[str, Any]]:
@@ -128,29 +138,33 @@ def snapshot_rows(
     graph: RoomGraph,
     truth: np.ndarray,
     free: np.ndarray,
+    explored: np.ndarray,
     channels: np.ndarray,
     names: Sequence[str],
     types: Sequence[str | None],
     cell_m: float,
     key: tuple[str, int, int, str],
 ) -> list[Row]:
-    """Both kinds of rows of one snapshot; `truth` (room id + 1 per cell, 0 none), `free`
-    and `channels` over the graph's window; `types[k - 1]` is room id k's reasoner name."""
+    """Both kinds of rows of one snapshot; `truth` (room id + 1 per cell, 0 none), `free`,
+    `explored` and `channels` over the graph's window; `types[k - 1]` is room id k's reasoner
+    name. A region is open when its frontier share exceeds OPEN_SHARE, a true room when one of
+    its mapped free cells touches unexplored space."""
     set_name, episode, step, target = key
     rows = []
     for region in graph.regions:
         k, purity = majority_room(truth[graph.labels == region.id])
         if k and types[k - 1]:
+            room, is_open = str(types[k - 1]), region.frontier_share > OPEN_SHARE
             objects = region_objects(region)
-            rows.append(
-                Row(set_name, episode, step, KINDS[0], objects, str(types[k - 1]), purity, target)
-            )
+            row = Row(set_name, episode, step, KINDS[0], objects, room, purity, target, is_open)
+            rows.append(row)
     min_cells = MIN_ROOM_M2 / (cell_m * cell_m)
+    near_unknown = ndimage.binary_dilation(~explored.astype(bool), np.ones((3, 3), bool))
     for k, objects in true_room_objects(truth, channels, names, MAX_OBJECTS_PER_REGION).items():
-        if types[k - 1] and (free & (truth == k)).sum() >= min_cells:
-            rows.append(
-                Row(set_name, episode, step, KINDS[1], objects, str(types[k - 1]), 1.0, target)
-            )
+        mapped = free & (truth == k)
+        if types[k - 1] and mapped.sum() >= min_cells:
+            room, is_open = str(types[k - 1]), bool((mapped & near_unknown).any())
+            rows.append(Row(set_name, episode, step, KINDS[1], objects, room, 1.0, target, is_open))
     return rows
 
 
@@ -183,32 +197,50 @@ def episode_rows(scene: Scene, episode: Episode, every: int, key: tuple[str, int
         free = m.explored_mask(window) & ~m.obstacle_mask(window, with_blocked=True)
         channels = m.category_channels[:, window[0] : window[1], window[2] : window[3]]
         snap_key = (key[0], key[1], steps, episode.goal_name)
-        out += snapshot_rows(
-            graph, truth, free, channels, names, types, m.config.cell_size_m, snap_key
-        )
+        explored = m.explored_mask(window)
+        cell = m.config.cell_size_m
+        out += snapshot_rows(graph, truth, free, explored, channels, names, types, cell, snap_key)
     return out
 
 
+def request_view(row: Row, rule: str) -> str:
+    """The `view` a row is asked as under a VIEW_RULES rule ("partial-while-open" as the
+    agent's PolicyConfig.region_views: partial while the region is open)."""
+    if rule not in VIEW_RULES:
+        raise ValueError(f"view must be one of {list(VIEW_RULES)}, got {rule!r}")
+    if rule == "partial-while-open":
+        return "partial" if row.open else "whole"
+    return rule
+
+
 def classify(
-    lists: Sequence[tuple[str, ...]], overrides: dict[str, Any]
-) -> tuple[list[str], dict[tuple[str, ...], list[float]], dict[str, Any]]:
-    """Each distinct non-empty list classified once by an in-process reasoner with these
-    settings overrides: (rooms, distribution per list, the service's info)."""
+    rows: Sequence[Row], overrides: dict[str, Any]
+) -> tuple[list[str], list[list[float] | None], dict[str, Any]]:
+    """Each distinct non-empty (list, view) classified once by an in-process reasoner with
+    these settings overrides (key `view`: the VIEW_RULES rule, default "whole"): (rooms, the
+    distribution of each row, None without objects; the service's info)."""
     from nav_agent.reasoner_client import InProcessReasonerClient
     from room_reasoner.config import Settings
     from room_reasoner.inprocess import InProcessReasoner
 
+    overrides = dict(overrides)
+    rule = str(overrides.pop("view", "whole"))
     settings = Settings.from_env().with_overrides(**overrides)
     client = InProcessReasonerClient(reasoner=InProcessReasoner(settings))
-    uniq = sorted({o for o in lists if o})
+    keys = [(r.objects, request_view(r, rule)) for r in rows]
     rooms: list[str] = []
-    out: dict[tuple[str, ...], list[float]] = {}
-    for start in range(0, len(uniq), 64):  # the service's limit of entries per request
-        chunk = uniq[start : start + 64]
-        answer = client.room_distribution({"frontiers": [{"objects": list(o)} for o in chunk]})
-        rooms = [str(r) for r in answer["rooms"]]
-        out.update(zip(chunk, answer["distributions"], strict=True))
-    return rooms, out, client.info()
+    answers: dict[tuple[tuple[str, ...], str], list[float]] = {}
+    for view in ("whole", "partial"):
+        uniq = sorted({o for o, v in keys if o and v == view})
+        for start in range(0, len(uniq), 64):  # the service's limit of entries per request
+            chunk = uniq[start : start + 64]
+            body = {"frontiers": [{"objects": list(o)} for o in chunk], "view": view}
+            answer = client.room_distribution(body)
+            rooms = [str(r) for r in answer["rooms"]]
+            answers.update(
+                ((o, view), d) for o, d in zip(chunk, answer["distributions"], strict=True)
+            )
+    return rooms, [answers[k] if k[0] else None for k in keys], client.info()
 
 
 def target_rooms(targets: Sequence[str]) -> dict[str, list[str]]:
@@ -236,16 +268,17 @@ def episode_bootstrap(episodes: np.ndarray, hits: np.ndarray, seed: int = 0) -> 
 
 def score(
     rows: Sequence[Row],
+    dists: Sequence[list[float] | None],
     rooms: Sequence[str],
-    probs: dict[tuple[str, ...], list[float]],
     m_target: dict[str, list[str]],
 ) -> dict[str, Any]:
-    """Top-1 (with its episode interval), mean P(true), recall per true room and the value's
-    mean absolute error over the rows with objects; `empty`: the share without objects."""
+    """Top-1 (with its episode interval), mean P(true), NLL of the true room, recall per true
+    room and the value's mean absolute error over the rows with objects (`dists[i]`: row i's
+    distribution); `empty`: the share without objects."""
     scored = [r for r in rows if r.objects]
     if not scored:
         return {"n": 0, "empty": 1.0 if rows else 0.0}
-    p = np.array([probs[r.objects] for r in scored])
+    p = np.array([d for r, d in zip(rows, dists, strict=True) if r.objects])
     truth = np.array([rooms.index(r.truth) for r in scored])
     hits = p.argmax(axis=1) == truth
     in_m = np.array([[room in m_target[r.target] for room in rooms] for r in scored])
@@ -258,6 +291,7 @@ def score(
         "top1": float(hits.mean()),
         "top1_95": episode_bootstrap(np.array([r.episode for r in scored]), hits),
         "p_true": float(p[np.arange(len(scored)), truth].mean()),
+        "nll": float(-np.log(np.maximum(p[np.arange(len(scored)), truth], 1e-12)).mean()),
         "value_mae": float(np.abs(value - value_true).mean()),
         "recall": recall,
     }
@@ -276,8 +310,8 @@ def collect(data: Path, episodes: int, every: int) -> list[Row]:
 def table(results: dict[str, Any]) -> str:
     lines = [
         "| set | kind | configuration | lists | without objects | top-1 [95 %] | P(true) "
-        "| value MAE | recall per true room |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| NLL | value MAE | recall per true room |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for key, res in results.items():
         set_name, kind, config = key.split(" | ")
@@ -288,7 +322,7 @@ def table(results: dict[str, Any]) -> str:
         lines.append(
             f"| {set_name} | {kind} | {config} | {res['n']} | {res['empty']:.2f} | "
             f"{res['top1']:.3f} [{lo:.3f}, {hi:.3f}] | {res['p_true']:.3f} | "
-            f"{res['value_mae']:.3f} | {recall} |"
+            f"{res['nll']:.3f} | {res['value_mae']:.3f} | {recall} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -314,11 +348,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     results: dict[str, Any] = {}
     info: dict[str, Any] = {}
     for name, overrides in configs:
-        rooms, probs, info[name] = classify([r.objects for r in rows], overrides)
+        rooms, dists, info[name] = classify(rows, overrides)
         for set_name in SETS:
             for kind in KINDS:
-                sel = [r for r in rows if r.set == set_name and r.kind == kind]
-                results[f"{set_name} | {kind} | {name}"] = score(sel, rooms, probs, m_target)
+                pick = [i for i, r in enumerate(rows) if r.set == set_name and r.kind == kind]
+                sel, sel_dists = [rows[i] for i in pick], [dists[i] for i in pick]
+                results[f"{set_name} | {kind} | {name}"] = score(sel, sel_dists, rooms, m_target)
     args.out.mkdir(parents=True, exist_ok=True)
     meta = {"episodes": args.episodes, "every": args.every, "seed": SEED, "rows": len(rows)}
     payload = {"settings": meta, "configs": dict(configs), "services": info, "results": results}

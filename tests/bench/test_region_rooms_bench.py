@@ -53,20 +53,39 @@ def test_snapshot_rows_give_each_region_and_each_seen_true_room() -> None:
     channels = np.zeros((3, *free.shape), dtype=np.uint8)
     channels[0, 40:44, 20:24] = 1  # a bed in the left room
     channels[2, 40:44, 150:154] = 1  # a toilet in the right room
-    graph = build_room_graph(seg, np.ones(free.shape, bool), channels, NAMES, RES)
     truth = np.zeros(free.shape, dtype=np.int32)
     truth[:, :86] = 1  # the left polygon is a bedroom, the right one a bathroom
     truth[:, 86:] = 2
     truth[0:3, :] = 3  # a third polygon with too little mapped floor to count
+    explored = np.ones(free.shape, dtype=bool)
+    explored[:, 160:] = False  # the right room's far side is unexplored: it is open
+    graph = build_room_graph(seg, explored, channels, NAMES, RES)
     rows = ev.snapshot_rows(
-        graph, truth, free, channels, NAMES, ["bedroom", "bathroom", "kitchen"], RES,
+        graph, truth, free, explored, channels, NAMES, ["bedroom", "bathroom", "kitchen"], RES,
         ("s", 0, 5, "bed"),
     )  # fmt: skip
-    agent = sorted((r.truth, r.objects) for r in rows if r.kind == "agent region")
-    assert agent == [("bathroom", ("toilet",)), ("bedroom", ("bed",))]
-    true = sorted((r.truth, r.objects) for r in rows if r.kind == "true room")
-    assert true == [("bathroom", ("toilet",)), ("bedroom", ("bed",))]
+    agent = sorted((r.truth, r.objects, r.open) for r in rows if r.kind == "agent region")
+    assert agent == [("bathroom", ("toilet",), True), ("bedroom", ("bed",), False)]
+    true = sorted((r.truth, r.objects, r.open) for r in rows if r.kind == "true room")
+    assert true == [("bathroom", ("toilet",), True), ("bedroom", ("bed",), False)]
     assert all(r.step == 5 and r.target == "bed" for r in rows)
+
+
+def test_request_view_follows_the_rule() -> None:
+    opened, closed = (
+        row(("bed",), "bedroom"),
+        ev.Row("s", 0, 1, "true room", ("bed",), "bedroom", 1.0, "bed", False),
+    )
+    assert [ev.request_view(r, "partial-while-open") for r in (opened, closed)] == [
+        "partial",
+        "whole",
+    ]
+    assert (
+        ev.request_view(closed, "partial") == "partial"
+        and ev.request_view(opened, "whole") == "whole"
+    )
+    with pytest.raises(ValueError, match="view must be one of"):
+        ev.request_view(opened, "half")
 
 
 def row(objects: tuple[str, ...], truth: str, episode: int = 0, target: str = "bed") -> ev.Row:
@@ -81,13 +100,15 @@ def test_score_counts_hits_values_and_empty_lists() -> None:
         row(("sofa",), "living room", episode=1),  # right, value 0.2 against 0
         row((), "bathroom"),  # no objects: counted apart
     ]
-    res = ev.score(rows, ROOMS, probs, {"bed": ["bedroom"]})
+    dists = [probs.get(r.objects) for r in rows]
+    res = ev.score(rows, dists, ROOMS, {"bed": ["bedroom"]})
     assert res["n"] == 3 and res["empty"] == pytest.approx(0.25)
     assert res["top1"] == pytest.approx(2 / 3)
     assert res["p_true"] == pytest.approx((0.8 + 0.2 + 0.7) / 3)
     assert res["value_mae"] == pytest.approx((0.2 + 0.8 + 0.2) / 3)
+    assert res["nll"] == pytest.approx(-(np.log(0.8) + np.log(0.2) + np.log(0.7)) / 3)
     assert res["recall"] == {"living room": 1.0, "bedroom": 0.5}
-    assert ev.score([row((), "bedroom")], ROOMS, probs, {})["n"] == 0
+    assert ev.score([row((), "bedroom")], [None], ROOMS, {})["n"] == 0
 
 
 def test_episode_bootstrap_resamples_whole_episodes() -> None:
