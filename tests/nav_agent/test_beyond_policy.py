@@ -188,8 +188,9 @@ def test_region_views_decide_how_the_scorer_asks_about_regions():
         assert scorer.estimator is not None
         return scorer.estimator.classifier.open_share
 
-    assert open_share() is None  # every region asked as a whole room
+    assert open_share(region_views="whole") is None  # every region asked as a whole room
     assert open_share(region_views="partial-while-open", beyond_explored_share=0.2) == 0.2
+    assert open_share() == PolicyConfig().beyond_explored_share  # the default
 
 
 def test_the_calibrated_call_weighs_each_frontier_by_how_often_its_call_is_right():

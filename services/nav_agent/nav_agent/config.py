@@ -196,8 +196,10 @@ class PolicyConfig:
     # The same-room / new-room call (BeyondCall above): "calibrated" beat "width" on the tuning
     # set (SPL 71.2 vs 69.9 %, 60 episodes; docs/results/2026-12-22-calibrated-call).
     beyond_call: BeyondCall = "calibrated"
-    # How regions are asked about (RegionViews above).
-    region_views: RegionViews = "whole"
+    # How regions are asked about (RegionViews above). "partial-while-open": lower NLL of the
+    # true room on the agent's regions of both tuning sets (1.361 / 1.178 against 1.704 /
+    # 1.383, bench/eval_region_rooms.py, docs/results/2026-12-25-region-rooms).
+    region_views: RegionViews = "partial-while-open"
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,27 @@
+#!/bin/bash
+# Room classification of partial views, from the repository root:
+#   bash docs/results/2026-12-25-partial-view-rooms/run.sh fit|nav SET|collect
+# fit: the whole-room and partial-view fits (writes fits.md / fits.json, ships the partial fit);
+# nav SET (tune, dev, apache, gibson): hro-rooms with policy.region_views=partial-while-open
+# on the held-out record's episode lists (OUT=runs/partial-view-rooms by default), nice -n 10;
+# collect: table.md / results.json / paired.png against the partial-map record's runs.
+set -e
+S=${SHARED:-../shared/data}; DV=$S/houses/procthor-dev; OUT=${OUT:-runs/partial-view-rooms}
+REC=docs/results/2026-12-22-heldout-navigation; HERE=docs/results/2026-12-25-partial-view-rooms
+src() { case $1 in
+  tune) echo "--houses $S/houses/procthor-large $DV/train.jsonl.gz --episodes-per-house 1 --min-geodesic 4";;
+  dev) echo "--houses $DV/val.jsonl.gz $DV/test.jsonl.gz --episodes-per-house 4 --min-geodesic 4";;
+  apache) echo "--houses $S/houses/procthor-apache --episodes-per-house 6 --min-geodesic 4";;
+  gibson) echo "--gibson-maps $S/gibson/train_info.pbz2 --gibson-episodes $REC/gibson/episodes";;
+esac; }
+case $1 in
+fit) .venv/bin/python bench/fit_partial_views.py --write ;;
+nav)
+  out=$OUT/$2/hro-rooms-partial; mkdir -p $out
+  [ -f $REC/$2/episodes_spec.json ] && cp -n $REC/$2/episodes_spec.json $out/
+  nice -n 10 .venv/bin/hro-eval $(src $2) --policy hro-rooms --quiet --workers 1 --out $out \
+    --set policy.beyond_spread_threshold=0.1 --set policy.region_views=partial-while-open
+  mkdir -p $HERE/runs/$2/hro-rooms-partial
+  cp $out/episodes.jsonl $out/run.json $HERE/runs/$2/hro-rooms-partial/ ;;
+collect) .venv/bin/python $HERE/analyse.py ;;
+esac
