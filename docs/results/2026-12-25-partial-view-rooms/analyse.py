@@ -88,11 +88,35 @@ def main() -> None:
                     for m in ("sr", "spl")
                 ]
                 lines.append(f"| {a} - {b} | {s} | {fmt[0]} | {fmt[1]} |")
+    wall = timing()
+    lines += ["", "Wall time, first 20 dev episodes, one run after the other (run.sh timing):"]
+    lines += [
+        f"- {name}: {w['wall_s']:.1f} s, {w['steps']} steps; {w['per_episode']:.2f}x nearest per "
+        f"episode, {w['per_step']:.2f}x per step"
+        for name, w in wall.items()
+    ]
     (HERE / "table.md").write_text("\n".join(lines) + "\n")
-    payload = {"table": table, "paired": paired}
+    payload = {"table": table, "paired": paired, "timing": wall}
     (HERE / "results.json").write_text(json.dumps(payload, indent=1) + "\n")
     print("\n".join(lines))
     plot(paired)
+
+
+def timing() -> dict[str, dict[str, float]]:
+    """Wall time and steps of the timing runs, and their ratios to `nearest`'s."""
+    runs = {}
+    for name in ("nearest", "hro-rooms-whole", "hro-rooms-partial"):
+        path = HERE / "runs" / "dev" / f"timing_{name}" / "episodes.jsonl"
+        if path.exists():
+            recs = read_records(path)
+            runs[name] = (sum(r.wall_s for r in recs), sum(r.steps for r in recs))
+    if "nearest" not in runs:
+        return {}
+    t0, s0 = runs["nearest"]
+    return {
+        k: {"wall_s": t, "steps": s, "per_episode": t / t0, "per_step": (t / s) / (t0 / s0)}
+        for k, (t, s) in runs.items()
+    }
 
 
 def plot(paired: dict[str, Any]) -> None:

@@ -1,6 +1,6 @@
 #!/bin/bash
 # Room classification of partial views, from the repository root:
-#   bash docs/results/2026-12-25-partial-view-rooms/run.sh fit|nav SET|collect
+#   bash docs/results/2026-12-25-partial-view-rooms/run.sh fit|nav SET|timing|collect
 # fit: the whole-room and partial-view fits (writes fits.md / fits.json, ships the partial fit);
 # nav SET (tune, dev, apache, gibson): hro-rooms with policy.region_views=partial-while-open
 # on the held-out record's episode lists (OUT=runs/partial-view-rooms by default), nice -n 10;
@@ -23,5 +23,13 @@ nav)
     --set policy.beyond_spread_threshold=0.1 --set policy.region_views=partial-while-open
   mkdir -p $HERE/runs/$2/hro-rooms-partial
   cp $out/episodes.jsonl $out/run.json $HERE/runs/$2/hro-rooms-partial/ ;;
+timing) # wall time, one after the other on the first 20 dev episodes, nothing else running
+  for v in nearest:nearest:whole hro-rooms-whole:hro-rooms:whole hro-rooms-partial:hro-rooms:partial-while-open; do
+    IFS=: read name pol view <<< "$v"; out=$OUT/dev/timing_$name; rm -rf $out; mkdir -p $out
+    cp $REC/dev/episodes_spec.json $out/
+    nice -n 10 .venv/bin/hro-eval $(src dev) --policy $pol --quiet --workers 1 --out $out \
+      --max-episodes 20 --set policy.region_views=$view
+    mkdir -p $HERE/runs/dev/timing_$name; cp $out/episodes.jsonl $out/run.json $HERE/runs/dev/timing_$name/
+  done ;;
 collect) .venv/bin/python $HERE/analyse.py ;;
 esac
