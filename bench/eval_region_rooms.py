@@ -134,6 +134,14 @@ def majority_room(truth: np.ndarray) -> tuple[int, float]:
     return k, float(counts[k] / known.size)
 
 
+def frontier_share(mask: np.ndarray, near_unknown: np.ndarray) -> float:
+    """Share of the mask's boundary cells (an 8-neighbour outside it) within `near_unknown`,
+    as a region's frontier share (mapping/room_graph.py); 0 for an empty mask."""
+    boundary = mask & ~ndimage.binary_erosion(mask, np.ones((3, 3), bool), border_value=0)
+    total = int(boundary.sum())
+    return float((boundary & near_unknown).sum() / total) if total else 0.0
+
+
 def snapshot_rows(
     graph: RoomGraph,
     truth: np.ndarray,
@@ -147,8 +155,8 @@ def snapshot_rows(
 ) -> list[Row]:
     """Both kinds of rows of one snapshot; `truth` (room id + 1 per cell, 0 none), `free`,
     `explored` and `channels` over the graph's window; `types[k - 1]` is room id k's reasoner
-    name. A region is open when its frontier share exceeds OPEN_SHARE, a true room when one of
-    its mapped free cells touches unexplored space."""
+    name. A region or a true room (its mapped free cells) is open when the share of its
+    boundary cells that touch unexplored space exceeds OPEN_SHARE (`frontier_share`)."""
     set_name, episode, step, target = key
     rows = []
     for region in graph.regions:
@@ -163,7 +171,7 @@ def snapshot_rows(
     for k, objects in true_room_objects(truth, channels, names, MAX_OBJECTS_PER_REGION).items():
         mapped = free & (truth == k)
         if types[k - 1] and mapped.sum() >= min_cells:
-            room, is_open = str(types[k - 1]), bool((mapped & near_unknown).any())
+            room, is_open = str(types[k - 1]), frontier_share(mapped, near_unknown) > OPEN_SHARE
             rows.append(Row(set_name, episode, step, KINDS[1], objects, room, 1.0, target, is_open))
     return rows
 
@@ -226,32 +234,37 @@ def classify(
     overrides = dict(overrides)
     rule = str(overrides.pop("view", "whole"))
     settings = Settings.from_env().with_overrides(**overrides)
-    client = InProcessReasonerClient(reasoner=InProcessReasoner(settings))
     keys = [(r.objects, request_view(r, rule)) for r in rows]
     rooms: list[str] = []
     answers: dict[tuple[tuple[str, ...], str], list[float]] = {}
-    for view in ("whole", "partial"):
-        uniq = sorted({o for o, v in keys if o and v == view})
-        for start in range(0, len(uniq), 64):  # the service's limit of entries per request
-            chunk = uniq[start : start + 64]
-            body = {"frontiers": [{"objects": list(o)} for o in chunk], "view": view}
-            answer = client.room_distribution(body)
-            rooms = [str(r) for r in answer["rooms"]]
-            answers.update(
-                ((o, view), d) for o, d in zip(chunk, answer["distributions"], strict=True)
-            )
-    return rooms, [answers[k] if k[0] else None for k in keys], client.info()
+    with InProcessReasoner(settings) as reasoner:
+        client = InProcessReasonerClient(reasoner=reasoner)
+        for view in ("whole", "partial"):
+            uniq = sorted({o for o, v in keys if o and v == view})
+            for start in range(0, len(uniq), 64):  # the service's limit of entries per request
+                chunk = uniq[start : start + 64]
+                body = {"frontiers": [{"objects": list(o)} for o in chunk], "view": view}
+                answer = client.room_distribution(body)
+                if answer.get("view") != view:  # e.g. a backend without a partial-view fit
+                    raise RuntimeError(f"asked for {view} views, served {answer.get('view')!r}")
+                rooms = [str(r) for r in answer["rooms"]]
+                dists = zip(chunk, answer["distributions"], strict=True)
+                answers.update(((o, view), d) for o, d in dists)
+        info = client.info()
+    return rooms, [answers[k] if k[0] else None for k in keys], info
 
 
 def target_rooms(targets: Sequence[str]) -> dict[str, list[str]]:
     """M(target) per target from the default reasoner (its knowledge base)."""
     from nav_agent.reasoner_client import InProcessReasonerClient
+    from room_reasoner.inprocess import InProcessReasoner
 
-    client = InProcessReasonerClient()
     out = {}
-    for t in sorted(set(targets)):
-        body = {"target": t, "frontiers": [{"objects": []}], "method": "room"}
-        out[t] = [str(r) for r in client.affinity(body)["target_rooms"]]
+    with InProcessReasoner() as reasoner:
+        client = InProcessReasonerClient(reasoner=reasoner)
+        for t in sorted(set(targets)):
+            body = {"target": t, "frontiers": [{"objects": []}], "method": "room"}
+            out[t] = [str(r) for r in client.affinity(body)["target_rooms"]]
     return out
 
 

@@ -24,8 +24,8 @@ the ProcTHOR agent tuning views (large/agent, dev-train/agent) with the fit on a
 rooms. Rule: every type recalled >= MIN_RECALL on the whole rooms out-of-fold, then the best
 mean top-1 over the four columns. The real-validation buildings (whole rooms and their views)
 are scored once after the choice, for the chosen candidate, today's (lambda 0.003, s = 0)
-and the best candidate on the tuning views (to show the trade-off), with the paired top-1
-difference against today's (95 % bootstrap); they choose nothing.
+and the chosen partial-view fit (addendum below), with the paired top-1
+difference against today's (95 % bootstrap over the buildings); they choose nothing.
 
 Partial views, an addendum written after the first run (which kept today's fit for whole
 rooms: the view fits lose whole-room hallways): the service serves a second fit to requests
@@ -71,7 +71,6 @@ from fit_label_weights import (
 from real_rooms import real_room_sets
 from room_sets import LabelledRoom, MissingData, RoomSet, load_room_sets
 
-from nav_agent.eval.paired import paired_difference
 from room_reasoner.config import DEFAULT_ROOMS, Settings
 from room_reasoner.domain.calibration import PARTIAL_VIEW_SUFFIX
 from room_reasoner.inprocess import InProcessReasoner
@@ -82,6 +81,7 @@ VIEWS_PER_ROOM = 8
 VIEW_SEED = 20261225
 VIEW_SHARES = (0.0, 0.5, 0.75, 1.0)
 LAMBDAS = (0.003, 0.01, 0.03)  # as bench/fit_label_weights.py
+BOOTSTRAP = 10000  # resamples of the validation buildings
 TODAY = (0.003, 0.0)  # (lambda, view share) of the fit shipped before this script
 REAL_TUNING, REAL_VALIDATION = "real-tuning", "real-validation"
 FULL_OOF, VIEWS_OOF = "real-tuning whole rooms (out-of-fold)", "real-tuning views (out-of-fold)"
@@ -250,6 +250,10 @@ def validation(
         "real-validation whole rooms": features(sets[REAL_VALIDATION], cos, vocab),
         "real-validation views": features(view_set, cos, vocab),
     }
+    buildings = {
+        "real-validation whole rooms": [r.where for r in sets[REAL_VALIDATION].rooms],
+        "real-validation views": [r.where for r in view_set.rooms],
+    }
     today = f"lambda {TODAY[0]}, views {TODAY[1]}"
     out: dict[str, Any] = {}
     for name in dict.fromkeys((chosen, today, partial)):
@@ -259,9 +263,19 @@ def validation(
     for col in cols:
         fit_name = chosen if col.endswith("whole rooms") else partial
         new, old = out[fit_name][col]["hits"], out[today][col]["hits"]
-        d = paired_difference("top1", dict(enumerate(new)), dict(enumerate(old)))
-        out["paired"][col] = {"fit": fit_name, "mean": d.mean, "low": d.lo, "high": d.hi}
+        mean, lo, hi = building_paired(np.asarray(new, float) - old, buildings[col])
+        out["paired"][col] = {"fit": fit_name, "mean": mean, "low": lo, "high": hi}
     return out
+
+
+def building_paired(diff: np.ndarray, buildings: Sequence[str]) -> tuple[float, float, float]:
+    """Mean of the per-row differences and its 95 % percentile interval, resampling whole
+    buildings (BOOTSTRAP times, seed VIEW_SEED): a building's rooms and views move together."""
+    ids, inverse = np.unique(np.asarray(buildings), return_inverse=True)
+    sums, counts = np.bincount(inverse, weights=diff), np.bincount(inverse)
+    pick = np.random.default_rng(VIEW_SEED).integers(0, ids.size, size=(BOOTSTRAP, ids.size))
+    means = sums[pick].sum(axis=1) / counts[pick].sum(axis=1)
+    return float(diff.mean()), float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
 
 
 def markdown(results: dict[str, Any], chosen: str, partial: str) -> str:

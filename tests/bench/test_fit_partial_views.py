@@ -49,14 +49,26 @@ def test_views_share_moves_the_fit_towards_the_views() -> None:
     assert fpv.fit_with_views(full, views, owner, 0.003, 0.25)["offsets"].argmax() == 6
 
 
+def _fold_features(folds: np.ndarray) -> Features:
+    """Row i is room folds[i] and carries a label present in that fold's rows only."""
+    n = folds.size
+    M = np.zeros((n, 7), dtype=bool)
+    M[np.arange(n), folds] = True
+    B = np.zeros((n, fpv.FOLDS))
+    B[np.arange(n), folds] = 1.0
+    return Features(np.zeros((n, 7)), B, M)
+
+
 def test_out_of_fold_predicts_each_row_from_the_other_folds() -> None:
-    full = _features(10, 6, 0.0)
-    views = _features(40, 3, 0.0)
-    owner = np.repeat(np.arange(10), 4)
-    folds = np.arange(10) % fpv.FOLDS
+    folds = np.arange(20) % fpv.FOLDS  # room k and label k live in fold k alone
+    owner = np.repeat(np.arange(20), 2)
+    full, views = _fold_features(folds), _fold_features(folds[owner])
     P_full, P_views = fpv.out_of_fold(full, views, owner, folds, 0.003, 0.5)
-    assert P_full.shape == (10, 7) and P_views.shape == (40, 7)
-    assert np.allclose(P_full.sum(1), 1.0) and np.allclose(P_views.sum(1), 1.0)
+    assert P_full.shape == (20, 7) and np.allclose(P_views.sum(1), 1.0)
+    # had a row's own fold been fitted, its label would name its room; out of fold it cannot
+    assert not np.any(P_full.argmax(1) == folds) and not np.any(P_views.argmax(1) == folds[owner])
+    inside = fpv.predict(fpv.fit_with_views(full, views, owner, 0.003, 0.5), full)
+    assert np.all(inside.argmax(1) == folds)
 
 
 def _cand(tops: list[float], recall: float) -> dict:
@@ -96,3 +108,11 @@ def test_partial_rule_takes_the_lowest_views_nll_among_fits_with_views() -> None
     }
     assert fpv.choose_partial(results) == "views"
     assert results["candidates"]["half"]["views_nll"] == pytest.approx(1.7 / 3)
+
+
+def test_validation_interval_resamples_whole_buildings() -> None:
+    # one building all better, one all equal: resampling buildings, the mean is 0, 0.5 or 1
+    diff = np.r_[np.ones(100), np.zeros(100)]
+    mean, lo, hi = fpv.building_paired(diff, ["a"] * 100 + ["b"] * 100)
+    assert mean == pytest.approx(0.5) and lo == 0.0 and hi == 1.0
+    assert fpv.building_paired(np.ones(10), ["a"] * 10) == (1.0, 1.0, 1.0)

@@ -71,6 +71,15 @@ def test_snapshot_rows_give_each_region_and_each_seen_true_room() -> None:
     assert all(r.step == 5 and r.target == "bed" for r in rows)
 
 
+def test_frontier_share_counts_boundary_cells_next_to_the_unknown() -> None:
+    mask = np.zeros((10, 10), dtype=bool)
+    mask[2:8, 2:8] = True  # a 6 x 6 room: 20 boundary cells
+    near = np.zeros_like(mask)
+    near[:, 7:] = True  # its right column touches the unknown: 6 of 20
+    assert ev.frontier_share(mask, near) == pytest.approx(6 / 20)
+    assert ev.frontier_share(np.zeros_like(mask), near) == 0.0
+
+
 def test_request_view_follows_the_rule() -> None:
     opened, closed = (
         row(("bed",), "bedroom"),

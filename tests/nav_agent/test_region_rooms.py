@@ -14,6 +14,7 @@ from fake_clock import Clock, mock_client
 from nav_agent.mapping.room_graph import Region, RoomGraph
 from nav_agent.reasoner_client import (
     InProcessReasonerClient,
+    ReasonerRequestError,
     ReasonerResponseError,
     ReasonerUnavailable,
 )
@@ -88,7 +89,7 @@ def closed(r: Region) -> Region:
 
 
 def test_open_regions_are_asked_as_partial_views_and_again_once_closed():
-    fake = FakeReasoner()
+    fake = ViewReasoner()
     clf = RegionRoomClassifier(fake, open_share=0.05)
     left, right = region(1, (5, 5), ("bed",)), region(2, (5, 15), ("fridge",))  # share 0.1
     out = clf.classify(graph(halves(), left, closed(right)))
@@ -104,6 +105,43 @@ def test_open_regions_are_asked_as_partial_views_and_again_once_closed():
     assert fake.bodies[2] == {"frontiers": [{"objects": ["bed"]}]}  # closed now: asked again
     everything_whole = RegionRoomClassifier(FakeReasoner())
     assert everything_whole.view(left) == "whole" and clf.view(left) == "partial"
+
+
+class ViewReasoner(FakeReasoner):
+    """Answers with the `view` it served: `partial_fit` False serves every request as whole;
+    `strict` refuses the field with a 422, as a service older than it."""
+
+    def __init__(self, partial_fit: bool = True, strict: bool = False) -> None:
+        super().__init__()
+        self.partial_fit, self.strict = partial_fit, strict
+
+    def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
+        if self.strict and "view" in body:
+            self.bodies.append(body)
+            raise ReasonerRequestError(422, "extra field not permitted: view")
+        out = super().room_distribution(body)
+        partial = body.get("view") == "partial" and self.partial_fit
+        return out | {"view": "partial" if partial else "whole"}
+
+
+def test_beliefs_record_the_view_the_service_served():
+    left = region(1, (5, 5), ("bed",))  # open
+    for partial_fit, want in ((True, "partial"), (False, "whole")):
+        out = RegionRoomClassifier(ViewReasoner(partial_fit), open_share=0.05).classify(
+            graph(halves(), left)
+        )
+        assert out[1] is not None and out[1].view == want
+
+
+def test_a_service_that_refuses_the_view_is_asked_about_whole_rooms_from_then_on():
+    fake = ViewReasoner(strict=True)
+    clf = RegionRoomClassifier(fake, open_share=0.05)
+    out = clf.classify(graph(halves(), region(1, (5, 5), ("bed",))))
+    assert out[1] is not None and out[1].prob("bedroom") == pytest.approx(0.8)
+    assert [("view" in b) for b in fake.bodies] == [True, False]  # refused, then asked whole
+    assert clf.partial_refused and clf.failures == 0
+    clf.classify(graph(halves(), region(1, (5, 5), ("bed", "lamp"))))
+    assert "view" not in fake.bodies[-1] and len(fake.bodies) == 3
 
 
 def test_regions_without_objects_are_uniform_and_not_asked_once_rooms_are_known():

@@ -29,7 +29,7 @@ HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
 SETS = ("tune", "dev", "apache", "gibson")
 NEW = "hro-rooms, partial views"
-RUNS = {  # policy -> path of its episodes.jsonl per set ({set}); tuning nearest apart
+RUNS = {  # policy -> path of its episodes.jsonl per set ({set})
     NEW: str(HERE / "runs/{set}/hro-rooms-partial/episodes.jsonl"),
     "hro-rooms": str(RESULTS / "2026-12-22-partial-map-rooms/runs/{set}/hro-rooms/episodes.jsonl"),
     "nearest": str(RESULTS / "2026-12-22-heldout-navigation/{set}/runs/nearest/episodes.jsonl"),

@@ -1,19 +1,23 @@
 """P(room | region): each region of the room graph classified from all of its objects through
 the reasoner's POST /room-distribution (the whole region, not a frontier's window).
 
-`RegionRoomClassifier.classify(graph)` sends, in one request (split at the service's
+`RegionRoomClassifier.classify(graph)` sends, in one request per view (split at the service's
 `MAX_REQUEST_ENTRIES` entries), the regions whose object list it has not seen for that region
-yet; a region whose objects are unchanged since its last answer is not asked again. Regions are
-tracked across segmentations by their centroid cell: a region of a new graph is the cached
-region whose last centroid lies inside it (the map grows, regions keep their place), so a
-region renumbered by a later segmentation keeps its cache entry. A region with no objects is
-not asked: its distribution is uniform with no evidence, as the service would answer.
+yet; a region whose objects and view are unchanged since its last answer is not asked again.
+Regions are tracked across segmentations by their centroid cell: a region of a new graph is
+the cached region whose last centroid lies inside it (the map grows, regions keep their
+place), so a region renumbered by a later segmentation keeps its cache entry. A region with
+no objects is not asked: its distribution is uniform with no evidence, as the service would
+answer.
 
 With `open_share` set (PolicyConfig.region_views "partial-while-open"), a region whose
 frontier share exceeds it is asked as a partial view (`"view": "partial"`: the service scores
 it with its partial-view fit, which does not read few objects as a small room) and a closed
-one as a whole room; a region is asked again when its view changes. Without it every region
-is asked as a whole room (the request carries no `view`).
+one as a whole room; a region is asked again when its view changes. A belief records the view
+the service says scored it (`view` of the answer; a service without a partial-view fit answers
+"whole"). A service that refuses the field (4xx: one older than the `view` field) is asked as
+a whole room from then on (`partial_refused`). Without `open_share` every region is asked as a
+whole room (the request carries no `view`).
 
 A reasoner failure (`ReasonerError`) leaves the affected regions without a belief (None) and
 uncached, so the next call asks again; `failures` counts them.
@@ -23,14 +27,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 from nav_agent.contracts import RoomDistributionClient
 from nav_agent.mapping.room_graph import Region, RoomGraph
-from nav_agent.reasoner_client import ReasonerError, ReasonerResponseError
+from nav_agent.reasoner_client import ReasonerError, ReasonerRequestError, ReasonerResponseError
 
 MAX_REQUEST_ENTRIES = 64  # the service's limit on `frontiers` per request
 MAX_OBJECTS_PER_REGION = 16  # most-mapped categories sent (the service uses its first 12)
+View = Literal["whole", "partial"]  # the request field `view` of /room-distribution
 
 
 @dataclass(frozen=True)
@@ -41,7 +46,7 @@ class RoomBelief:
     probs: tuple[float, ...]
     evidence: bool
     objects: tuple[str, ...]  # the objects it was asked with
-    view: str = "whole"  # the view it was asked as ("whole" or "partial")
+    view: View = "whole"  # the view the service says scored it
 
     def prob(self, room: str) -> float:
         return self.probs[self.rooms.index(room)]
@@ -51,7 +56,7 @@ class RoomBelief:
 class _Entry:
     centroid: tuple[int, int]
     objects: tuple[str, ...]
-    view: str
+    view: View  # the view it was asked as
     belief: RoomBelief
 
 
@@ -87,6 +92,7 @@ class RegionRoomClassifier:
         self.client = client
         self.rooms = list(rooms) if rooms is not None else None  # None: the service's rooms
         self.open_share = open_share  # None: every region asked as a whole room
+        self.partial_refused = False  # the service refused `view`: whole rooms from then on
         self._entries: list[_Entry] = []
         self._labels: tuple[str, ...] | None = None
         self.calls = 0  # requests sent
@@ -114,7 +120,7 @@ class RegionRoomClassifier:
                 entry.centroid = region.centroid
                 out[region.id] = entry.belief
             elif not objects and self._labels is not None:
-                out[region.id] = self._store(entry, region, self._uniform(self.view(region)))
+                out[region.id] = self._store(entry, region, self._uniform())
             else:
                 ask.append(region)
         for view in ("whole", "partial"):  # one request per view (a request has one view)
@@ -123,25 +129,27 @@ class RegionRoomClassifier:
                 out.update(self._ask(graph, same[start : start + MAX_REQUEST_ENTRIES], view))
         return out
 
-    def view(self, region: Region) -> str:
+    def view(self, region: Region) -> View:
         """The view a region is asked as (module docstring)."""
+        if self.partial_refused:
+            return "whole"
         if self.open_share is not None and region.frontier_share > self.open_share:
             return "partial"
         return "whole"
 
-    def _uniform(self, view: str) -> RoomBelief:
+    def _uniform(self) -> RoomBelief:
         assert self._labels is not None
         n = len(self._labels)
-        return RoomBelief(self._labels, tuple(1.0 / n for _ in range(n)), False, (), view)
+        return RoomBelief(self._labels, tuple(1.0 / n for _ in range(n)), False, ())
 
     def _store(self, entry: _Entry | None, region: Region, belief: RoomBelief) -> RoomBelief:
         if entry is not None:
             self._entries.remove(entry)
-        self._entries.append(_Entry(region.centroid, belief.objects, belief.view, belief))
+        self._entries.append(_Entry(region.centroid, belief.objects, self.view(region), belief))
         return belief
 
     def _ask(
-        self, graph: RoomGraph, regions: list[Region], view: str
+        self, graph: RoomGraph, regions: list[Region], view: View
     ) -> dict[int, RoomBelief | None]:
         body: dict[str, Any] = {
             "frontiers": [{"objects": list(region_objects(r))} for r in regions]
@@ -153,16 +161,22 @@ class RegionRoomClassifier:
         self.calls += 1
         self.asked += len(regions)
         try:
-            rooms, dists = check_distribution_response(
-                len(regions), self.client.room_distribution(body)
-            )
+            response = self.client.room_distribution(body)
+            rooms, dists = check_distribution_response(len(regions), response)
+        except ReasonerRequestError as exc:
+            if view == "partial" and 400 <= exc.status < 500:  # a service without `view`
+                self.partial_refused = True
+                return self._ask(graph, regions, "whole")
+            self.failures += 1
+            return {r.id: None for r in regions}
         except ReasonerError:
             self.failures += 1
             return {r.id: None for r in regions}
         self._labels = tuple(rooms)
+        served: View = "partial" if response.get("view") == "partial" else "whole"
         out: dict[int, RoomBelief | None] = {}
         for region, dist in zip(regions, dists, strict=True):
             objects = region_objects(region)
-            belief = RoomBelief(self._labels, tuple(dist), bool(objects), objects, view)
+            belief = RoomBelief(self._labels, tuple(dist), bool(objects), objects, served)
             out[region.id] = self._store(self._entry_for(graph, region), region, belief)
         return out

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 from pydantic import ValidationError
+from reasoner_http import assert_envelope, make_client
 from test_reasoner_label_weights import MODEL, HashedVectors
 
 from room_reasoner.config import DEFAULT_ROOMS, Settings
@@ -99,7 +100,7 @@ def test_bad_views_are_refused() -> None:
     assert AffinityRequest.model_validate(body).view == "whole"
 
 
-def test_the_partial_view_fit_is_served_for_the_packaged_mpnet_only() -> None:
+def test_the_partial_view_fit_is_mpnets_and_a_local_folder_gets_it_too() -> None:
     fit = calibration.partial_view_calibration(MODEL, True, MODEL)
     assert fit is calibration.PARTIAL_VIEW[MODEL] and fit is not calibration.LABEL_WEIGHTED[MODEL]
     assert set(fit.offsets) == set(DEFAULT_ROOMS) and len(fit.label_weights) >= 20
@@ -114,16 +115,18 @@ def test_the_partial_view_fit_is_served_for_the_packaged_mpnet_only() -> None:
     assert lm is None  # a language-model backend: partial views scored as whole rooms
 
 
-def test_http_refuses_a_bad_view_with_422() -> None:
-    from fastapi.testclient import TestClient
-
-    from room_reasoner.http.app import create_app
-
-    with TestClient(create_app(Settings(backend="embedding", rate_limit_rps=0))) as client:
-        resp = client.post(
-            "/v1/room-distribution", json={"frontiers": [{"objects": ["bed"]}], "view": "half"}
-        )
-    assert resp.status_code == 422 and "view" in resp.text
+def test_over_http_a_bad_view_is_a_422_and_an_lm_backend_serves_partial_views_whole(
+    tiny_backend: Any,
+) -> None:
+    with make_client(tiny_backend, rate_limit_rps=0) as client:
+        bad = client.post("/v1/room-distribution", json={"frontiers": [{"objects": []}], "view": 1})
+        assert_envelope(bad, 422)
+        body = {"frontiers": [{"objects": ["bed", "lamp"]}]}
+        whole = client.post("/v1/room-distribution", json=body).json()
+        part = client.post("/v1/room-distribution", json=body | {"view": "partial"}).json()
+        info = client.get("/v1/info").json()
+    assert part["view"] == whole["view"] == "whole" and info["partial_view_fit"] is False
+    assert part["distributions"] == whole["distributions"]
 
 
 @pytest.mark.slow

@@ -187,8 +187,9 @@ VIEW_DOC = (
     "hallway."
 )
 SERVED_VIEW_DOC = (
-    "The fit that scored the rooms: `partial` when the request asked for it and the model "
-    "has a partial-view fit (the packaged embedding models with label weights), else `whole`."
+    "The fit that scored the rooms: `partial` when the request asked for it and a "
+    "partial-view fit is served (all-mpnet-base-v2 or a local model folder, label weights "
+    "on), else `whole`."
 )
 
 
@@ -242,10 +243,10 @@ class RoomAdjacencyRequest(_Strict):
 # The override that does not fit the method is refused (422): said in the schema too.
 OVERRIDE_FITS_METHOD: JsonDict = {
     "if": {"properties": {"method": {"const": "object"}}, "required": ["method"]},
-    "then": {"properties": {"rooms": {"type": "null"}}},
+    "then": {"properties": {"rooms": {"type": "null"}, "view": {"const": "whole"}}},
     "else": {"properties": {"goals": {"type": "null"}}},
     "description": "`rooms` applies to method room only, `goals` to method object only "
-    "(the other must be absent or null; else 422).",
+    "(the other must be absent or null; else 422); `view` partial to method room only.",
 }
 
 
