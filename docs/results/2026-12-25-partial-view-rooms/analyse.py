@@ -3,8 +3,8 @@
     .venv/bin/python docs/results/2026-12-25-partial-view-rooms/analyse.py
 
 Reads this record's runs (runs/SET/hro-rooms-partial: hro-rooms with
-policy.region_views=partial-while-open) and the reused ones: `hro-rooms` (today's default,
-whole-room views) from the partial-map record, `nearest` and `oracle-room` from the
+policy.region_views=partial-while-open) and the reused ones: `hro-rooms` (whole-room views)
+and `oracle-region-rooms` from the partial-map record, `nearest` and `oracle-room` from the
 heldout-navigation record. Writes results.json, table.md and paired.png next to this script:
 SR / SPL per policy and set and paired differences (95 % percentile bootstrap,
 nav_agent.eval.paired).
@@ -36,8 +36,19 @@ RUNS = {  # policy -> path of its episodes.jsonl per set ({set})
     "oracle-room": str(
         RESULTS / "2026-12-22-heldout-navigation/{set}/runs/oracle-room/episodes.jsonl"
     ),
+    # told each region's true room, the classifier is not asked: the view does not matter
+    "oracle-region-rooms": str(
+        RESULTS / "2026-12-22-partial-map-rooms/runs/{set}/oracle-region-rooms/episodes.jsonl"
+    ),
 }
-PAIRS = ((NEW, "nearest"), (NEW, "hro-rooms"), ("hro-rooms", "nearest"), ("oracle-room", "nearest"))
+PAIRS = (
+    (NEW, "nearest"),
+    (NEW, "hro-rooms"),
+    ("hro-rooms", "nearest"),
+    ("oracle-room", "nearest"),
+    ("oracle-region-rooms", NEW),  # what the rooms of the regions still lose
+    ("oracle-region-rooms", "hro-rooms"),
+)
 
 
 def pair(a: dict[Any, Any], b: dict[Any, Any], metric: str) -> dict[str, Any]:
