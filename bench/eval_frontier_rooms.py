@@ -55,14 +55,8 @@ from nav_agent.sim import Episode, Scene, load_houses
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = REPO / "docs" / "results" / "2026-12-22-room-segmentation" / "frontier_rooms"
 CELL_M = 0.05
-SETS = {
-    "procthor-dev/train": "houses/procthor-dev/train.jsonl.gz",
-    "procthor-large/train": "houses/procthor-large/train.jsonl.gz",
-    "procthor-dev/val": "houses/procthor-dev/val.jsonl.gz",
-    "procthor-dev/test": "houses/procthor-dev/test.jsonl.gz",
-    "procthor-apache": "houses/procthor-apache",
-}
-TUNING = ("procthor-dev/train", "procthor-large/train")
+SETS = eps.HOUSE_SETS
+TUNING = eps.TUNING_SETS
 PASSAGE_WIDTHS_M = (0.8, 1.0, 1.2, 1.5, 2.0, 2.5)
 POOLED = "tuning sets pooled"
 BEYOND_M = (1.0, 1.25, 1.5, 1.75, 2.0)

@@ -99,8 +99,13 @@ def rows_classify(
 
 
 def metrics(dists: list[list[float]], room_set: RoomSet, labels: list[str]) -> dict[str, Any]:
-    P = np.asarray(dists, dtype=np.float64)
     truth = np.array([[lab in r.truth for lab in labels] for r in room_set.rooms])
+    return array_metrics(np.asarray(dists, dtype=np.float64), truth, labels)
+
+
+def array_metrics(P: np.ndarray, truth: np.ndarray, labels: Sequence[str]) -> dict[str, Any]:
+    """Top-1, mean P(true), NLL, ECE (ECE_BINS bins), recall per label and the per-row hits of
+    distributions `P` (rows x labels) against the acceptable labels `truth` (same shape)."""
     hits = truth[np.arange(len(P)), P.argmax(1)]
     p_true = (P * truth).sum(1)
     conf = P.max(1)

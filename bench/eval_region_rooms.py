@@ -48,6 +48,7 @@ import room_seg_episodes as eps
 from nav_agent.agent import HROAgent
 from nav_agent.config import AgentConfig, PolicyConfig, RoomSegmentationConfig
 from nav_agent.eval.category_report import PROCTHOR_ROOMS
+from nav_agent.eval.paired import cluster_bootstrap_interval
 from nav_agent.eval.room_truth import agent_cells_rooms, room_grid
 from nav_agent.eval.run_spec import DEFAULT_MAX_STEPS, DEFAULT_RESOLUTION
 from nav_agent.mapping.room_graph import RoomGraph, map_room_graph
@@ -56,14 +57,7 @@ from nav_agent.sim import Episode, ObjectNavEnv, Scene, SimConfig, load_houses
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = REPO / "docs" / "results" / "2026-12-25-region-rooms"
-SETS = {
-    "procthor-dev/train": "houses/procthor-dev/train.jsonl.gz",
-    "procthor-large/train": "houses/procthor-large/train.jsonl.gz",
-    "procthor-dev/val": "houses/procthor-dev/val.jsonl.gz",
-    "procthor-dev/test": "houses/procthor-dev/test.jsonl.gz",
-    "procthor-apache": "houses/procthor-apache",
-}
-TUNING = ("procthor-dev/train", "procthor-large/train")
+SETS = eps.HOUSE_SETS
 KINDS = ("agent region", "true room")
 MIN_ROOM_M2 = 1.0  # a true room counts from this much mapped free floor in the window
 SEED = 7
@@ -270,13 +264,7 @@ def target_rooms(targets: Sequence[str]) -> dict[str, list[str]]:
 
 def episode_bootstrap(episodes: np.ndarray, hits: np.ndarray, seed: int = 0) -> list[float]:
     """95 % percentile interval of the mean of `hits`, resampling whole episodes."""
-    ids, inverse = np.unique(episodes, return_inverse=True)
-    sums = np.bincount(inverse, weights=hits.astype(np.float64))
-    counts = np.bincount(inverse)
-    rng = np.random.default_rng(seed)
-    pick = rng.integers(0, ids.size, size=(BOOTSTRAP, ids.size))
-    means = sums[pick].sum(axis=1) / counts[pick].sum(axis=1)
-    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
+    return list(cluster_bootstrap_interval(hits, episodes, BOOTSTRAP, seed))
 
 
 def score(

@@ -52,15 +52,9 @@ from nav_agent.sim import Scene, load_houses
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = REPO / "docs" / "results" / "2026-12-22-room-segmentation"
 CELL_M = 0.05  # the agent's map resolution (MapConfig.cell_size_m) = the scene grid's
-TUNING = ("procthor-dev/train", "procthor-large/train")
-HELD_OUT = ("procthor-dev/val", "procthor-dev/test", "procthor-apache")
-SET_FILES = {
-    "procthor-dev/train": "houses/procthor-dev/train.jsonl.gz",
-    "procthor-large/train": "houses/procthor-large/train.jsonl.gz",
-    "procthor-dev/val": "houses/procthor-dev/val.jsonl.gz",
-    "procthor-dev/test": "houses/procthor-dev/test.jsonl.gz",
-    "procthor-apache": "houses/procthor-apache",
-}
+TUNING = eps.TUNING_SETS
+HELD_OUT = tuple(name for name in eps.HOUSE_SETS if name not in TUNING)
+SET_FILES = eps.HOUSE_SETS
 EPISODE_SETS = ("procthor-dev/train", *HELD_OUT)
 GRID = {
     "room_max_area_m2": (3.0, 4.0, 5.0, 6.0, 8.0, 12.0),

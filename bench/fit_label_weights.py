@@ -223,24 +223,30 @@ def markdown(results: dict[str, Any], chosen: str) -> str:
 
 
 def ship(results: dict[str, Any], chosen: str, path: Path) -> None:
-    c = results["candidates"][chosen]
-    p = c["params"]
+    fit_info = {
+        "script": "bench/fit_label_weights.py",
+        "data": "Gibson 3D Scene Graph medium, the 60 tuning buildings (seed 20261222)",
+        "lambda": results["candidates"][chosen]["lambda"],
+        "min_rooms": MIN_ROOMS,
+        "date": datetime.date.today().isoformat(),
+    }
+    write_fit(results, chosen, fit_info, path)
+
+
+def write_fit(results: dict[str, Any], chosen: str, fit_info: dict[str, Any], path: Path) -> None:
+    """The chosen candidate's scale, offsets and label weights as the package's fit file
+    (domain.calibration.load_label_weighted reads it), with `fit_info` saying how it was made."""
+    p = results["candidates"][chosen]["params"]
     data = {
         "model": results["model"],
         "rooms": list(DEFAULT_ROOMS),
-        "scale": round(p["scale"], 6),
+        "scale": round(float(p["scale"]), 6),
         "offsets": [round(float(x), 6) for x in p["offsets"]],
         "label_weights": {
             o: [round(float(x), 6) for x in row]
             for o, row in zip(results["vocab"], p["W"], strict=True)
         },
-        "fit": {
-            "script": "bench/fit_label_weights.py",
-            "data": "Gibson 3D Scene Graph medium, the 60 tuning buildings (seed 20261222)",
-            "lambda": c["lambda"],
-            "min_rooms": MIN_ROOMS,
-            "date": datetime.date.today().isoformat(),
-        },
+        "fit": fit_info,
     }
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=1) + "\n")

@@ -54,7 +54,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from eval_real_rooms import ECE_BINS, subject
+from eval_real_rooms import array_metrics, subject
 from fit_label_weights import (
     AGENT_TUNING,
     FOLDS,
@@ -67,10 +67,12 @@ from fit_label_weights import (
     fit,
     labels_with_weights,
     predict,
+    write_fit,
 )
 from real_rooms import real_room_sets
 from room_sets import LabelledRoom, MissingData, RoomSet, load_room_sets
 
+from nav_agent.eval.paired import cluster_bootstrap_interval
 from room_reasoner.config import DEFAULT_ROOMS, Settings
 from room_reasoner.domain.calibration import PARTIAL_VIEW_SUFFIX
 from room_reasoner.inprocess import InProcessReasoner
@@ -128,26 +130,8 @@ def fit_with_views(
 
 
 def metrics(P: np.ndarray, M: np.ndarray) -> dict[str, Any]:
-    """Top-1, P(true), NLL, ECE (ECE_BINS bins), recall per room and the per-row hits."""
-    hits = M[np.arange(len(M)), P.argmax(1)]
-    p_true = (P * M).sum(1)
-    conf = P.max(1)
-    bins = np.minimum((conf * ECE_BINS).astype(int), ECE_BINS - 1)
-    ece = sum(
-        (bins == k).mean() * abs(hits[bins == k].mean() - conf[bins == k].mean())
-        for k in range(ECE_BINS)
-        if (bins == k).any()
-    )
-    recall = {r: float(hits[M[:, j]].mean()) for j, r in enumerate(DEFAULT_ROOMS) if M[:, j].any()}
-    return {
-        "n": len(M),
-        "top1": float(hits.mean()),
-        "p_true": float(p_true.mean()),
-        "nll": float(-np.log(np.maximum(p_true, 1e-12)).mean()),
-        "ece": float(ece),
-        "recall": recall,
-        "hits": hits.astype(int).tolist(),
-    }
+    """eval_real_rooms.array_metrics over the default rooms."""
+    return array_metrics(P, M, DEFAULT_ROOMS)
 
 
 def by_size(P: np.ndarray, M: np.ndarray, views: RoomSet) -> dict[str, dict[str, float]]:
@@ -271,11 +255,8 @@ def validation(
 def building_paired(diff: np.ndarray, buildings: Sequence[str]) -> tuple[float, float, float]:
     """Mean of the per-row differences and its 95 % percentile interval, resampling whole
     buildings (BOOTSTRAP times, seed VIEW_SEED): a building's rooms and views move together."""
-    ids, inverse = np.unique(np.asarray(buildings), return_inverse=True)
-    sums, counts = np.bincount(inverse, weights=diff), np.bincount(inverse)
-    pick = np.random.default_rng(VIEW_SEED).integers(0, ids.size, size=(BOOTSTRAP, ids.size))
-    means = sums[pick].sum(axis=1) / counts[pick].sum(axis=1)
-    return float(diff.mean()), float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
+    lo, hi = cluster_bootstrap_interval(diff, buildings, BOOTSTRAP, VIEW_SEED)
+    return float(diff.mean()), lo, hi
 
 
 def markdown(results: dict[str, Any], chosen: str, partial: str) -> str:
@@ -342,28 +323,16 @@ def partial_fit_path(model: str) -> Path:
 
 def ship(results: dict[str, Any], chosen: str, path: Path) -> None:
     c = results["candidates"][chosen]
-    p = c["params"]
-    data = {
-        "model": results["model"],
-        "rooms": list(DEFAULT_ROOMS),
-        "scale": round(float(p["scale"]), 6),
-        "offsets": [round(float(x), 6) for x in p["offsets"]],
-        "label_weights": {
-            o: [round(float(x), 6) for x in row]
-            for o, row in zip(results["vocab"], p["W"], strict=True)
-        },
-        "fit": {
-            "script": "bench/fit_partial_views.py",
-            "data": "Gibson 3D Scene Graph medium, the 60 tuning buildings (seed 20261222), "
-            f"whole rooms and {VIEWS_PER_ROOM} views each (seed {VIEW_SEED})",
-            "lambda": c["lambda"],
-            "view_share": c["share"],
-            "min_rooms": MIN_ROOMS,
-            "date": datetime.date.today().isoformat(),
-        },
+    fit_info = {
+        "script": "bench/fit_partial_views.py",
+        "data": "Gibson 3D Scene Graph medium, the 60 tuning buildings (seed 20261222), "
+        f"whole rooms and {VIEWS_PER_ROOM} views each (seed {VIEW_SEED})",
+        "lambda": c["lambda"],
+        "view_share": c["share"],
+        "min_rooms": MIN_ROOMS,
+        "date": datetime.date.today().isoformat(),
     }
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data, indent=1) + "\n")
+    write_fit(results, chosen, fit_info, path)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -29,6 +29,16 @@ from nav_agent.sim.episodes import generate_scene_episodes
 FRACTIONS = (0.25, 0.5, 1.0)
 MIN_ROOM_M2 = 1.0  # a true room counts from this much evaluated free floor
 POLICY = "nearest"
+# The ProcTHOR house sets of the room benches (file or folder under the shared data folder),
+# and the two the benches tune on; the others are held out.
+HOUSE_SETS = {
+    "procthor-dev/train": "houses/procthor-dev/train.jsonl.gz",
+    "procthor-large/train": "houses/procthor-large/train.jsonl.gz",
+    "procthor-dev/val": "houses/procthor-dev/val.jsonl.gz",
+    "procthor-dev/test": "houses/procthor-dev/test.jsonl.gz",
+    "procthor-apache": "houses/procthor-apache",
+}
+TUNING_SETS = ("procthor-dev/train", "procthor-large/train")
 MIN_GEODESIC_M = 4.0  # as the held-out protocol's episodes (hro-eval --min-geodesic 4)
 
 

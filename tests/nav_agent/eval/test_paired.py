@@ -7,7 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from nav_agent.eval.paired import bootstrap_mean_interval, paired_difference
+from nav_agent.eval.paired import (
+    bootstrap_mean_interval,
+    cluster_bootstrap_interval,
+    paired_difference,
+)
 
 
 def test_constant_difference_has_a_zero_width_interval() -> None:
@@ -60,3 +64,14 @@ def test_the_interval_is_reproducible() -> None:
     a = {i: float(i % 3 == 0) for i in range(40)}
     b = {i: float(i % 2 == 0) for i in range(40)}
     assert paired_difference("sr", a, b) == paired_difference("sr", a, b)
+
+
+def test_cluster_bootstrap_resamples_whole_clusters() -> None:
+    # two clusters of 100 rows, all 1 and all 0: a resample holds 0, 1 or 2 copies of each,
+    # so the interval spans [0, 1]; resampling rows alone would give about [0.43, 0.57]
+    values = np.r_[np.ones(100), np.zeros(100)]
+    clusters = ["a"] * 100 + ["b"] * 100
+    assert cluster_bootstrap_interval(values, clusters, 2000, 0) == (0.0, 1.0)
+    assert cluster_bootstrap_interval(np.ones(5), ["x"] * 5) == (1.0, 1.0)
+    with pytest.raises(ValueError, match="no rows"):
+        cluster_bootstrap_interval(np.zeros(0), [])

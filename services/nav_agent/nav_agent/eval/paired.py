@@ -11,7 +11,7 @@ is reproducible.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -63,6 +63,26 @@ def bootstrap_mean_interval(
     tail = (1.0 - confidence) / 2.0
     low, high = np.quantile(means, [tail, 1.0 - tail])
     return float(low), float(high)
+
+
+def cluster_bootstrap_interval(
+    values: np.ndarray,
+    clusters: Sequence[Any] | np.ndarray,
+    resamples: int = BOOTSTRAP_RESAMPLES,
+    seed: int = BOOTSTRAP_SEED,
+) -> tuple[float, float]:
+    """95 % percentile-bootstrap interval of the mean of `values` when rows come in clusters
+    (the views of one building, the snapshots of one episode): whole clusters are resampled
+    with replacement and the mean is taken over all their rows, so rows that move together
+    do not count as independent."""
+    values = np.asarray(values, dtype=np.float64)
+    if values.size == 0:
+        raise ValueError("no rows: cannot compute an interval")
+    ids, inverse = np.unique(np.asarray(clusters), return_inverse=True)
+    sums, counts = np.bincount(inverse, weights=values), np.bincount(inverse)
+    pick = np.random.default_rng(seed).integers(0, ids.size, size=(resamples, ids.size))
+    means = sums[pick].sum(axis=1) / counts[pick].sum(axis=1)
+    return float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))
 
 
 def paired_difference(
