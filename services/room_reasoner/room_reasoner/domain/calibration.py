@@ -133,12 +133,17 @@ PARTIAL_VIEW: dict[str, RoomCalibration] = {
 }
 
 
+def fitted_model(model: str, default_model: str) -> str:
+    """The model whose numbers serve `model`: itself when it has a fit, else (a local
+    folder) `default_model`."""
+    return model if model in EMBEDDING or model in LABEL_WEIGHTED else default_model
+
+
 def room_calibration(model: str, label_weights: bool, default_model: str) -> RoomCalibration:
     """The numbers the embedding classifier serves for `model`: its label-weighted fit when
     `label_weights` is on and one is shipped, else its zero-shot fit; a model with neither (a
     local folder) gets `default_model`'s numbers by the same rule."""
-    if model not in EMBEDDING and model not in LABEL_WEIGHTED:
-        model = default_model
+    model = fitted_model(model, default_model)
     if label_weights and model in LABEL_WEIGHTED:
         return LABEL_WEIGHTED[model]
     return EMBEDDING[model]
@@ -149,6 +154,4 @@ def partial_view_calibration(
 ) -> RoomCalibration | None:
     """The partial-view fit served for `model` (same fallback as `room_calibration`), or None
     when there is none (the whole-room numbers then serve partial views)."""
-    if model not in EMBEDDING and model not in LABEL_WEIGHTED:
-        model = default_model
-    return PARTIAL_VIEW.get(model) if label_weights else None
+    return PARTIAL_VIEW.get(fitted_model(model, default_model)) if label_weights else None
