@@ -308,62 +308,78 @@ def _build(cls: Any, data: Any, where: str) -> Any:
         raise ConfigError(f"{where}: {exc}") from exc
 
 
+def _need(cond: bool, name: str, msg: str) -> None:
+    if not cond:
+        raise ConfigError(f"config.{name}: {msg}")
+
+
+def _need_choice(value: str, choices: tuple[str, ...], name: str) -> None:
+    _need(value in choices, name, f"must be one of {list(choices)}")
+
+
 def validate(cfg: AgentConfig) -> None:
-    """Range checks; raises ConfigError naming the offending field."""
-
-    def need(cond: bool, name: str, msg: str) -> None:
-        if not cond:
-            raise ConfigError(f"config.{name}: {msg}")
-
-    m, f, p, pol, n = cfg.map, cfg.frontiers, cfg.planner, cfg.policy, cfg.noise
+    """Range checks of every section; raises ConfigError naming the offending field."""
     validate_rooms(cfg.rooms)
-    need(m.cell_size_m > 0, "map.cell_size_m", "must be > 0")
-    need(m.map_size_m >= 4 * m.cell_size_m, "map.map_size_m", "too small")
-    need(m.pixel_stride >= 1, "map.pixel_stride", "must be >= 1")
-    need(m.obstacle_min_points >= 1, "map.obstacle_min_points", "must be >= 1")
-    need(m.category_min_points >= 1, "map.category_min_points", "must be >= 1")
-    need(m.ray_bin_deg > 0, "map.ray_bin_deg", "must be > 0")
-    need(m.top_height_step_m > 0, "map.top_height_step_m", "must be > 0")
-    need(f.min_cluster_cells >= 1, "frontiers.min_cluster_cells", "must be >= 1")
-    need(f.num_candidates >= 1, "frontiers.num_candidates", "must be >= 1")
-    need(f.area_weight >= 0 and f.distance_weight >= 0, "frontiers.area_weight", "weights >= 0")
-    need(f.window_w_m > 0 and f.window_h_m > 0, "frontiers.window_w_m", "window must be > 0")
-    need(p.downsample >= 1, "planner.downsample", "must be >= 1")
-    need(0 < p.turn_threshold_deg < 180, "planner.turn_threshold_deg", "must be in (0, 180)")
-    need(p.stop_distance_m > 0, "planner.stop_distance_m", "must be > 0")
-    need(p.target_reach_m > 0, "planner.target_reach_m", "must be > 0")
-    need(
+    validate_map(cfg.map)
+    validate_frontiers(cfg.frontiers)
+    validate_planner(cfg.planner)
+    validate_policy(cfg.policy)
+    validate_noise(cfg.noise)
+
+
+def validate_map(m: MapConfig) -> None:
+    """Range checks of the semantic map."""
+    _need(m.cell_size_m > 0, "map.cell_size_m", "must be > 0")
+    _need(m.map_size_m >= 4 * m.cell_size_m, "map.map_size_m", "too small")
+    _need(m.pixel_stride >= 1, "map.pixel_stride", "must be >= 1")
+    _need(m.obstacle_min_points >= 1, "map.obstacle_min_points", "must be >= 1")
+    _need(m.category_min_points >= 1, "map.category_min_points", "must be >= 1")
+    _need(m.ray_bin_deg > 0, "map.ray_bin_deg", "must be > 0")
+    _need(m.top_height_step_m > 0, "map.top_height_step_m", "must be > 0")
+
+
+def validate_frontiers(f: FrontierConfig) -> None:
+    """Range checks of frontier extraction and the mixed criteria."""
+    _need(f.min_cluster_cells >= 1, "frontiers.min_cluster_cells", "must be >= 1")
+    _need(f.num_candidates >= 1, "frontiers.num_candidates", "must be >= 1")
+    _need(f.area_weight >= 0 and f.distance_weight >= 0, "frontiers.area_weight", "weights >= 0")
+    _need(f.window_w_m > 0 and f.window_h_m > 0, "frontiers.window_w_m", "window must be > 0")
+
+
+def validate_planner(p: PlannerConfig) -> None:
+    """Range checks of the planner and the stop rule."""
+    _need(p.downsample >= 1, "planner.downsample", "must be >= 1")
+    _need(0 < p.turn_threshold_deg < 180, "planner.turn_threshold_deg", "must be in (0, 180)")
+    _need(p.stop_distance_m > 0, "planner.stop_distance_m", "must be > 0")
+    _need(p.target_reach_m > 0, "planner.target_reach_m", "must be > 0")
+    _need(
         p.relaxed_stop_distance_m >= p.stop_distance_m,
         "planner.relaxed_stop_distance_m",
         "must be >= stop_distance_m",
     )
-    need(p.target_min_cells >= 1, "planner.target_min_cells", "must be >= 1")
-    need(1 <= p.target_min_frames <= 255, "planner.target_min_frames", "must be in 1..255")
-    need(0.0 <= pol.affinity_weight <= 1.0, "policy.affinity_weight", "must be in [0, 1]")
-    need(pol.decision_interval_steps >= 1, "policy.decision_interval_steps", "must be >= 1")
-    need(pol.initial_spin_turns >= 0, "policy.initial_spin_turns", "must be >= 0")
-    need(pol.name in POLICY_NAMES, "policy.name", f"must be one of {list(POLICY_NAMES)}")
+    _need(p.target_min_cells >= 1, "planner.target_min_cells", "must be >= 1")
+    _need(1 <= p.target_min_frames <= 255, "planner.target_min_frames", "must be in 1..255")
+
+
+def validate_policy(pol: PolicyConfig) -> None:
+    """Range and name checks of the frontier policy."""
+    _need(0.0 <= pol.affinity_weight <= 1.0, "policy.affinity_weight", "must be in [0, 1]")
+    _need(pol.decision_interval_steps >= 1, "policy.decision_interval_steps", "must be >= 1")
+    _need(pol.initial_spin_turns >= 0, "policy.initial_spin_turns", "must be >= 0")
+    _need_choice(pol.name, POLICY_NAMES, "policy.name")
     for name in ("beyond_spread_threshold", "beyond_explored_discount", "beyond_explored_share"):
-        need(0.0 <= getattr(pol, name) <= 1.0, f"policy.{name}", "must be in [0, 1]")
-    need(
-        pol.beyond_call in BEYOND_CALLS,
-        "policy.beyond_call",
-        f"must be one of {list(BEYOND_CALLS)}",
-    )
-    need(
-        pol.region_views in REGION_VIEWS,
-        "policy.region_views",
-        f"must be one of {list(REGION_VIEWS)}",
-    )
-    need(
-        pol.decision_rule in DECISION_RULES,
-        "policy.decision_rule",
-        f"must be one of {list(DECISION_RULES)}",
-    )
+        _need(0.0 <= getattr(pol, name) <= 1.0, f"policy.{name}", "must be in [0, 1]")
+    _need_choice(pol.beyond_call, BEYOND_CALLS, "policy.beyond_call")
+    _need_choice(pol.region_views, REGION_VIEWS, "policy.region_views")
+    _need_choice(pol.decision_rule, DECISION_RULES, "policy.decision_rule")
+
+
+def validate_noise(n: DetectorNoiseConfig) -> None:
+    """Range checks of the detection noise model."""
     for rate in ("drop_rate", "confuse_rate"):
-        need(0.0 <= getattr(n, rate) <= 1.0, f"noise.{rate}", "must be in [0, 1]")
-    need(n.invent_rate >= 0.0, "noise.invent_rate", "must be >= 0")
-    need(
+        _need(0.0 <= getattr(n, rate) <= 1.0, f"noise.{rate}", "must be in [0, 1]")
+    _need(n.invent_rate >= 0.0, "noise.invent_rate", "must be >= 0")
+    _need(
         0 < n.phantom_min_frac <= n.phantom_max_frac <= 1, "noise.phantom_min_frac", "0<min<=max<=1"
     )
 

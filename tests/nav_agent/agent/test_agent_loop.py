@@ -161,6 +161,22 @@ def test_config_from_dict_names_the_bad_field():
         AgentConfig.from_dict({"map": {"top_height_step_m": 0.0}})
 
 
+@pytest.mark.parametrize(
+    ("section", "field", "value"),
+    [
+        ("map", "pixel_stride", 0),
+        ("frontiers", "num_candidates", 0),
+        ("planner", "target_min_frames", 256),
+        ("policy", "decision_interval_steps", 0),
+        ("noise", "invent_rate", -0.5),
+        ("rooms", "downsample", 9),
+    ],
+)
+def test_every_config_section_is_range_checked(section: str, field: str, value: float) -> None:
+    with pytest.raises(ConfigError, match=rf"config\.{section}\.{field}: must be"):
+        AgentConfig.from_dict({section: {field: value}})
+
+
 def _agent_with_target_ahead(cols_ahead: int, **planner) -> tuple[HROAgent, np.ndarray]:
     """An agent at its start cell, past its look around (no initial turns), with one mapped
     target cell `cols_ahead` cells ahead."""
