@@ -16,16 +16,16 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-
-from nav_agent.eval.compare import metric_by_episode
-from nav_agent.eval.paired import paired_difference
-from nav_agent.eval.results_file import read_records
+from nav_agent.eval.run_tables import (
+    load_runs,
+    paired_table,
+    plot_paired_spl,
+    same_path_as,
+    sr_spl_table,
+    timing_lines,
+    timing_ratios,
+)
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
@@ -87,69 +87,17 @@ def path_of(out: Path, set_name: str, policy: str) -> Path:
     return out / set_name / "-" / "episodes.jsonl"  # not run on this set
 
 
-def pair(a: dict[Any, Any], b: dict[Any, Any], metric: str) -> dict[str, Any]:
-    d = paired_difference(
-        metric,
-        metric_by_episode(list(a.values()), metric),
-        metric_by_episode(list(b.values()), metric),
-    )
-    return {"mean": 100 * d.mean, "low": 100 * d.lo, "high": 100 * d.hi, "n": d.n}
-
-
 def main(out: Path) -> None:
-    runs: dict[str, dict[str, dict[Any, Any]]] = {}
-    for s in SETS:
-        runs[s] = {}
-        for p in POLICIES:
-            path = path_of(out, s, p)
-            if path.exists():
-                runs[s][p] = {r.key: r for r in read_records(path)}
-    table: dict[str, Any] = {}
-    lines = ["| policy | " + " | ".join(SETS) + " |", "|---" * (len(SETS) + 1) + "|"]
-    for p in POLICIES:
-        cells = []
-        for s in SETS:
-            r = list(runs[s][p].values()) if p in runs[s] else []
-            if not r:
-                cells.append("-")
-                continue
-            sr = 100 * sum(x.success for x in r) / len(r)
-            spl = 100 * sum(float(x.spl) for x in r) / len(r)
-            cells.append(f"{sr:.1f} / {spl:.1f} ({len(r)})")
-            table.setdefault(s, {})[p] = {"sr": sr, "spl": spl, "episodes": len(r)}
-        lines.append(f"| {p} | " + " | ".join(cells) + " |")
-    lines += ["", "| pair | set | SR | SPL |", "|---|---|---|---|"]
-    paired: dict[str, Any] = {}
-    for a, b in PAIRS:
-        for s, per in runs.items():
-            if a in per and b in per:
-                row = {m: pair(per[a], per[b], m) for m in ("sr", "spl")}
-                paired[f"{a} - {b} / {s}"] = row
-                fmt = [
-                    f"{row[m]['mean']:+.1f} [{row[m]['low']:+.1f}, {row[m]['high']:+.1f}]"
-                    for m in ("sr", "spl")
-                ]
-                lines.append(f"| {a} - {b} | {s} | {fmt[0]} | {fmt[1]} |")
-    lines += ["", "Episodes with nearest's step count and path length:", ""]
-    same: dict[str, Any] = {}
-    for s, per in runs.items():
-        for p in (NEW, "hro-rooms 5 cm", BEFORE):
-            if p in per and "nearest" in per:
-                n = per["nearest"]
-                k = sum(
-                    1
-                    for e, r in per[p].items()
-                    if e in n and (r.steps, r.path_length) == (n[e].steps, n[e].path_length)
-                )
-                same[f"{p} / {s}"] = [k, len(per[p])]
-                lines.append(f"- {p} / {s}: {k} of {len(per[p])}")
-    wall = timing(out)
+    runs = load_runs(SETS, POLICIES, lambda s, p: path_of(out, s, p))
+    lines, table = sr_spl_table(runs, POLICIES)
+    pair_lines, paired = paired_table(runs, PAIRS)
+    same_lines, same = same_path_as(runs, (NEW, "hro-rooms 5 cm", BEFORE))
+    lines += ["", *pair_lines, "", "Episodes with nearest's step count and path length:", ""]
+    lines += same_lines
+    timed = ("timing_nearest", "timing_hro-rooms", "timing_hro-rooms_margin0")
+    wall = timing_ratios({n: out / "dev" / n / "episodes.jsonl" for n in timed}, "timing_nearest")
     lines += ["", "Wall time, first 20 dev episodes, one run after the other (run.sh timing):"]
-    lines += [
-        f"- {name}: {w['wall_s']:.1f} s, {w['steps']} steps; {w['per_episode']:.2f}x nearest per "
-        f"episode, {w['per_step']:.2f}x per step"
-        for name, w in wall.items()
-    ]
+    lines += timing_lines(wall, "nearest")
     (HERE / "table.md").write_text("\n".join(lines) + "\n")
     (HERE / "results.json").write_text(
         json.dumps(
@@ -159,50 +107,20 @@ def main(out: Path) -> None:
         + "\n"
     )
     print("\n".join(lines))
-    plot(paired)
-
-
-def timing(out: Path) -> dict[str, dict[str, float]]:
-    """Wall time and steps of the timing runs, and their ratios to `nearest`'s."""
-    runs = {}
-    for name in ("timing_nearest", "timing_hro-rooms", "timing_hro-rooms_margin0"):
-        path = out / "dev" / name / "episodes.jsonl"
-        if path.exists():
-            recs = read_records(path)
-            runs[name] = (sum(r.wall_s for r in recs), sum(r.steps for r in recs))
-    if "timing_nearest" not in runs:
-        return {}
-    t0, s0 = runs["timing_nearest"]
-    return {
-        k: {"wall_s": t, "steps": s, "per_episode": t / t0, "per_step": (t / s) / (t0 / s0)}
-        for k, (t, s) in runs.items()
-    }
-
-
-def plot(paired: dict[str, Any]) -> None:
-    fig, ax = plt.subplots(figsize=(7.5, 3.6))
     wanted = (
         f"{NEW} - nearest",
         "hro-rooms 5 cm - nearest",
         f"{BEFORE} - nearest",
         "oracle-map-rooms - nearest",
     )
-    keys = [k for k in paired if k.split(" / ")[0] in wanted]
-    for i, k in enumerate(keys):
-        r = paired[k]["spl"]
-        colour = "tab:blue" if k.startswith(f"{NEW} -") else "tab:grey"
-        ax.errorbar(
-            r["mean"],
-            i,
-            xerr=[[r["mean"] - r["low"]], [r["high"] - r["mean"]]],
-            fmt="o",
-            color=colour,
-        )
-    ax.axvline(0, color="k", lw=0.8)
-    ax.set_yticks(range(len(keys)), keys, fontsize=7)
-    ax.set_xlabel("paired SPL difference against nearest (points, 95 % interval)")
-    fig.tight_layout()
-    fig.savefig(HERE / "paired.png", dpi=120)
+    plot_paired_spl(
+        paired,
+        wanted,
+        f"{NEW} -",
+        HERE / "paired.png",
+        xlabel="paired SPL difference against nearest (points, 95 % interval)",
+        figsize=(7.5, 3.6),
+    )
 
 
 if __name__ == "__main__":
