@@ -23,11 +23,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 
 from room_reasoner.errors import BackendConfigError
 from room_reasoner.runtime.backends import embedding as _backend
-from room_reasoner.runtime.backends.embedding import MODEL_NAME, PACKAGE, mean_pool
+from room_reasoner.runtime.backends.embedding import (
+    MODEL_NAME,
+    PACKAGE,
+    encode_unit_vectors,
+    mean_pool,
+)
 
 __all__ = ["MODEL_NAME", "PACKAGE", "EmbeddingModelError", "EmbeddingScorer", "mean_pool"]
 # Most texts per forward pass (bounds memory: 64 x 256 tokens x 384 floats is 25 MB).
@@ -103,20 +107,9 @@ class EmbeddingScorer:
             raise RuntimeError("EmbeddingScorer.encode called before load()")
         if not texts:
             return np.zeros((0, self.model.config.hidden_size), dtype=np.float32)
-        out = []
-        with torch.inference_mode():
-            for lo in range(0, len(texts), self.max_batch):
-                enc = self.tokenizer(
-                    list(texts[lo : lo + self.max_batch]),
-                    padding=True,
-                    truncation=True,
-                    max_length=self.max_tokens,
-                    return_tensors="pt",
-                ).to(self.device)
-                hidden = self.model(**enc).last_hidden_state
-                pooled = mean_pool(hidden, enc["attention_mask"])
-                out.append(torch.nn.functional.normalize(pooled, p=2, dim=1).float().cpu())
-        return torch.cat(out).numpy()
+        return encode_unit_vectors(
+            self.tokenizer, self.model, texts, self.max_batch, self.max_tokens, self.device
+        )
 
     def label_vectors(self, labels: Sequence[str]) -> np.ndarray:
         """Vectors of label texts, encoded once and then cached."""

@@ -82,6 +82,33 @@ def mean_pool(hidden: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     return (hidden * weights).sum(dim=1) / weights.sum(dim=1).clamp(min=1e-9)
 
 
+def encode_unit_vectors(
+    tokenizer: Any,
+    model: Any,
+    texts: Sequence[str],
+    batch: int,
+    max_tokens: int,
+    device: str | torch.device,
+) -> np.ndarray:
+    """(len(texts), dim) float32 unit vectors: mean-pooled last hidden states, L2-normalised,
+    in batches of at most `batch` texts truncated to `max_tokens` tokens (texts non-empty)."""
+    out = []
+    with torch.inference_mode():
+        for lo in range(0, len(texts), batch):
+            enc = tokenizer(
+                list(texts[lo : lo + batch]),
+                padding=True,
+                truncation=True,
+                max_length=max_tokens,
+                return_tensors="pt",
+            ).to(device)
+            hidden = model(**enc).last_hidden_state
+            pooled = mean_pool(hidden, enc["attention_mask"])
+            out.append(torch.nn.functional.normalize(pooled, p=2, dim=1).float().cpu())
+    vectors: np.ndarray = torch.cat(out).numpy()
+    return vectors
+
+
 class EmbeddingBackend(ScoringBackend):
     """Encodes texts into unit vectors (cached per text); thread-safe."""
 
@@ -162,21 +189,9 @@ class EmbeddingBackend(ScoringBackend):
             self.revision = None
 
     def _encode_new(self, texts: Sequence[str]) -> np.ndarray:
-        out = []
-        with torch.inference_mode():
-            for lo in range(0, len(texts), self.max_texts):
-                enc = self.tokenizer(
-                    list(texts[lo : lo + self.max_texts]),
-                    padding=True,
-                    truncation=True,
-                    max_length=self.max_tokens,
-                    return_tensors="pt",
-                ).to(self.device)
-                hidden = self.model(**enc).last_hidden_state
-                pooled = mean_pool(hidden, enc["attention_mask"])
-                out.append(torch.nn.functional.normalize(pooled, p=2, dim=1).float().cpu())
-        vectors: np.ndarray = torch.cat(out).numpy()
-        return vectors
+        return encode_unit_vectors(
+            self.tokenizer, self.model, texts, self.max_texts, self.max_tokens, self.device
+        )
 
     def forget_vectors(self) -> None:
         """Empty the vector cache (a benchmark's cold start)."""
