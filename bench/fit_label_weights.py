@@ -252,25 +252,38 @@ def write_fit(results: dict[str, Any], chosen: str, fit_info: dict[str, Any], pa
     path.write_text(json.dumps(data, indent=1) + "\n")
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+def fit_parser(doc: str | None, default_out: Path) -> argparse.ArgumentParser:
+    """The command line of the label-weight fits (this script and fit_partial_views.py)."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--data", type=Path, default=None, help="shared data folder (HRO_SHARED_DATA)")
     ap.add_argument("--model", default="all-mpnet-base-v2", help="packaged embedding model")
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    ap.add_argument("--out", type=Path, default=default_out)
     ap.add_argument("--write", action="store_true", help="ship the chosen fit in the package")
-    args = ap.parse_args(argv)
-    try:
-        sets = {s.name: s for s in real_room_sets(args.data) if s.name == "real-tuning"}
-        sets |= {s.name: s for s in load_room_sets(args.data) if s.name in AGENT_TUNING}
-    except MissingData as exc:
-        print(f"error: {exc}; pass --data or set HRO_SHARED_DATA", file=sys.stderr)
-        return 1
-    settings = Settings(backend="embedding", model=args.model, rate_limit_rps=0)
+    return ap
+
+
+def sets_and_cosines(
+    data: Path | None, model: str, real_names: Sequence[str]
+) -> tuple[dict[str, RoomSet], dict[str, np.ndarray]]:
+    """The real room sets named and the agent-view tuning sets, and each object label's cosines
+    to the 7 rooms under the packaged `model` (raises MissingData without the shared data)."""
+    sets = {s.name: s for s in real_room_sets(data) if s.name in real_names}
+    sets |= {s.name: s for s in load_room_sets(data) if s.name in AGENT_TUNING}
+    settings = Settings(backend="embedding", model=model, rate_limit_rps=0)
     with InProcessReasoner(settings) as reasoner:
         clf: Any = reasoner.service.require_reasoner().classifier
         labels = sorted({o for s in sets.values() for r in s.rooms for o in subject(r.objects)})
         rows = clf.object_cosines(labels, list(DEFAULT_ROOMS))
-    cos = dict(zip(labels, rows, strict=True))
+    return sets, dict(zip(labels, rows, strict=True))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = fit_parser(__doc__, DEFAULT_OUT).parse_args(argv)
+    try:
+        sets, cos = sets_and_cosines(args.data, args.model, ("real-tuning",))
+    except MissingData as exc:
+        print(f"error: {exc}; pass --data or set HRO_SHARED_DATA", file=sys.stderr)
+        return 1
     results = evaluate(sets, cos)
     results["model"] = args.model
     chosen = choose(results)

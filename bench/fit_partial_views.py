@@ -41,7 +41,6 @@ services/room_reasoner/room_reasoner/data/label_weights/<model>.json (whole room
 
 from __future__ import annotations
 
-import argparse
 import datetime
 import json
 import sys
@@ -65,17 +64,17 @@ from fit_label_weights import (
     building_folds,
     features,
     fit,
+    fit_parser,
     labels_with_weights,
     predict,
+    sets_and_cosines,
     write_fit,
 )
-from real_rooms import real_room_sets
-from room_sets import LabelledRoom, MissingData, RoomSet, load_room_sets
+from room_sets import LabelledRoom, MissingData, RoomSet
 
 from nav_agent.eval.paired import cluster_bootstrap_interval
-from room_reasoner.config import DEFAULT_ROOMS, Settings
+from room_reasoner.config import DEFAULT_ROOMS
 from room_reasoner.domain.calibration import PARTIAL_VIEW_SUFFIX
-from room_reasoner.inprocess import InProcessReasoner
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_OUT = REPO / "docs" / "results" / "2026-12-25-partial-view-rooms"
@@ -336,25 +335,12 @@ def ship(results: dict[str, Any], chosen: str, path: Path) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--data", type=Path, default=None, help="shared data folder (HRO_SHARED_DATA)")
-    ap.add_argument("--model", default="all-mpnet-base-v2", help="packaged embedding model")
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
-    ap.add_argument("--write", action="store_true", help="ship the chosen fit in the package")
-    args = ap.parse_args(argv)
+    args = fit_parser(__doc__, DEFAULT_OUT).parse_args(argv)
     try:
-        names = (REAL_TUNING, REAL_VALIDATION)
-        sets = {s.name: s for s in real_room_sets(args.data) if s.name in names}
-        sets |= {s.name: s for s in load_room_sets(args.data) if s.name in AGENT_TUNING}
+        sets, cos = sets_and_cosines(args.data, args.model, (REAL_TUNING, REAL_VALIDATION))
     except MissingData as exc:
         print(f"error: {exc}; pass --data or set HRO_SHARED_DATA", file=sys.stderr)
         return 1
-    settings = Settings(backend="embedding", model=args.model, rate_limit_rps=0)
-    with InProcessReasoner(settings) as reasoner:
-        clf: Any = reasoner.service.require_reasoner().classifier
-        labels = sorted({o for s in sets.values() for r in s.rooms for o in subject(r.objects)})
-        rows = clf.object_cosines(labels, list(DEFAULT_ROOMS))
-    cos = dict(zip(labels, rows, strict=True))
     results = candidates(sets, cos)
     results["model"] = args.model
     chosen, partial = choose(results), choose_partial(results)
