@@ -1,8 +1,9 @@
 """The README's quick start, run as written: the `hro-reasoner serve` command on a free port,
-every `curl` as the HTTP request it sends, the Python snippet; each answer must have the shape
-of the answer the README shows after it (the keys it shows, the same JSON types and list
-lengths, the same strings; numbers may differ). The blocks are the README's fenced blocks
-whose info string carries `quickstart` (commands, Python) or `quickstart-answer`."""
+every `curl` as the HTTP request it sends (the README's, then the probes and metrics of
+docs/SERVICE.md), the Python snippet; each answer must have the shape of the answer the
+document shows after it (the keys it shows, the same JSON types and list lengths, the same
+strings; numbers may differ). The blocks are the fenced blocks of those documents whose info
+string carries `quickstart` (commands, Python) or `quickstart-answer`."""
 
 from __future__ import annotations
 
@@ -20,13 +21,14 @@ from typing import Any
 
 import httpx
 import pytest
-from doc_text import README, Block, curl_request, fenced_blocks
+from doc_text import DOCS, README, Block, curl_request, fenced_blocks, shown
 
 from nav_agent.eval.local_service import free_port
 
 DOCUMENTED_URL = "http://127.0.0.1:8000"
 READY_TIMEOUT_S = 300.0  # a first start converts the packaged GGUF model (~30-45 s)
 BIN = Path(sys.executable).parent
+QUICKSTART_DOCS = (README, DOCS / "SERVICE.md")  # in the order their curls are sent
 
 
 def shape_problems(documented: Any, actual: Any, where: str = "$") -> list[str]:
@@ -69,13 +71,18 @@ def metrics_problems(documented: str, actual: str) -> list[str]:
     ]
 
 
-def quickstart_blocks() -> list[Block]:
-    blocks = [
+def doc_quickstart_blocks(doc: Path) -> list[Block]:
+    """The blocks of one document marked quickstart or quickstart-answer, in order."""
+    return [
         b
-        for b in fenced_blocks(README.read_text())
+        for b in fenced_blocks(doc.read_text())
         if {"quickstart", "quickstart-answer"} & set(b.info)
     ]
-    assert blocks, "README.md has no fenced blocks marked quickstart"
+
+
+def quickstart_blocks() -> list[Block]:
+    blocks = [b for doc in QUICKSTART_DOCS for b in doc_quickstart_blocks(doc)]
+    assert doc_quickstart_blocks(README), "README.md has no fenced blocks marked quickstart"
     return blocks
 
 
@@ -133,7 +140,15 @@ def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, Pat
 def run_curls(url: str) -> dict[str, tuple[Any, Any]]:
     """Send every curl of the quick start and check each answer against the block after it.
     Returns {path: (documented answer, answer)} of the JSON answers."""
-    blocks = quickstart_blocks()
+    answers: dict[str, tuple[Any, Any]] = {}
+    for doc in QUICKSTART_DOCS:
+        answers |= run_doc_curls(url, doc)
+    return answers
+
+
+def run_doc_curls(url: str, doc: Path) -> dict[str, tuple[Any, Any]]:
+    """`run_curls` for the blocks of one document (an answer follows its command there)."""
+    blocks = doc_quickstart_blocks(doc)
     answers: dict[str, tuple[Any, Any]] = {}
     for i, block in enumerate(blocks):
         if block.language != "sh":
@@ -148,7 +163,7 @@ def run_curls(url: str) -> dict[str, tuple[Any, Any]]:
             assert response.status_code == 200, f"{command}: {response.status_code} {response.text}"
             documented = blocks[i + 1] if i + 1 < len(blocks) else None
             assert documented is not None and "quickstart-answer" in documented.info, (
-                f"README line {block.line}: no quickstart-answer block after {command!r}"
+                f"{shown(doc)} line {block.line}: no quickstart-answer block after {command!r}"
             )
             if documented.language == "json":
                 expected = json.loads(documented.text)
@@ -156,7 +171,8 @@ def run_curls(url: str) -> dict[str, tuple[Any, Any]]:
                 answers[path] = (expected, response.json())
             else:
                 problems = metrics_problems(documented.text, response.text)
-            assert not problems, f"README line {documented.line} ({path}):\n" + "\n".join(problems)
+            where = f"{shown(doc)} line {documented.line} ({path})"
+            assert not problems, f"{where}:\n" + "\n".join(problems)
     return answers
 
 
