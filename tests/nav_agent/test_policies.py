@@ -8,7 +8,7 @@ import pytest
 from nav_agent.config import FrontierConfig, PolicyConfig
 from nav_agent.frontiers import Frontier
 from nav_agent.policies import FrontierSelector
-from nav_agent.reasoner_client import ReasonerUnavailable
+from nav_agent.reasoner_client import ReasonerRequestError, ReasonerUnavailable
 
 
 def frontiers() -> list[Frontier]:
@@ -332,3 +332,54 @@ def test_the_responses_evidence_decides_which_affinities_are_seen() -> None:
     )
     sel.choose(empty_far_frontiers(), "bed")
     assert sel.seen_affinities == pytest.approx([0.05])  # the sofa frontier only
+
+
+class ViewRefusingReasoner(FakeReasoner):
+    """A service older than the request field `view`: 422 on any body that carries it (or
+    `status` on every body)."""
+
+    def __init__(self, status: int = 422) -> None:
+        super().__init__()
+        self.status = status
+
+    def affinity(self, body):
+        if "view" in body or self.status >= 500:
+            self.bodies.append(dict(body))
+            raise ReasonerRequestError(self.status, "body.view: extra fields not permitted")
+        return super().affinity(body)
+
+
+@pytest.mark.parametrize(
+    ("name", "view", "sent"),
+    [
+        ("hro", "partial", "partial"),
+        ("rt", "partial", "partial"),
+        ("hro", "whole", None),
+        ("object", "partial", None),  # the object method has no partial-view fit
+        ("oracle-objects", "partial", None),  # answered from the scene
+    ],
+)
+def test_window_view_decides_how_the_windows_are_sent(name: str, view: str, sent: str | None):
+    client = FakeReasoner()
+    policy = PolicyConfig(name=name, window_view=view)  # type: ignore[arg-type]
+    fs = frontiers()
+    for i, f in enumerate(fs):
+        f.position_m = (float(i), 0.0)  # the oracles send each window
+    FrontierSelector(policy, FrontierConfig(num_candidates=4), client).choose(fs, "bed")
+    assert len(client.bodies) == 1 and client.bodies[0].get("view") == sent
+
+
+def test_a_service_that_refuses_view_is_asked_about_whole_windows_from_then_on():
+    client = ViewRefusingReasoner()
+    policy = PolicyConfig(name="hro", window_view="partial")
+    sel = FrontierSelector(policy, FrontierConfig(num_candidates=4), client)
+    d = sel.choose(frontiers(), "bed")
+    assert not d.degraded and sel.window_view_refused
+    assert [f.affinity for f in d.candidates] == [0.1, 0.1, 0.9, 0.1]  # the answer is used
+    assert [b.get("view") for b in client.bodies] == ["partial", None]
+    sel.choose(frontiers(), "bed")
+    assert [b.get("view") for b in client.bodies] == ["partial", None, None]
+    for down in (FakeReasoner(fail=True), ViewRefusingReasoner(status=500)):
+        fails = FrontierSelector(policy, FrontierConfig(num_candidates=4), down)
+        assert fails.choose(frontiers(), "bed").degraded and not fails.window_view_refused
+        assert len(down.bodies) == 1  # a server error is not a refusal of `view`: no retry

@@ -42,6 +42,10 @@ BEYOND_CALLS: tuple[str, ...] = get_args(BeyondCall)
 # fit) while the region's frontier share exceeds beyond_explored_share, as a whole room after.
 RegionViews = Literal["whole", "partial-while-open"]
 REGION_VIEWS: tuple[str, ...] = get_args(RegionViews)
+# How hro (and rt) send each frontier's window to /affinity: "whole" (no `view`, the
+# whole-room fit) or "partial" (`"view": "partial"`, the service's partial-view fit).
+WindowView = Literal["whole", "partial"]
+WINDOW_VIEWS: tuple[str, ...] = get_args(WindowView)
 
 
 class ConfigError(ValueError):
@@ -200,6 +204,10 @@ class PolicyConfig:
     # true room on the agent's regions of both tuning sets (1.361 / 1.178 against 1.704 /
     # 1.383, bench/eval_region_rooms.py, docs/results/2026-12-25-region-rooms).
     region_views: RegionViews = "partial-while-open"
+    # How hro's windows are asked about (WindowView above); a window is the part of a room seen
+    # near a frontier. "partial": hro's tuning SPL 68.3 against 66.3 % with whole windows (60
+    # episodes, the rule fixed before the runs; docs/results/2026-12-25-partial-view-windows).
+    window_view: WindowView = "partial"
 
 
 @dataclass(frozen=True)
@@ -371,6 +379,7 @@ def validate_policy(pol: PolicyConfig) -> None:
         _need(0.0 <= getattr(pol, name) <= 1.0, f"policy.{name}", "must be in [0, 1]")
     _need_choice(pol.beyond_call, BEYOND_CALLS, "policy.beyond_call")
     _need_choice(pol.region_views, REGION_VIEWS, "policy.region_views")
+    _need_choice(pol.window_view, WINDOW_VIEWS, "policy.window_view")
     _need_choice(pol.decision_rule, DECISION_RULES, "policy.decision_rule")
 
 

@@ -55,6 +55,7 @@ from nav_agent.contracts import ReasonerClient
 from nav_agent.frontiers import Frontier
 from nav_agent.reasoner_client import (
     ReasonerError,
+    ReasonerRequestError,
     check_affinity_response,
     distribution_labels,
 )
@@ -116,6 +117,9 @@ class FrontierSelector:
         self.kept_nearest = 0  # room-policy decisions whose values spread too little to act
         self.seen_affinities: list[float] = []  # S_aff of the episode's frontiers with objects
         self.beyond = BeyondScorer(policy, client) if policy.name in ROOM_POLICIES else None
+        # a service that refused `"view": "partial"` (4xx: older than the field) is asked
+        # about whole windows from then on
+        self.window_view_refused = False
 
     def reset(self, seed: int | None = None) -> None:
         self.rng = np.random.default_rng(self.policy.seed if seed is None else seed)
@@ -164,7 +168,7 @@ class FrontierSelector:
         decision.reasoner_called = True
         self.calls += 1
         try:
-            response = self.client.affinity(body)
+            response = self._ask_affinity(body)
             check_affinity_response(body, response)
             aff = (
                 rt_scores(response) if name == "rt" else [float(a) for a in response["affinities"]]
@@ -221,6 +225,19 @@ class FrontierSelector:
         decision.chosen = int(np.argmax(scores))
         return decision
 
+    def _ask_affinity(self, body: dict[str, Any]) -> dict[str, Any]:
+        """POST /affinity; a partial-view request the service refuses (4xx) is sent again
+        without `view`, and later ones go without it."""
+        assert self.client is not None
+        try:
+            return self.client.affinity(body)
+        except ReasonerRequestError as exc:
+            if body.get("view") != "partial" or not 400 <= exc.status < 500:
+                raise
+            self.window_view_refused = True
+            del body["view"]
+            return self.client.affinity(body)
+
     def _body(self, cands: list[Frontier], target: str) -> dict[str, Any]:
         """The POST /affinity body; for the oracle each frontier's window in start-frame
         metres (centre [forward, left], size [along forward, along left])."""
@@ -232,11 +249,15 @@ class FrontierSelector:
                 if f.position_m is None:
                     raise ValueError(f"{name} needs each frontier's position_m")
                 entry["window"] = {"centre_m": list(f.position_m), "size_m": size}
-        return {
+        body = {
             "target": target,
             "frontiers": frontiers,
             "method": "object" if name == "object" else "room",
         }
+        partial = self.policy.window_view == "partial" and not self.window_view_refused
+        if partial and body["method"] == "room" and name not in ORACLE_POLICIES:
+            body["view"] = "partial"  # a window is the part of a room seen near a frontier
+        return body
 
     def _affinity_term(
         self, response: dict[str, Any], aff: list[float], cands: list[Frontier]

@@ -245,3 +245,18 @@ def test_the_call_in_effect_is_a_result_setting_of_the_room_policies(tmp_path):
     assert result_settings(width)["policy_beyond_call"] == "width"
     for other in ("nearest", "oracle-beyond"):  # no call to make
         assert "policy_beyond_call" not in result_settings(dataclasses.replace(rooms, policy=other))
+
+
+def test_the_views_in_effect_are_result_settings_of_the_policies_that_use_them(tmp_path):
+    from nav_agent.eval.run_settings import result_settings
+
+    hro = dataclasses.replace(spec(tmp_path), policy="hro")
+    assert result_settings(hro)["policy_window_view"] == "partial"
+    whole = dataclasses.replace(hro, agent_overrides={"policy.window_view": "whole"})
+    assert result_settings(whole)["policy_window_view"] == "whole"
+    rooms = dataclasses.replace(hro, policy="hro-rooms")
+    assert result_settings(rooms)["policy_region_views"] == "partial-while-open"
+    assert "policy_window_view" not in result_settings(rooms)
+    for other in ("nearest", "object", "oracle-room"):
+        settings = result_settings(dataclasses.replace(hro, policy=other))
+        assert "policy_window_view" not in settings and "policy_region_views" not in settings

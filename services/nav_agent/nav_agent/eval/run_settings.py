@@ -6,7 +6,9 @@ Compared (each a key of `result_settings`): the policy; the episode source (hous
 files, episodes per house, seed, minimum geodesic, stored episode list, steps per episode);
 the sensor (semantic labels, resolution); the agent's config overrides; for the room-beyond
 policies the same-room / new-room call in effect (`policy.beyond_call`, given or default, so a
-run started before a default changed is not resumed under the new one); and for LM policies
+run started before a default changed is not resumed under the new one), in the same way the
+view of the regions (`policy.region_views`, for the policies that classify the agent's
+regions) and of hro's and rt's windows (`policy.window_view`); and for LM policies
 the reasoner: a service's URL given with ``--reasoner-url``, else the in-process settings
 (backend, model, scoring: the flags over the ``HRO_*`` environment), which a harness-started
 local service uses too. Not compared, as they do not change any episode's record: the worker
@@ -28,6 +30,11 @@ from nav_agent.policies import ORACLE_POLICIES
 RUN_SETTINGS = "run.json"
 # The key of run.json holding `result_settings` (the rest is `RunSpec.settings_json()`).
 RESULT_SETTINGS_KEY = "result_settings"
+# policy settings that decide a policy's records, given or default: {field: policies using it}
+VIEW_SETTINGS = {
+    "region_views": ("hro-rooms", "oracle-segmentation"),  # the agent's regions classified
+    "window_view": ("hro", "rt"),
+}
 REASONER_SETTINGS = ("backend", "model", "scoring", "knowledge_base")
 
 
@@ -77,6 +84,10 @@ def result_settings(spec: RunSpec) -> dict[str, Any]:
     if spec.policy in ROOM_POLICIES and spec.policy != "oracle-beyond":  # oracle: no call
         given = spec.agent_overrides.get("policy.beyond_call", PolicyConfig().beyond_call)
         out["policy_beyond_call"] = given
+    for name, policies in VIEW_SETTINGS.items():
+        if spec.policy in policies:
+            default = getattr(PolicyConfig(), name)
+            out[f"policy_{name}"] = spec.agent_overrides.get(f"policy.{name}", default)
     if spec.uses_reasoner and spec.policy not in ORACLE_POLICIES:  # no reasoner asked
         if spec.reasoner.url is not None and not spec.reasoner.local_service:
             out["reasoner_url"] = spec.reasoner.url
