@@ -19,8 +19,11 @@ import json
 import os
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
+
+import room_sets
+from room_sets import PROCTHOR_ROOM_MAP, inside_polygon, walk_objects
 
 from room_reasoner.config import DEFAULT_ROOMS, PREFIX_ONLY_SCORING_MODES, SCORING_MODES, Settings
 from room_reasoner.domain.labels import normalize_label
@@ -34,23 +37,6 @@ from room_reasoner.runtime.backends.factory import build_backend
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("HRO_SHARED_DATA") or REPO / ".." / "shared" / "data")
 CATEGORIES = REPO / "services" / "nav_agent" / "nav_agent" / "data" / "categories.json"
-# Dev-room labels outside the 7 rooms that have an unambiguous equivalent; others are skipped.
-DEV_ROOM_MAP = {
-    "lounge": "living room",
-    "familyroom": "living room",
-    "tv": "living room",
-    "toilet": "bathroom",
-    "entryway/foyer/lobby": "hallway",
-}
-PROCTHOR_ROOM_MAP = {
-    "LivingRoom": "living room",
-    "Bedroom": "bedroom",
-    "Bathroom": "bathroom",
-    "Kitchen": "kitchen",
-    "DiningRoom": "dining room",
-    "Office": "office",
-    "Hallway": "hallway",
-}
 # Frontiers per request when evaluating (the agent's request size is ~4).
 REQUEST_FRONTIERS = 16
 
@@ -58,34 +44,8 @@ Room = tuple[set[str], list[str]]  # acceptable true rooms, objects
 
 
 def dev_rooms(path: Path) -> list[Room]:
-    rooms = []
-    for entry in json.loads(path.read_text()):
-        truth = set()
-        for label in entry["room_type"].split(";"):
-            label = label.strip()
-            label = DEV_ROOM_MAP.get(label, label)
-            if label in DEFAULT_ROOMS:
-                truth.add(label)
-        if truth and entry["objects"]:
-            rooms.append((truth, list(entry["objects"])))
-    return rooms
-
-
-def _inside(x: float, z: float, poly: list[dict]) -> bool:
-    inside = False
-    n = len(poly)
-    for i in range(n):
-        x1, z1 = poly[i]["x"], poly[i]["z"]
-        x2, z2 = poly[(i + 1) % n]["x"], poly[(i + 1) % n]["z"]
-        if (z1 > z) != (z2 > z) and x < x1 + (z - z1) * (x2 - x1) / (z2 - z1):
-            inside = not inside
-    return inside
-
-
-def _walk(objects: list[dict]) -> Iterator[dict]:
-    for obj in objects:
-        yield obj
-        yield from _walk(obj.get("children") or [])
+    """room_sets.dev_rooms as (true rooms, objects) pairs."""
+    return [(set(r.truth), list(r.objects)) for r in room_sets.dev_rooms(path)]
 
 
 def procthor_rooms(folder: Path, assets: Path, agent_view: bool) -> list[Room]:
@@ -100,7 +60,7 @@ def procthor_rooms(folder: Path, assets: Path, agent_view: bool) -> list[Room]:
                 house = json.loads(line)
                 objs = [
                     (o["position"]["x"], o["position"]["z"], type_of.get(o["assetId"]))
-                    for o in _walk(house.get("objects", []))
+                    for o in walk_objects(house.get("objects", []))
                 ]
                 for room in house["rooms"]:
                     truth = PROCTHOR_ROOM_MAP.get(room["roomType"])
@@ -108,7 +68,7 @@ def procthor_rooms(folder: Path, assets: Path, agent_view: bool) -> list[Room]:
                         continue
                     names = []
                     for x, z, t in objs:
-                        if t is None or not _inside(x, z, room["floorPolygon"]):
+                        if t is None or not inside_polygon(x, z, room["floorPolygon"]):
                             continue
                         if agent_view:
                             if t in table:

@@ -128,10 +128,11 @@ def inside_polygon(x: float, z: float, poly: list[dict]) -> bool:
     return inside
 
 
-def _walk(objects: list[dict]) -> Iterator[dict]:
+def walk_objects(objects: list[dict]) -> Iterator[dict]:
+    """Every object of a ProcTHOR house and, depth first, its children."""
     for obj in objects:
         yield obj
-        yield from _walk(obj.get("children") or [])
+        yield from walk_objects(obj.get("children") or [])
 
 
 def asset_types(path: Path) -> dict[str, str]:
@@ -180,7 +181,7 @@ def house_rooms(
     rooms = []
     for name, house in houses:
         located = []
-        for obj in _walk(house.get("objects") or []):
+        for obj in walk_objects(house.get("objects") or []):
             obj_type = types.get(obj.get("assetId")) or obj.get("objectType")
             if not obj_type:
                 continue
