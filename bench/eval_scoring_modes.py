@@ -22,8 +22,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-import room_sets
 from room_sets import PROCTHOR_ROOM_MAP, inside_polygon, walk_objects
+from room_sets import dev_rooms as labelled_dev_rooms
 
 from room_reasoner.config import DEFAULT_ROOMS, PREFIX_ONLY_SCORING_MODES, SCORING_MODES, Settings
 from room_reasoner.domain.labels import normalize_label
@@ -45,7 +45,7 @@ Room = tuple[set[str], list[str]]  # acceptable true rooms, objects
 
 def dev_rooms(path: Path) -> list[Room]:
     """room_sets.dev_rooms as (true rooms, objects) pairs."""
-    return [(set(r.truth), list(r.objects)) for r in room_sets.dev_rooms(path)]
+    return [(set(r.truth), list(r.objects)) for r in labelled_dev_rooms(path)]
 
 
 def procthor_rooms(folder: Path, assets: Path, agent_view: bool) -> list[Room]:

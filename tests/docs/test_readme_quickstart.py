@@ -82,7 +82,8 @@ def doc_quickstart_blocks(doc: Path) -> list[Block]:
 
 def quickstart_blocks() -> list[Block]:
     blocks = [b for doc in QUICKSTART_DOCS for b in doc_quickstart_blocks(doc)]
-    assert doc_quickstart_blocks(README), "README.md has no fenced blocks marked quickstart"
+    for doc in QUICKSTART_DOCS:
+        assert doc_quickstart_blocks(doc), f"{shown(doc)} has no fenced blocks marked quickstart"
     return blocks
 
 

@@ -343,7 +343,7 @@ class ViewRefusingReasoner(FakeReasoner):
         self.status = status
 
     def affinity(self, body):
-        if "view" in body or self.status >= 500:
+        if "view" in body or self.status != 422:
             self.bodies.append(dict(body))
             raise ReasonerRequestError(self.status, "body.view: extra fields not permitted")
         return super().affinity(body)
@@ -353,10 +353,11 @@ class ViewRefusingReasoner(FakeReasoner):
     ("name", "view", "sent"),
     [
         ("hro", "partial", "partial"),
-        ("rt", "partial", "partial"),
         ("hro", "whole", None),
+        ("rt", "partial", None),  # a baseline, measured with whole windows
         ("object", "partial", None),  # the object method has no partial-view fit
         ("oracle-objects", "partial", None),  # answered from the scene
+        ("oracle-room", "partial", None),
     ],
 )
 def test_window_view_decides_how_the_windows_are_sent(name: str, view: str, sent: str | None):
@@ -379,7 +380,12 @@ def test_a_service_that_refuses_view_is_asked_about_whole_windows_from_then_on()
     assert [b.get("view") for b in client.bodies] == ["partial", None]
     sel.choose(frontiers(), "bed")
     assert [b.get("view") for b in client.bodies] == ["partial", None, None]
-    for down in (FakeReasoner(fail=True), ViewRefusingReasoner(status=500)):
+    assert sel.calls == 3  # the retry is a call of its own
+    for down, asked in (
+        (FakeReasoner(fail=True), 1),
+        (ViewRefusingReasoner(status=500), 1),  # a server error: no retry
+        (ViewRefusingReasoner(status=401), 2),  # refuses whole windows too: not about `view`
+    ):
         fails = FrontierSelector(policy, FrontierConfig(num_candidates=4), down)
         assert fails.choose(frontiers(), "bed").degraded and not fails.window_view_refused
-        assert len(down.bodies) == 1  # a server error is not a refusal of `view`: no retry
+        assert len(down.bodies) == asked

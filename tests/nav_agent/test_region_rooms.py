@@ -144,6 +144,22 @@ def test_a_service_that_refuses_the_view_is_asked_about_whole_rooms_from_then_on
     assert "view" not in fake.bodies[-1] and len(fake.bodies) == 3
 
 
+class RefusingReasoner(FakeReasoner):
+    """A service that answers every request 401 (a missing API key, not a missing field)."""
+
+    def room_distribution(self, body: dict[str, Any]) -> dict[str, Any]:
+        self.bodies.append(body)
+        raise ReasonerRequestError(401, "missing X-API-Key")
+
+
+def test_a_4xx_that_also_refuses_whole_rooms_is_not_taken_for_a_missing_view():
+    fake = RefusingReasoner()
+    clf = RegionRoomClassifier(fake, open_share=0.05)
+    out = clf.classify(graph(halves(), region(1, (5, 5), ("bed",))))
+    assert out[1] is None and clf.failures == 1 and not clf.partial_refused
+    assert [("view" in b) for b in fake.bodies] == [True, False]
+
+
 def test_regions_without_objects_are_uniform_and_not_asked_once_rooms_are_known():
     fake = FakeReasoner()
     clf = RegionRoomClassifier(fake, rooms=ROOMS)

@@ -116,7 +116,7 @@ def main(out: Path) -> None:
     plot_paired_spl(
         paired,
         wanted,
-        f"{NEW} -",
+        NEW,
         HERE / "paired.png",
         xlabel="paired SPL difference against nearest (points, 95 % interval)",
         figsize=(7.5, 3.6),

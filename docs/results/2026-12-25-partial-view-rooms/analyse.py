@@ -35,6 +35,13 @@ RUNS = {  # policy -> path of its episodes.jsonl per set ({set})
     "oracle-room": str(
         RESULTS / "2026-12-22-heldout-navigation/{set}/runs/oracle-room/episodes.jsonl"
     ),
+    # the addendum's tuning runs of eq. 8's a (only on the tuning set)
+    "hro-rooms, partial views, a 0.4": str(
+        HERE / "runs/{set}/hro-rooms-partial_a0.4/episodes.jsonl"
+    ),
+    "hro-rooms, partial views, a 0.6": str(
+        HERE / "runs/{set}/hro-rooms-partial_a0.6/episodes.jsonl"
+    ),
     # told each region's true room, the classifier is not asked: the view does not matter
     "oracle-region-rooms": str(
         RESULTS / "2026-12-22-partial-map-rooms/runs/{set}/oracle-region-rooms/episodes.jsonl"
@@ -47,6 +54,8 @@ PAIRS = (
     ("oracle-room", "nearest"),
     ("oracle-region-rooms", NEW),  # what the rooms of the regions still lose
     ("oracle-region-rooms", "hro-rooms"),
+    ("hro-rooms, partial views, a 0.4", NEW),
+    ("hro-rooms, partial views, a 0.6", NEW),
 )
 
 

@@ -42,8 +42,9 @@ BEYOND_CALLS: tuple[str, ...] = get_args(BeyondCall)
 # fit) while the region's frontier share exceeds beyond_explored_share, as a whole room after.
 RegionViews = Literal["whole", "partial-while-open"]
 REGION_VIEWS: tuple[str, ...] = get_args(RegionViews)
-# How hro (and rt) send each frontier's window to /affinity: "whole" (no `view`, the
-# whole-room fit) or "partial" (`"view": "partial"`, the service's partial-view fit).
+# How hro sends each frontier's window to /affinity: "whole" (no `view`, the whole-room fit)
+# or "partial" (`"view": "partial"`, the service's partial-view fit). The other window
+# policies (rt, object, the oracles) send no `view`.
 WindowView = Literal["whole", "partial"]
 WINDOW_VIEWS: tuple[str, ...] = get_args(WindowView)
 

@@ -5,7 +5,8 @@ best `num_candidates` (n = 8 by default, the paper's 4 with --set frontiers.num_
 except `random`, which draws uniformly among all reachable frontiers (seeded).
 
 - `nearest`: the best mixed-criteria frontier; no language model.
-- `hro`: one POST /affinity (method "room") for the candidates; final score (eq. 8)
+- `hro`: one POST /affinity (method "room") for the candidates, their windows sent as partial
+  views (`PolicyConfig.window_view`); final score (eq. 8)
   a * term + (1 - a) * S_MC, with the affinity term of `PolicyConfig.decision_rule`
   (`nav_agent.scoring.affinity_term`: `paper` = affinity / max affinity, `prior`, `ratio`).
 - `object`: the same with method "object" (L3MVN-style flat object-to-object scoring).
@@ -44,6 +45,7 @@ decision falls back to mixed criteria and is marked degraded.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -61,6 +63,8 @@ from nav_agent.reasoner_client import (
 )
 from nav_agent.scoring import affinity_term, expected_affinity, mix_scores, mixed_criteria
 from nav_agent.stage_oracles import STAGE_ORACLES
+
+log = logging.getLogger(__name__)
 
 ORACLE_POLICY = "oracle-room"
 # answered from the scene, never an LM
@@ -226,17 +230,22 @@ class FrontierSelector:
         return decision
 
     def _ask_affinity(self, body: dict[str, Any]) -> dict[str, Any]:
-        """POST /affinity; a partial-view request the service refuses (4xx) is sent again
-        without `view`, and later ones go without it."""
+        """POST /affinity. A partial-view request refused with a 4xx is sent again without
+        `view`; when that one is answered the service is taken to predate the field, and the
+        later windows go without it (logged once)."""
         assert self.client is not None
         try:
             return self.client.affinity(body)
         except ReasonerRequestError as exc:
             if body.get("view") != "partial" or not 400 <= exc.status < 500:
                 raise
+            whole = {k: v for k, v in body.items() if k != "view"}
+            self.calls += 1
+            response = self.client.affinity(whole)
+            body.pop("view")  # the body that was answered, for check_affinity_response
             self.window_view_refused = True
-            del body["view"]
-            return self.client.affinity(body)
+            log.warning('the reasoner refused "view": "partial" (%s); windows go whole', exc)
+            return response
 
     def _body(self, cands: list[Frontier], target: str) -> dict[str, Any]:
         """The POST /affinity body; for the oracle each frontier's window in start-frame
@@ -255,7 +264,7 @@ class FrontierSelector:
             "method": "object" if name == "object" else "room",
         }
         partial = self.policy.window_view == "partial" and not self.window_view_refused
-        if partial and body["method"] == "room" and name not in ORACLE_POLICIES:
+        if partial and name == "hro":
             body["view"] = "partial"  # a window is the part of a room seen near a frontier
         return body
 

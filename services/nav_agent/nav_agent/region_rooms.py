@@ -164,9 +164,11 @@ class RegionRoomClassifier:
             response = self.client.room_distribution(body)
             rooms, dists = check_distribution_response(len(regions), response)
         except ReasonerRequestError as exc:
-            if view == "partial" and 400 <= exc.status < 500:  # a service without `view`
-                self.partial_refused = True
-                return self._ask(graph, regions, "whole")
+            if view == "partial" and 400 <= exc.status < 500:
+                answered = self._ask(graph, regions, "whole")
+                # answered without `view`: a service older than the field
+                self.partial_refused = any(b is not None for b in answered.values())
+                return answered
             self.failures += 1
             return {r.id: None for r in regions}
         except ReasonerError:

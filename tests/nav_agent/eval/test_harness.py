@@ -257,6 +257,6 @@ def test_the_views_in_effect_are_result_settings_of_the_policies_that_use_them(t
     rooms = dataclasses.replace(hro, policy="hro-rooms")
     assert result_settings(rooms)["policy_region_views"] == "partial-while-open"
     assert "policy_window_view" not in result_settings(rooms)
-    for other in ("nearest", "object", "oracle-room"):
+    for other in ("nearest", "object", "rt", "oracle-room"):
         settings = result_settings(dataclasses.replace(hro, policy=other))
         assert "policy_window_view" not in settings and "policy_region_views" not in settings

@@ -8,7 +8,7 @@ the sensor (semantic labels, resolution); the agent's config overrides; for the 
 policies the same-room / new-room call in effect (`policy.beyond_call`, given or default, so a
 run started before a default changed is not resumed under the new one), in the same way the
 view of the regions (`policy.region_views`, for the policies that classify the agent's
-regions) and of hro's and rt's windows (`policy.window_view`); and for LM policies
+regions) and of hro's windows (`policy.window_view`); and for LM policies
 the reasoner: a service's URL given with ``--reasoner-url``, else the in-process settings
 (backend, model, scoring: the flags over the ``HRO_*`` environment), which a harness-started
 local service uses too. Not compared, as they do not change any episode's record: the worker
@@ -33,7 +33,7 @@ RESULT_SETTINGS_KEY = "result_settings"
 # policy settings that decide a policy's records, given or default: {field: policies using it}
 VIEW_SETTINGS = {
     "region_views": ("hro-rooms", "oracle-segmentation"),  # the agent's regions classified
-    "window_view": ("hro", "rt"),
+    "window_view": ("hro",),
 }
 REASONER_SETTINGS = ("backend", "model", "scoring", "knowledge_base")
 

@@ -169,7 +169,7 @@ def plot_paired_spl(
     fontsize: int = 7,
 ) -> None:
     """SPL difference and 95 % interval of each `paired_table` entry whose pair ("A - B") is
-    in `pairs`, one row each; pairs whose A starts with `highlight` in blue, the others grey."""
+    in `pairs`, one row each; pairs whose A is the policy `highlight` in blue, the others grey."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -179,7 +179,7 @@ def plot_paired_spl(
     fig, ax = plt.subplots(figsize=figsize)
     for i, k in enumerate(keys):
         r = paired[k]["spl"]
-        colour = "tab:blue" if k.startswith(highlight) else "tab:grey"
+        colour = "tab:blue" if k.startswith(f"{highlight} - ") else "tab:grey"
         err = [[r["mean"] - r["low"]], [r["high"] - r["mean"]]]
         ax.errorbar(r["mean"], i, xerr=err, fmt="o", color=colour)
     ax.axvline(0, color="black", lw=0.8)
