@@ -84,11 +84,14 @@ def test_errors_reach_every_caller() -> None:
         batcher.stop()
 
 
-QUEUE_FILL_TIMEOUT_S = 30.0  # both busy requests are posted well within this
-# The first job is held at the gate longer than the wait for the queue to fill: released
-# earlier (it was 5 s), a loaded 2-core machine let the first job finish and the second leave
-# the queue before the test saw it there.
-GATE_TIMEOUT_S = 2 * QUEUE_FILL_TIMEOUT_S
+# Each of the two waits (the first request scored, then the second one queued) gets this long:
+# with both under one 30 s budget, three test runs sharing 2 cores once used it up before the
+# second request was queued.
+QUEUE_FILL_TIMEOUT_S = 60.0
+# The first job is held at the gate longer than both waits together: released earlier (it was
+# 5 s), a loaded 2-core machine let the first job finish and the second leave the queue before
+# the test saw it there.
+GATE_TIMEOUT_S = 3 * QUEUE_FILL_TIMEOUT_S
 
 
 def test_http_429_with_retry_after(tiny_backend) -> None:
@@ -121,9 +124,9 @@ def test_http_429_with_retry_after(tiny_backend) -> None:
         busy = [pool.submit(client.post, "/room-distribution", json=b) for b in bodies[:2]]
         # wait until one job is being scored (held at the gate) and the other fills the queue
         # (a fixed sleep raced with the thread pool's start on a slow machine)
-        until = time.monotonic() + QUEUE_FILL_TIMEOUT_S
         try:
             assert scoring.wait(QUEUE_FILL_TIMEOUT_S), "the first request was never scored"
+            until = time.monotonic() + QUEUE_FILL_TIMEOUT_S
             while engine.batcher._queue.qsize() < 1 and time.monotonic() < until:
                 time.sleep(0.01)
             assert engine.batcher._queue.qsize() == 1, "the second request never reached the queue"
