@@ -34,7 +34,16 @@ with views (share > 0, share 1 = views alone), the lowest mean NLL of the true r
 three views columns (real-tuning views out-of-fold, large/agent, dev-train/agent); NLL, not
 top-1, since on a partial view the rare types (a hallway is 7 % of one-object views) should
 keep probability rather than win the argmax. When the addendum was written the real-validation
-numbers of (0.003, 0.75) had been seen; none of the others. `--write` ships the chosen fits as
+numbers of (0.003, 0.75) had been seen; none of the others.
+
+Second addendum (2026-12-25, after hro's windows became partial views): the first partial rule
+shipped a fit that never answers hallway on the real-validation views (recall 0.00, office
+0.15), a default blind to a room type on real rooms. The rule now first keeps the candidates
+that recall every type >= MIN_RECALL on the real-tuning views out-of-fold, the whole-room
+rule's condition on the views column, then takes the lowest views NLL among them. Written
+knowing the tuning columns of every candidate (fits.json) and the validation numbers of the
+first choice; the validation numbers of the new choice had not been computed.
+`--write` ships the chosen fits as
 services/room_reasoner/room_reasoner/data/label_weights/<model>.json (whole rooms) and
 <model>.partial-view.json (partial views).
 """
@@ -194,13 +203,19 @@ def candidates(sets: dict[str, RoomSet], cos: dict[str, np.ndarray]) -> dict[str
 
 
 def choose_partial(results: dict[str, Any]) -> str:
-    """The partial-view rule (module docstring): among the candidates with views (share > 0),
-    the lowest mean NLL of the true room over the views columns."""
+    """The partial-view rule (module docstring, second addendum): among the candidates with
+    views (share > 0) that recall every type >= MIN_RECALL on the real-tuning views
+    out-of-fold (`views_eligible`), the lowest mean NLL of the true room over the views
+    columns."""
     cols = (VIEWS_OOF, *AGENT_TUNING)
     cands = {n: c for n, c in results["candidates"].items() if c["share"] > 0}
     for c in cands.values():
         c["views_nll"] = float(np.mean([c["columns"][col]["nll"] for col in cols]))
-    return min(cands, key=lambda n: cands[n]["views_nll"])
+        c["views_eligible"] = min(c["columns"][VIEWS_OOF]["recall"].values()) >= MIN_RECALL
+    eligible = [n for n, c in cands.items() if c["views_eligible"]]
+    if not eligible:
+        raise RuntimeError("no candidate with views recalls every room type on the tuning views")
+    return min(eligible, key=lambda n: cands[n]["views_nll"])
 
 
 def choose(results: dict[str, Any]) -> str:
@@ -275,12 +290,18 @@ def markdown(results: dict[str, Any], chosen: str, partial: str) -> str:
         tops = " | ".join(f"{m[col]['top1']:.3f}" for col in cols)
         ok = "yes" if c["eligible"] else "no"
         lines.append(f"| {name} | {tops} | {rec} | {ok} | {c['mean_top1']:.3f} |")
-    lines += ["", "NLL of the true room on the views columns (the partial-view rule):", ""]
-    lines += ["| candidate | " + " | ".join(cols[1:]) + " | mean |", "|---|---|---|---|---|"]
+    lines += ["", "The partial-view rule: recall on the real-tuning views out-of-fold (every type"]
+    lines += [
+        f">= {MIN_RECALL:.2f}: eligible), then the NLL of the true room on the views columns:"
+    ]
+    lines += ["", "| candidate | views recall | eligible | " + " | ".join(cols[1:]) + " | mean |"]
+    lines += ["|---|---|---|---|---|---|---|"]
     for name, c in results["candidates"].items():
         if "views_nll" in c:
+            rec = ", ".join(f"{k} {v:.2f}" for k, v in c["columns"][VIEWS_OOF]["recall"].items())
+            ok = "yes" if c["views_eligible"] else "no"
             nll = " | ".join(f"{c['columns'][col]['nll']:.3f}" for col in cols[1:])
-            lines.append(f"| {name} | {nll} | {c['views_nll']:.3f} |")
+            lines.append(f"| {name} | {rec} | {ok} | {nll} | {c['views_nll']:.3f} |")
     lines += ["", "Real-tuning views out-of-fold by view size (views, top-1, share answered "]
     lines += ["hallway, share that are hallways):", ""]
     lines += ["| candidate | 1 object | 2 | 3 | 4 or more |", "|---|---|---|---|---|"]

@@ -93,21 +93,29 @@ def test_rule_takes_the_best_mean_among_candidates_recalling_every_whole_room_ty
         fpv.choose({"candidates": {"views": _cand([0.9, 0.7, 0.8, 0.8], 0.1)}})
 
 
-def _views_cand(share: float, nll: list[float]) -> dict:
+def _views_cand(share: float, nll: list[float], hallway: float = 0.5) -> dict:
     cols = [fpv.VIEWS_OOF, *fpv.AGENT_TUNING]
-    return {"share": share, "columns": {c: {"nll": x} for c, x in zip(cols, nll, strict=True)}}
+    out: dict = {"share": share, "columns": {c: {"nll": x} for c, x in zip(cols, nll, strict=True)}}
+    out["columns"][fpv.VIEWS_OOF]["recall"] = {"bedroom": 0.9, "hallway": hallway}
+    return out
 
 
-def test_partial_rule_takes_the_lowest_views_nll_among_fits_with_views() -> None:
+def test_partial_rule_takes_the_lowest_views_nll_among_fits_that_recall_every_type() -> None:
     results = {
         "candidates": {
             "today": _views_cand(0.0, [0.1, 0.1, 0.1]),  # best NLL, but no views: not a candidate
             "half": _views_cand(0.5, [1.0, 0.4, 0.3]),
             "views": _views_cand(1.0, [0.8, 0.5, 0.3]),
+            "blind": _views_cand(1.0, [0.5, 0.3, 0.2], hallway=0.39),  # best NLL, blind
         }
     }
     assert fpv.choose_partial(results) == "views"
     assert results["candidates"]["half"]["views_nll"] == pytest.approx(1.7 / 3)
+    assert results["candidates"]["blind"]["views_eligible"] is False
+    for c in results["candidates"].values():
+        c["columns"][fpv.VIEWS_OOF]["recall"]["hallway"] = 0.0
+    with pytest.raises(RuntimeError, match="no candidate with views"):
+        fpv.choose_partial(results)
 
 
 def test_validation_interval_resamples_whole_buildings() -> None:

@@ -131,8 +131,8 @@ def test_over_http_a_bad_view_is_a_422_and_an_lm_backend_serves_partial_views_wh
 
 @pytest.mark.slow
 def test_packaged_mpnet_reads_one_object_as_its_room_on_a_partial_view() -> None:
-    """The whole-room fit calls a lone refrigerator or oven a hallway; the partial-view fit a
-    kitchen (bench/fit_partial_views.py)."""
+    """The whole-room fit calls a lone oven or sink a hallway; the partial-view fit its room,
+    and it gives a lone refrigerator far less hallway (bench/fit_partial_views.py)."""
     from room_reasoner.inprocess import InProcessReasoner
     from room_reasoner.runtime.backends import packaged_embeddings
 
@@ -140,11 +140,17 @@ def test_packaged_mpnet_reads_one_object_as_its_room_on_a_partial_view() -> None
         packaged_embeddings.mpnet_part_paths()
     except BackendConfigError as exc:
         pytest.skip(f"all-mpnet-base-v2 wheels not installed: {exc}")
-    frontiers = [{"objects": ["refrigerator"]}, {"objects": ["oven"]}, {"objects": ["toilet"]}]
+    objects = ["oven", "sink", "tv", "toilet", "refrigerator"]
+    frontiers = [{"objects": [o]} for o in objects]
     with InProcessReasoner(Settings(backend="embedding", rate_limit_rps=0)) as r:
         assert r.info()["partial_view_fit"] is True
         whole = r.room_distribution({"frontiers": frontiers})
         part = r.room_distribution({"frontiers": frontiers, "view": "partial"})
-    assert [room_of(d) for d in whole["distributions"]] == ["hallway", "hallway", "bathroom"]
-    assert [room_of(d) for d in part["distributions"]] == ["kitchen", "kitchen", "bathroom"]
+    rooms_whole = [room_of(d) for d in whole["distributions"]]
+    assert rooms_whole == ["hallway", "hallway", "hallway", "bathroom", "hallway"]
+    rooms_part = [room_of(d) for d in part["distributions"][:4]]
+    assert rooms_part == ["kitchen", "bathroom", "living room", "bathroom"]
+    hallway = whole["rooms"].index("hallway")
+    fridge_whole, fridge_part = whole["distributions"][4], part["distributions"][4]
+    assert fridge_part[hallway] < 0.5 * fridge_whole[hallway]
     assert part["view"] == "partial" and whole["view"] == "whole"
