@@ -202,12 +202,14 @@ class PolicyConfig:
     # set (SPL 71.2 vs 69.9 %, 60 episodes; docs/results/2026-12-22-calibrated-call).
     beyond_call: BeyondCall = "calibrated"
     # How regions are asked about (RegionViews above). "partial-while-open": lower NLL of the
-    # true room on the agent's regions of both tuning sets (1.361 / 1.178 against 1.704 /
-    # 1.383, bench/eval_region_rooms.py, docs/results/2026-12-25-region-rooms).
+    # true room on the agent's regions of both tuning sets (1.415 / 1.228 against 1.704 /
+    # 1.383 with today's partial-view fit, bench/eval_region_rooms.py,
+    # docs/results/2026-12-25-partial-fit-every-type; 1.361 / 1.178 with the first one).
     region_views: RegionViews = "partial-while-open"
     # How hro's windows are asked about (WindowView above); a window is the part of a room seen
-    # near a frontier. "partial": hro's tuning SPL 68.3 against 66.3 % with whole windows (60
-    # episodes, the rule fixed before the runs; docs/results/2026-12-25-partial-view-windows).
+    # near a frontier. "partial": hro's tuning SPL 66.6 against 66.3 % with whole windows (60
+    # episodes, the rule fixed before the runs, today's partial-view fit; 68.3 with the first
+    # one; docs/results/2026-12-25-partial-fit-every-type).
     window_view: WindowView = "partial"
 
 
