@@ -124,3 +124,18 @@ def test_validation_interval_resamples_whole_buildings() -> None:
     mean, lo, hi = fpv.building_paired(diff, ["a"] * 100 + ["b"] * 100)
     assert mean == pytest.approx(0.5) and lo == 0.0 and hi == 1.0
     assert fpv.building_paired(np.ones(10), ["a"] * 10) == (1.0, 1.0, 1.0)
+
+
+def test_the_shipped_partial_view_fit_is_the_records_eligible_choice() -> None:
+    """The packaged partial-view fit is the candidate the record's fits.json chose, and that
+    candidate recalls every room type on the tuning views (a fit blind to a type is not
+    shipped)."""
+    import json
+
+    record = json.loads((fpv.DEFAULT_OUT / "fits.json").read_text())
+    chosen = record["candidates"][record["chosen_partial"]]
+    assert chosen["views_eligible"] is True
+    recall = chosen["columns"][fpv.VIEWS_OOF]["recall"]
+    assert min(recall.values()) >= fpv.MIN_RECALL and len(recall) == 7
+    shipped = json.loads(fpv.partial_fit_path("all-mpnet-base-v2").read_text())["fit"]
+    assert (shipped["lambda"], shipped["view_share"]) == (chosen["lambda"], chosen["share"])
