@@ -247,6 +247,21 @@ def test_the_call_in_effect_is_a_result_setting_of_the_room_policies(tmp_path):
         assert "policy_beyond_call" not in result_settings(dataclasses.replace(rooms, policy=other))
 
 
+def test_the_packaged_fits_are_a_result_setting_of_the_reasoner_policies(tmp_path):
+    """A fit shipped again changes the records: a run under the old one is not resumed."""
+    from nav_agent.eval.run_settings import differences, result_settings
+    from room_reasoner.domain.calibration import shipped_fits_digest
+
+    hro = result_settings(dataclasses.replace(spec(tmp_path), policy="hro"))
+    assert hro["reasoner_fits"] == shipped_fits_digest()
+    assert differences({**hro, "reasoner_fits": "0" * 16}, hro) == [
+        f"reasoner_fits: stored {'0' * 16!r}, now {shipped_fits_digest()!r}"
+    ]
+    assert "reasoner_fits" not in result_settings(
+        dataclasses.replace(spec(tmp_path), policy="nearest")
+    )
+
+
 def test_the_views_in_effect_are_result_settings_of_the_policies_that_use_them(tmp_path):
     from nav_agent.eval.run_settings import result_settings
 

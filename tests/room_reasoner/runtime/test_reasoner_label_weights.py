@@ -131,3 +131,17 @@ def test_info_says_whether_label_weights_are_served() -> None:
     assert served(label_weights=False) is False
     assert served(backend="embedding", model="all-MiniLM-L6-v2") is False
     assert served(backend="packaged") is False
+
+
+def test_the_fits_digest_names_the_packaged_fits_and_changes_with_them(tmp_path, monkeypatch):
+    shipped = calibration.shipped_fits_digest()
+    assert len(shipped) == 16 and int(shipped, 16) >= 0
+    folder = tmp_path / "data" / calibration.LABEL_WEIGHTS_DIR
+    folder.mkdir(parents=True)
+    monkeypatch.setattr(calibration.resources, "files", lambda package: tmp_path)
+    (folder / "m.json").write_text('{"scale": 1}')
+    first = calibration.shipped_fits_digest()
+    (folder / "m.json").write_text('{"scale": 2}')  # a fit shipped again
+    second = calibration.shipped_fits_digest()
+    (folder / "m.partial-view.json").write_text("{}")  # a fit added
+    assert len({shipped, first, second, calibration.shipped_fits_digest()}) == 4

@@ -11,9 +11,11 @@ view of the regions (`policy.region_views`, for the policies that classify the a
 regions) and of hro's windows (`policy.window_view`); and for LM policies
 the reasoner: a service's URL given with ``--reasoner-url``, else the in-process settings
 (backend, model, scoring: the flags over the ``HRO_*`` environment), which a harness-started
-local service uses too. Not compared, as they do not change any episode's record: the worker
-count and Ray, videos, the progress bar, the API key and ``--max-episodes`` (it takes a prefix
-of the same episode list, so a run can be extended or cut short).
+local service uses too, and a digest of the packaged label-weight fits (a fit shipped again is
+a new setting; `room_reasoner.domain.calibration.shipped_fits_digest`). Not compared, as they
+do not change any episode's record: the worker count and Ray, videos, the progress bar, the
+API key and ``--max-episodes`` (it takes a prefix of the same episode list, so a run can be
+extended or cut short).
 """
 
 from __future__ import annotations
@@ -55,11 +57,13 @@ def _reasoner_settings(spec: RunSpec) -> dict[str, Any]:
         from room_reasoner.config import Settings
     except ImportError:  # no in-process reasoner here: the flags are all there is
         return given
+    from room_reasoner.domain.calibration import shipped_fits_digest
+
     resolved = Settings.from_env().with_overrides(**given)
     # the backend that serves (Settings.backend is None when left to the mode's default)
-    return {
-        k: getattr(resolved, "backend_name" if k == "backend" else k) for k in REASONER_SETTINGS
-    }
+    out = {k: getattr(resolved, "backend_name" if k == "backend" else k) for k in REASONER_SETTINGS}
+    out["fits"] = shipped_fits_digest()  # the packaged fitted numbers the service would serve
+    return out
 
 
 def result_settings(spec: RunSpec) -> dict[str, Any]:

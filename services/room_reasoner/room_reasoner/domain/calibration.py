@@ -30,6 +30,7 @@ its whole-room numbers for partial views too.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -59,6 +60,17 @@ class RoomCalibration:
 
 LABEL_WEIGHTS_DIR = "label_weights"  # package data: room_reasoner/data/label_weights/
 PARTIAL_VIEW_SUFFIX = ".partial-view"  # <model>.partial-view.json: the fit for partial views
+
+
+def shipped_fits_digest() -> str:
+    """16 hex digits of sha256 over the packaged label-weight fits (names and bytes, in name
+    order): it changes whenever a fit is shipped again, so an evaluation that resumes can tell
+    (nav_agent.eval.run_settings)."""
+    folder = resources.files("room_reasoner").joinpath("data", LABEL_WEIGHTS_DIR)
+    digest = hashlib.sha256()
+    for entry in sorted((e for e in folder.iterdir() if e.is_file()), key=lambda e: e.name):
+        digest.update(entry.name.encode() + b"\0" + entry.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
 
 
 def load_label_weighted(model: str) -> RoomCalibration | None:
