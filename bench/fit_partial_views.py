@@ -43,6 +43,7 @@ that recall every type >= MIN_RECALL on the real-tuning views out-of-fold, the w
 rule's condition on the views column, then takes the lowest views NLL among them. Written
 knowing the tuning columns of every candidate (fits.json) and the validation numbers of the
 first choice; the validation numbers of the new choice had not been computed.
+Exit status 2, nothing written but fits.json, when no candidate meets a rule's recall condition.
 `--write` ships the chosen fits as
 services/room_reasoner/room_reasoner/data/label_weights/<model>.json (whole rooms) and
 <model>.partial-view.json (partial views).
@@ -202,6 +203,11 @@ def candidates(sets: dict[str, RoomSet], cos: dict[str, np.ndarray]) -> dict[str
     return out
 
 
+class NoEligibleFit(RuntimeError):
+    """No candidate meets a rule's recall condition; `main` writes the candidates' table and
+    exits 2 rather than ship or describe a choice."""
+
+
 def choose_partial(results: dict[str, Any]) -> str:
     """The partial-view rule (module docstring, second addendum): among the candidates with
     views (share > 0) that recall every type >= MIN_RECALL on the real-tuning views
@@ -214,7 +220,7 @@ def choose_partial(results: dict[str, Any]) -> str:
         c["views_eligible"] = min(c["columns"][VIEWS_OOF]["recall"].values()) >= MIN_RECALL
     eligible = [n for n, c in cands.items() if c["views_eligible"]]
     if not eligible:
-        raise RuntimeError("no candidate with views recalls every room type on the tuning views")
+        raise NoEligibleFit("no candidate with views recalls every room type on the tuning views")
     return min(eligible, key=lambda n: cands[n]["views_nll"])
 
 
@@ -228,7 +234,7 @@ def choose(results: dict[str, Any]) -> str:
         if c["eligible"] and c["mean_top1"] > best_mean:
             best, best_mean = name, c["mean_top1"]
     if not best:
-        raise RuntimeError("no candidate recalls every room type on the whole tuning rooms")
+        raise NoEligibleFit("no candidate recalls every room type on the whole tuning rooms")
     return best
 
 
@@ -355,6 +361,19 @@ def ship(results: dict[str, Any], chosen: str, path: Path) -> None:
     write_fit(results, chosen, fit_info, path)
 
 
+def jsonable(results: dict[str, Any]) -> dict[str, Any]:
+    """`results` for fits.json, in place: parameters as lists, per-row hits dropped (the paired
+    differences are computed already)."""
+    for c in results["candidates"].values():
+        c["params"] = {k: np.asarray(v).tolist() for k, v in c["params"].items()}
+        for m in c["columns"].values():
+            m.pop("hits", None)
+    for name, per_col in results.get("validation", {}).items():
+        for m in per_col.values() if name != "paired" else ():
+            m.pop("hits", None)
+    return results
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = fit_parser(__doc__, DEFAULT_OUT).parse_args(argv)
     try:
@@ -364,19 +383,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     results = candidates(sets, cos)
     results["model"] = args.model
-    chosen, partial = choose(results), choose_partial(results)
-    results["validation"] = validation(results, sets, cos, chosen, partial)
     args.out.mkdir(parents=True, exist_ok=True)
+    try:
+        chosen, partial = choose(results), choose_partial(results)
+    except NoEligibleFit as exc:
+        (args.out / "fits.json").write_text(json.dumps(jsonable(results), indent=1))
+        print(
+            f"error: {exc}; nothing chosen or shipped, the candidates' columns are in "
+            f"{args.out / 'fits.json'}",
+            file=sys.stderr,
+        )
+        return 2
+    results["validation"] = validation(results, sets, cos, chosen, partial)
     (args.out / "fits.md").write_text(markdown(results, chosen, partial))
-    for c in results["candidates"].values():
-        c["params"] = {k: np.asarray(v).tolist() for k, v in c["params"].items()}
-        for m in c["columns"].values():
-            m.pop("hits")  # per-row hits: the paired differences are computed already
-    for name, per_col in results["validation"].items():
-        for m in per_col.values() if name != "paired" else ():
-            m.pop("hits")
     picked = {"chosen": chosen, "chosen_partial": partial}
-    (args.out / "fits.json").write_text(json.dumps(results | picked, indent=1))
+    (args.out / "fits.json").write_text(json.dumps(jsonable(results) | picked, indent=1))
     print(markdown(results, chosen, partial))
     if args.write:
         ships = [(partial, partial_fit_path(args.model))]

@@ -3,6 +3,8 @@ views, the out-of-fold split and the rule."""
 
 from __future__ import annotations
 
+import json
+
 import fit_partial_views as fpv
 import numpy as np
 import pytest
@@ -89,7 +91,7 @@ def test_rule_takes_the_best_mean_among_candidates_recalling_every_whole_room_ty
     assert fpv.choose(results) == "some views"
     assert results["candidates"]["views"]["eligible"] is False
     assert results["candidates"]["today"]["mean_top1"] == pytest.approx(0.75)
-    with pytest.raises(RuntimeError, match="no candidate"):
+    with pytest.raises(fpv.NoEligibleFit, match="no candidate"):
         fpv.choose({"candidates": {"views": _cand([0.9, 0.7, 0.8, 0.8], 0.1)}})
 
 
@@ -114,8 +116,24 @@ def test_partial_rule_takes_the_lowest_views_nll_among_fits_that_recall_every_ty
     assert results["candidates"]["blind"]["views_eligible"] is False
     for c in results["candidates"].values():
         c["columns"][fpv.VIEWS_OOF]["recall"]["hallway"] = 0.0
-    with pytest.raises(RuntimeError, match="no candidate with views"):
+    with pytest.raises(fpv.NoEligibleFit, match="no candidate with views"):
         fpv.choose_partial(results)
+
+
+def test_no_eligible_fit_exits_2_with_the_table_and_ships_nothing(
+    tmp_path, monkeypatch, capsys
+) -> None:
+    blind = _cand([0.9, 0.7, 0.8, 0.8], 0.1) | {"share": 0.5, "params": {"a": np.ones(2)}}
+    blind["columns"][fpv.VIEWS_OOF] |= {"nll": 1.0}
+    monkeypatch.setattr(fpv, "sets_and_cosines", lambda *a: ({}, {}))
+    monkeypatch.setattr(fpv, "candidates", lambda sets, cos: {"candidates": {"blind": blind}})
+    shipped: list = []
+    monkeypatch.setattr(fpv, "ship", lambda *a: shipped.append(a))
+    assert fpv.main(["--out", str(tmp_path), "--write"]) == 2
+    assert "no candidate recalls every room type" in capsys.readouterr().err
+    assert not (tmp_path / "fits.md").exists() and not shipped
+    table = json.loads((tmp_path / "fits.json").read_text())
+    assert table["candidates"]["blind"]["params"] == {"a": [1.0, 1.0]}
 
 
 def test_validation_interval_resamples_whole_buildings() -> None:
