@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -21,7 +20,7 @@ from typing import Any
 import eval_scoring_modes
 import numpy as np
 from bench_lm_paths import int8_copy
-from eval_scoring_modes import dev_rooms, procthor_rooms
+from eval_scoring_modes import dev_data_paths, dev_rooms, procthor_rooms
 
 from nav_agent.eval.paired import bootstrap_mean_interval
 from room_reasoner.config import DEFAULT_ROOMS, default_cache_dir
@@ -60,15 +59,10 @@ def main() -> int:
     parser.add_argument("--max-procthor", type=int, default=MAX_PROCTHOR)
     parser.add_argument("--per-channel", action="store_true", help="int8 scales per channel")
     args = parser.parse_args()
-    dev = SHARED / "rooms" / "dev_rooms.json"
-    houses = SHARED / "houses" / "procthor-dev"
-    assets = SHARED / "procthor" / "asset-database.json"
-    if not (dev.is_file() and houses.is_dir() and assets.is_file()):
-        print(
-            f"data not found under {SHARED.resolve()}; set HRO_SHARED_DATA to the shared data",
-            file=sys.stderr,
-        )
+    paths = dev_data_paths(SHARED)
+    if paths is None:
         return 1
+    dev, houses, assets = paths
     rooms = dev_rooms(dev) + procthor_rooms(houses, assets, agent_view=True)[: args.max_procthor]
     backend = PackagedBackend(default_cache_dir(), torch_threads=1)
     backend.load()

@@ -48,6 +48,21 @@ def dev_rooms(path: Path) -> list[Room]:
     return [(set(r.truth), list(r.objects)) for r in labelled_dev_rooms(path)]
 
 
+def dev_data_paths(shared: Path) -> tuple[Path, Path, Path] | None:
+    """dev_rooms.json, the procthor-dev houses and the asset database under `shared`; None,
+    said on stderr, when any of them is missing."""
+    dev = shared / "rooms" / "dev_rooms.json"
+    houses = shared / "houses" / "procthor-dev"
+    assets = shared / "procthor" / "asset-database.json"
+    if dev.is_file() and houses.is_dir() and assets.is_file():
+        return dev, houses, assets
+    print(
+        f"data not found under {shared.resolve()}; nothing to evaluate (set HRO_SHARED_DATA)",
+        file=sys.stderr,
+    )
+    return None
+
+
 def procthor_rooms(folder: Path, assets: Path, agent_view: bool) -> list[Room]:
     type_of = {
         a["assetId"]: t for t, items in json.loads(assets.read_text()).items() for a in items
@@ -128,15 +143,10 @@ def main() -> int:
     parser.add_argument("--backend", default="packaged")
     parser.add_argument("--model", default=None)
     args = parser.parse_args()
-    dev = SHARED / "rooms" / "dev_rooms.json"
-    houses = SHARED / "houses" / "procthor-dev"
-    assets = SHARED / "procthor" / "asset-database.json"
-    if not (dev.is_file() and houses.is_dir() and assets.is_file()):
-        print(
-            f"data not found under {SHARED.resolve()}; nothing to evaluate (set HRO_SHARED_DATA)",
-            file=sys.stderr,
-        )
+    paths = dev_data_paths(SHARED)
+    if paths is None:
         return 1
+    dev, houses, assets = paths
     sets = {
         "dev_rooms": dev_rooms(dev),
         "procthor (all types)": procthor_rooms(houses, assets, agent_view=False),
