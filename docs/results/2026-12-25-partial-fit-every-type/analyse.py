@@ -8,7 +8,7 @@ first partial-view fit (partial-view-windows and partial-view-rooms records), hr
 windows (rooms-policy record, and on the tuning set the partial-view-windows record) and
 `nearest` (heldout-navigation). Writes results.json, table.md and paired.png next to this
 script: SR / SPL per policy and set and paired differences (95 % percentile bootstrap,
-nav_agent.eval.paired).
+nav_agent.eval.paired), and the addendum's wall time (runs/dev/timing_POLICY).
 """
 
 from __future__ import annotations
@@ -16,7 +16,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from nav_agent.eval.run_tables import load_runs, paired_table, plot_paired_spl, sr_spl_table
+from nav_agent.eval.run_tables import (
+    load_runs,
+    paired_table,
+    plot_paired_spl,
+    sr_spl_table,
+    timing_lines,
+    timing_ratios,
+)
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
@@ -59,9 +66,15 @@ def main() -> None:
     lines, table = sr_spl_table(runs, list(RUNS))
     pair_lines, paired = paired_table(runs, PAIRS)
     lines += ["", *pair_lines]
+    timed = ("nearest", HRO, ROOMS)
+    wall = timing_ratios(
+        {n: HERE / "runs" / "dev" / f"timing_{n}" / "episodes.jsonl" for n in timed}, "nearest"
+    )
+    lines += ["", "Wall time, first 20 dev episodes, one run after the other (run.sh timing):"]
+    lines += timing_lines(wall, "nearest")
     (HERE / "table.md").write_text("\n".join(lines) + "\n")
     (HERE / "results.json").write_text(
-        json.dumps({"table": table, "paired": paired}, indent=1) + "\n"
+        json.dumps({"table": table, "paired": paired, "timing": wall}, indent=1) + "\n"
     )
     print("\n".join(lines))
     plot_paired_spl(
