@@ -39,7 +39,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import ndimage
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -51,7 +50,12 @@ from nav_agent.eval.category_report import PROCTHOR_ROOMS
 from nav_agent.eval.paired import cluster_bootstrap_interval
 from nav_agent.eval.room_truth import agent_cells_rooms, room_grid
 from nav_agent.eval.run_spec import DEFAULT_MAX_STEPS, DEFAULT_RESOLUTION
-from nav_agent.mapping.room_graph import RoomGraph, map_room_graph
+from nav_agent.mapping.room_graph import (
+    RoomGraph,
+    boundary_counts,
+    map_room_graph,
+    near_unknown,
+)
 from nav_agent.region_rooms import MAX_OBJECTS_PER_REGION, region_objects
 from nav_agent.sim import Episode, ObjectNavEnv, Scene, SimConfig, load_houses
 
@@ -128,12 +132,12 @@ def majority_room(truth: np.ndarray) -> tuple[int, float]:
     return k, float(counts[k] / known.size)
 
 
-def frontier_share(mask: np.ndarray, near_unknown: np.ndarray) -> float:
-    """Share of the mask's boundary cells (an 8-neighbour outside it) within `near_unknown`,
-    as a region's frontier share (mapping/room_graph.py); 0 for an empty mask."""
-    boundary = mask & ~ndimage.binary_erosion(mask, np.ones((3, 3), bool), border_value=0)
-    total = int(boundary.sum())
-    return float((boundary & near_unknown).sum() / total) if total else 0.0
+def frontier_share(mask: np.ndarray, near: np.ndarray) -> float:
+    """Share of the mask's boundary cells (an 8-neighbour outside it) within `near`, by the
+    agent's own rule for a region's frontier share (mapping/room_graph.boundary_counts); 0 for
+    an empty mask."""
+    total, frontier = boundary_counts(mask.astype(np.int32), near, 1)
+    return float(frontier[1] / total[1]) if total[1] else 0.0
 
 
 def snapshot_rows(
@@ -161,11 +165,11 @@ def snapshot_rows(
             row = Row(set_name, episode, step, KINDS[0], objects, room, purity, target, is_open)
             rows.append(row)
     min_cells = MIN_ROOM_M2 / (cell_m * cell_m)
-    near_unknown = ndimage.binary_dilation(~explored.astype(bool), np.ones((3, 3), bool))
+    near = near_unknown(explored)
     for k, objects in true_room_objects(truth, channels, names, MAX_OBJECTS_PER_REGION).items():
         mapped = free & (truth == k)
         if types[k - 1] and mapped.sum() >= min_cells:
-            room, is_open = str(types[k - 1]), frontier_share(mapped, near_unknown) > OPEN_SHARE
+            room, is_open = str(types[k - 1]), frontier_share(mapped, near) > OPEN_SHARE
             rows.append(Row(set_name, episode, step, KINDS[1], objects, room, 1.0, target, is_open))
     return rows
 

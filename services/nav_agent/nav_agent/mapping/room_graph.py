@@ -122,10 +122,18 @@ def object_owner(labels: np.ndarray, reach_cells: float) -> np.ndarray:
     return owner
 
 
-def _boundary_counts(
-    labels: np.ndarray, explored: np.ndarray, count: int
+def near_unknown(explored: np.ndarray) -> np.ndarray:
+    """Cells that are unexplored or have an unexplored 8-neighbour."""
+    out: np.ndarray = binary_dilation(~explored.astype(bool), _EIGHT)
+    return out
+
+
+def boundary_counts(
+    labels: np.ndarray, near: np.ndarray, count: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per region (index = id): boundary cells, and those touching unexplored space."""
+    """Per region (index = id, 0..count): boundary cells (an 8-neighbour of another label or
+    outside the array), and those of them in `near` (`near_unknown`: touching unexplored
+    space)."""
     padded = np.pad(labels, 1)
     boundary = np.zeros(labels.shape, dtype=bool)
     h, w = labels.shape
@@ -134,9 +142,8 @@ def _boundary_counts(
             if dr or dc:
                 boundary |= padded[1 + dr : 1 + dr + h, 1 + dc : 1 + dc + w] != labels
     boundary &= labels > 0
-    near_unknown = binary_dilation(~explored.astype(bool), _EIGHT)
     total = np.bincount(labels[boundary], minlength=count + 1)
-    frontier = np.bincount(labels[boundary & near_unknown], minlength=count + 1)
+    frontier = np.bincount(labels[boundary & near], minlength=count + 1)
     return total, frontier
 
 
@@ -164,7 +171,7 @@ def build_room_graph(
     counts = np.zeros((n + 1, ids.size), dtype=np.int64)
     for i in np.flatnonzero(category_channels.reshape(ids.size, -1).any(axis=1)):
         counts[:, i] = np.bincount(owner[category_channels[i] > 0], minlength=n + 1)
-    total, frontier = _boundary_counts(labels, explored, n)
+    total, frontier = boundary_counts(labels, near_unknown(explored), n)
     sizes = np.bincount(labels.ravel(), minlength=n + 1)
     regions = []
     for rid in range(1, n + 1):
