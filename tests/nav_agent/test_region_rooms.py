@@ -140,6 +140,8 @@ def test_a_service_that_refuses_the_view_is_asked_about_whole_rooms_from_then_on
     assert out[1] is not None and out[1].prob("bedroom") == pytest.approx(0.8)
     assert [("view" in b) for b in fake.bodies] == [True, False]  # refused, then asked whole
     assert clf.partial_refused and clf.failures == 0
+    clf.classify(graph(halves(), region(1, (5, 5), ("bed",))))  # cached as asked: whole
+    assert len(fake.bodies) == 2
     clf.classify(graph(halves(), region(1, (5, 5), ("bed", "lamp"))))
     assert "view" not in fake.bodies[-1] and len(fake.bodies) == 3
 

@@ -120,7 +120,7 @@ class RegionRoomClassifier:
                 entry.centroid = region.centroid
                 out[region.id] = entry.belief
             elif not objects and self._labels is not None:
-                out[region.id] = self._store(entry, region, self._uniform())
+                out[region.id] = self._store(entry, region, self._uniform(), self.view(region))
             else:
                 ask.append(region)
         for view in ("whole", "partial"):  # one request per view (a request has one view)
@@ -142,10 +142,13 @@ class RegionRoomClassifier:
         n = len(self._labels)
         return RoomBelief(self._labels, tuple(1.0 / n for _ in range(n)), False, ())
 
-    def _store(self, entry: _Entry | None, region: Region, belief: RoomBelief) -> RoomBelief:
+    def _store(
+        self, entry: _Entry | None, region: Region, belief: RoomBelief, asked: View
+    ) -> RoomBelief:
+        """Cache `belief` for `region` as asked with view `asked` (replacing `entry`)."""
         if entry is not None:
             self._entries.remove(entry)
-        self._entries.append(_Entry(region.centroid, belief.objects, self.view(region), belief))
+        self._entries.append(_Entry(region.centroid, belief.objects, asked, belief))
         return belief
 
     def _ask(
@@ -180,5 +183,5 @@ class RegionRoomClassifier:
         for region, dist in zip(regions, dists, strict=True):
             objects = region_objects(region)
             belief = RoomBelief(self._labels, tuple(dist), bool(objects), objects, served)
-            out[region.id] = self._store(self._entry_for(graph, region), region, belief)
+            out[region.id] = self._store(self._entry_for(graph, region), region, belief, view)
         return out
